@@ -1,0 +1,63 @@
+"""FBX through Blender, run headless in a separate process: FBX -> GLB on input, GLB -> FBX on output."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+from .errors import InputError
+from .files import read_input_bytes
+
+INSTALL_HINT = "FBX needs Blender on the PATH (Debian/Ubuntu: apt-get install blender)"
+_IMPORT = """
+import bpy, sys
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.import_scene.fbx(filepath=sys.argv[-2])
+bpy.ops.export_scene.gltf(filepath=sys.argv[-1], export_format="GLB")
+"""
+_EXPORT = """
+import bpy, sys
+bpy.ops.wm.read_factory_settings(use_empty=True)
+bpy.ops.import_scene.gltf(filepath=sys.argv[-2])
+bpy.ops.export_scene.fbx(filepath=sys.argv[-1], add_leaf_bones=False, bake_anim=True, path_mode="COPY", embed_textures=True)
+"""
+
+
+def blender() -> str | None:
+    """Path of the Blender executable, or None when it is not installed."""
+    return shutil.which("blender")
+
+
+def _run_blender(script: str, src: Path, dst: Path, timeout: float = 600) -> None:
+    exe = blender()
+    if exe is None:
+        raise InputError(f"{src}: {INSTALL_HINT}")
+    cmd = [exe, "-b", "--factory-startup", "--python-expr", script, "--", str(src), str(dst)]
+    result = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+    if result.returncode != 0 or not dst.exists():
+        last = (result.stderr or result.stdout).strip().splitlines()[-1:] or ["no output"]
+        raise InputError(f"{src}: Blender could not convert it ({last[0][:150]})")
+
+
+def read_fbx(path: Path):
+    """A Mesh from an FBX file, converted to GLB by Blender first."""
+    from .gltf import read_gltf
+
+    read_input_bytes(path)  # the same checks as every other input before starting Blender
+    with tempfile.TemporaryDirectory() as tmp:
+        glb = Path(tmp) / "converted.glb"
+        _run_blender(_IMPORT, path, glb)
+        mesh = read_gltf(glb, glb.read_bytes())
+    from dataclasses import replace
+    return replace(mesh, frame=replace(mesh.frame, path=str(path), format="fbx"))
+
+
+def glb_to_fbx(glb: Path, fbx: Path) -> Path:
+    """Convert a GLB we wrote into FBX (textures embedded, animations baked), written atomically."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "out.fbx"
+        _run_blender(_EXPORT, glb, out)
+        from .files import write_atomic
+        return write_atomic(fbx, out.read_bytes())

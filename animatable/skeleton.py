@@ -1,0 +1,252 @@
+"""Skeletons as data: a spec file names the bones, their tree and their rest-pose template; everything else is derived.
+
+A spec (JSON) holds, per bone: ``name``, ``parent`` (null for the root), T-pose template ``head`` and ``tail``
+(Y-up, metres, facing +Z, left at +X), ``connect`` (head must sit on the parent's tail), ``finger`` and an optional
+``end`` (name of the end joint that carries a leaf bone's tail on export). At the top level: ``symmetry`` (left/right
+name pairs) and ``parallel`` (groups of bones that share one direction at rest). A spec may ``extend`` another one
+(a shipped name or a path) and only add bones.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+SPEC_DIR = Path(__file__).parent / "skeletons"
+SHIPPED = {"standard": SPEC_DIR / "standard.json", "ears-tail": SPEC_DIR / "ears_tail.json"}
+
+
+class SpecError(ValueError):
+    """A skeleton spec that is not well formed; the message names the file and the problem."""
+
+
+@dataclass(frozen=True, eq=False)
+class Skeleton:
+    name: str
+    names: tuple[str, ...]          # (K,)
+    parents: np.ndarray             # (K,) int, -1 for the root; parents come before children
+    heads: np.ndarray               # (K, 3) T-pose template bone heads
+    tails: np.ndarray               # (K, 3) T-pose template bone tails
+    connected: np.ndarray           # (K,) bool, head must coincide with the parent's tail
+    fingers: np.ndarray             # (K,) bool
+    end_names: tuple[str, ...]      # (K,) end-joint name for leaf bones, "" otherwise
+    symmetry: np.ndarray            # (P, 2) int, left/right index pairs
+    parallel: tuple[tuple[int, ...], ...]  # groups of bone indices sharing a rest direction
+    n_base: int                     # bones of the spec this one extends (all bones if it extends none)
+
+    @property
+    def n_bones(self) -> int:
+        return len(self.names)
+
+    def index(self, name: str) -> int:
+        return self._index[name]
+
+    @cached_property
+    def _index(self) -> dict[str, int]:
+        return {n: i for i, n in enumerate(self.names)}
+
+    @cached_property
+    def levels(self) -> np.ndarray:
+        """(K,) int depth in the kinematic tree, root 0: bones of one level are decoded together."""
+        return tree_levels(self.parents)
+
+    @cached_property
+    def ancestor_mask(self) -> np.ndarray:
+        """(K, K) bool, M[i, j] iff bone j is a proper ancestor of bone i."""
+        return ancestor_mask(self.parents)
+
+    @cached_property
+    def children(self) -> tuple[tuple[int, ...], ...]:
+        return tuple(tuple(np.flatnonzero(self.parents == k)) for k in range(self.n_bones))
+
+    @property
+    def extra_mask(self) -> np.ndarray:
+        """(K,) bool, bones added by this spec on top of the one it extends (ears, tail)."""
+        return np.arange(self.n_bones) >= self.n_base
+
+    def mirror_index(self) -> np.ndarray:
+        """(K,) int, the symmetric partner of each bone (itself on the midline)."""
+        mirror = np.arange(self.n_bones)
+        mirror[self.symmetry[:, 0]] = self.symmetry[:, 1]
+        mirror[self.symmetry[:, 1]] = self.symmetry[:, 0]
+        return mirror
+
+    def without_fingers(self) -> "Skeleton":
+        """The same skeleton minus finger bones (Mixamo's 22+ bone layout); hands become leaves."""
+        keep = np.flatnonzero(~self.fingers)
+        remap = np.full(self.n_bones, -1)
+        remap[keep] = np.arange(len(keep))
+        pairs = remap[self.symmetry]
+        groups = tuple(g for g in (tuple(int(remap[i]) for i in grp if remap[i] >= 0) for grp in self.parallel) if len(g) > 1)
+        leaf = ~np.isin(keep, self.parents[keep])
+        ends = tuple(self.end_names[i] or (f"{self.names[i]}_End" if is_leaf else "") for i, is_leaf in zip(keep, leaf))
+        return Skeleton(
+            name=f"{self.name}-no-fingers", names=tuple(self.names[i] for i in keep),
+            parents=np.where(self.parents[keep] >= 0, remap[self.parents[keep]], -1),
+            heads=self.heads[keep], tails=self.tails[keep], connected=self.connected[keep],
+            fingers=np.zeros(len(keep), bool), end_names=ends, symmetry=pairs[(pairs >= 0).all(1)],
+            parallel=groups, n_base=int((keep < self.n_base).sum()),
+        )
+
+
+def tree_levels(parents: np.ndarray) -> np.ndarray:
+    """Depth of every node (K,) from a parents array (K,) whose parents precede their children."""
+    levels = np.zeros(len(parents), int)
+    for k, p in enumerate(parents):
+        levels[k] = 0 if p < 0 else levels[p] + 1
+    return levels
+
+
+def ancestor_mask(parents: np.ndarray) -> np.ndarray:
+    """(K, K) bool with M[i, j] true iff j is a proper ancestor of i."""
+    K = len(parents)
+    mask = np.zeros((K, K), bool)
+    for k, p in enumerate(parents):
+        if p >= 0:
+            mask[k] = mask[p]
+            mask[k, p] = True
+    return mask
+
+
+def topological_order(parents: np.ndarray) -> np.ndarray:
+    """(K,) indices ordering any parents array so that each parent comes before its children (stable by depth)."""
+    parents = np.asarray(parents)
+    depth = np.full(len(parents), -1)
+    for k in range(len(parents)):
+        chain, j = [], k
+        while j >= 0 and depth[j] < 0:
+            chain.append(j)
+            j = parents[j]
+            if len(chain) > len(parents):
+                raise ValueError("parents array has a cycle")
+        base = -1 if j < 0 else depth[j]
+        for i, node in enumerate(reversed(chain)):
+            depth[node] = base + 1 + i
+    return np.argsort(depth, kind="stable")
+
+
+def load_skeleton(spec: str | Path = "standard") -> Skeleton:
+    """A Skeleton from a shipped name ("standard", "ears-tail") or a path to a JSON spec."""
+    path = SHIPPED.get(str(spec), Path(spec))
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise SpecError(f"{path}: skeleton spec not found (shipped: {', '.join(SHIPPED)})") from None
+    except json.JSONDecodeError as err:
+        raise SpecError(f"{path}: skeleton spec is not valid JSON ({err})") from None
+    base = None
+    if "extends" in data:
+        parent_spec = data["extends"]
+        base = load_skeleton(parent_spec if parent_spec in SHIPPED else Path(path).parent / parent_spec)
+    return _skeleton_from_spec(data, base, path)
+
+
+def _skeleton_from_spec(data: dict, base: Skeleton | None, path) -> Skeleton:
+    bones = list(data.get("bones", []))
+    if base is not None:
+        bones = [_bone_record(base, k) for k in range(base.n_bones)] + bones
+    if not bones:
+        raise SpecError(f"{path}: skeleton spec has no bones")
+    names = tuple(b["name"] for b in bones)
+    index = {n: i for i, n in enumerate(names)}
+    if len(index) != len(names):
+        raise SpecError(f"{path}: duplicate bone names")
+    try:
+        parents = np.array([-1 if b.get("parent") is None else index[b["parent"]] for b in bones])
+    except KeyError as err:
+        raise SpecError(f"{path}: unknown parent bone {err}") from None
+    if (parents >= np.arange(len(parents))).any() or (parents < 0).sum() != 1:
+        raise SpecError(f"{path}: bones must list parents before children and have exactly one root")
+    try:
+        heads = np.array([b["head"] for b in bones], float).reshape(-1, 3)
+        tails = np.array([b["tail"] for b in bones], float).reshape(-1, 3)
+        pairs = [(index[a], index[b]) for a, b in (base_pairs(base) + data.get("symmetry", []))]
+        parallel = tuple(tuple(index[n] for n in g) for g in base_groups(base) + data.get("parallel", []))
+    except (KeyError, ValueError) as err:
+        raise SpecError(f"{path}: bad bone entry ({err})") from None
+    return Skeleton(
+        name=data.get("name", Path(path).stem), names=names, parents=parents, heads=heads, tails=tails,
+        connected=np.array([bool(b.get("connect", False)) for b in bones]),
+        fingers=np.array([bool(b.get("finger", False)) for b in bones]),
+        end_names=tuple(b.get("end") or "" for b in bones),
+        symmetry=np.array(pairs, int).reshape(-1, 2), parallel=parallel,
+        n_base=base.n_bones if base is not None else len(names),
+    )
+
+
+def _bone_record(s: Skeleton, k: int) -> dict:
+    return {"name": s.names[k], "parent": None if s.parents[k] < 0 else s.names[s.parents[k]],
+            "head": s.heads[k].tolist(), "tail": s.tails[k].tolist(), "connect": bool(s.connected[k]),
+            "finger": bool(s.fingers[k]), "end": s.end_names[k] or None}
+
+
+def base_pairs(s: Skeleton | None) -> list:
+    return [] if s is None else [[s.names[a], s.names[b]] for a, b in s.symmetry]
+
+
+def base_groups(s: Skeleton | None) -> list:
+    return [] if s is None else [[s.names[i] for i in g] for g in s.parallel]
+
+
+def spec_dict(s: Skeleton) -> dict:
+    """The JSON-ready spec of a skeleton (inverse of load_skeleton, extensions flattened)."""
+    return {"name": s.name, "bones": [_bone_record(s, k) for k in range(s.n_bones)],
+            "symmetry": base_pairs(s), "parallel": base_groups(s)}
+
+
+# ---------------------------------------------------------------------------------------------------------------
+# Name maps between the standard (Mixamo) names and other conventions.
+
+SIDES = (("Left", "left", "l", "L"), ("Right", "right", "r", "R"))
+FINGERS = ("Thumb", "Index", "Middle", "Ring", "Pinky")
+_VRM_BODY = {"Hips": "hips", "Spine": "spine", "Spine1": "chest", "Spine2": "upperChest", "Neck": "neck", "Head": "head"}
+_VRM_LIMB = {"Shoulder": "Shoulder", "Arm": "UpperArm", "ForeArm": "LowerArm", "Hand": "Hand",
+             "UpLeg": "UpperLeg", "Leg": "LowerLeg", "Foot": "Foot", "ToeBase": "Toes"}
+_UE_BODY = {"Hips": "pelvis", "Spine": "spine_01", "Spine1": "spine_02", "Spine2": "spine_03", "Neck": "neck_01", "Head": "head"}
+_UE_LIMB = {"Shoulder": "clavicle", "Arm": "upperarm", "ForeArm": "lowerarm", "Hand": "hand",
+            "UpLeg": "thigh", "Leg": "calf", "Foot": "foot", "ToeBase": "ball"}
+
+
+def vrm_names(vrm0: bool = False) -> dict[str, str]:
+    """Standard bone name -> VRM humanoid bone name (VRM 1.0, or 0.x thumb naming with ``vrm0``)."""
+    out = {f"mixamorig:{k}": v for k, v in _VRM_BODY.items()}
+    for side, low, _, _ in SIDES:
+        out.update({f"mixamorig:{side}{k}": f"{low}{v}" for k, v in _VRM_LIMB.items()})
+        for finger in FINGERS:
+            if finger == "Thumb":
+                seg = ("Proximal", "Intermediate", "Distal") if vrm0 else ("Metacarpal", "Proximal", "Distal")
+            else:
+                seg = ("Proximal", "Intermediate", "Distal")
+            out.update({f"mixamorig:{side}Hand{finger}{i + 1}": f"{low}{finger}{s}" for i, s in enumerate(seg)})
+    return out
+
+
+def unreal_names() -> dict[str, str]:
+    """Standard bone name -> Unreal mannequin bone name."""
+    out = {f"mixamorig:{k}": v for k, v in _UE_BODY.items()}
+    for side, _, short, _ in SIDES:
+        out.update({f"mixamorig:{side}{k}": f"{v}_{short}" for k, v in _UE_LIMB.items()})
+        for finger in FINGERS:
+            out.update({f"mixamorig:{side}Hand{finger}{i}": f"{finger.lower()}_0{i}_{short}" for i in (1, 2, 3)})
+    return out
+
+
+def standard_name(name: str) -> str | None:
+    """The standard bone name for a joint named in Mixamo (any prefix), VRM or Unreal convention; None if unknown."""
+    return _ALIASES.get(name.lower().split(":")[-1].split("|")[-1])
+
+
+def _aliases() -> dict[str, str]:
+    table: dict[str, str] = {}
+    for mapping in (vrm_names(vrm0=True), vrm_names(), unreal_names()):
+        table.update({v.lower(): k for k, v in mapping.items()})
+    for std in unreal_names():  # Mixamo names with any or no prefix
+        table[std.split(":")[1].lower()] = std
+    return table
+
+
+_ALIASES = _aliases()
