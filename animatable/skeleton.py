@@ -250,3 +250,24 @@ def _aliases() -> dict[str, str]:
 
 
 _ALIASES = _aliases()
+
+
+# Motion-capture conventions (BVH): CMU ASF names and Daz/Poser names, per side prefix l/r.
+_MOCAP_BODY = {"hip": "Hips", "hips": "Hips", "pelvis": "Hips", "root": "Hips", "abdomen": "Spine", "lowerback": "Spine",
+               "chest": "Spine1", "upperback": "Spine1", "chest2": "Spine2", "thorax": "Spine2", "neck": "Neck",
+               "lowerneck": "Neck", "neck1": "Neck", "head": "Head"}
+_MOCAP_LIMB = {"collar": "Shoulder", "clavicle": "Shoulder", "shldr": "Arm", "humerus": "Arm", "forearm": "ForeArm",
+               "radius": "ForeArm", "hand": "Hand", "wrist": "Hand", "thigh": "UpLeg", "femur": "UpLeg", "shin": "Leg",
+               "tibia": "Leg", "foot": "Foot", "toes": "ToeBase", "toe": "ToeBase", "thumb": "HandThumb1", "fingers": "HandMiddle1",
+               **{f"{f}{i}": f"Hand{F}{i}" for f, F in (("thumb", "Thumb"), ("index", "Index"), ("mid", "Middle"),
+                                                          ("ring", "Ring"), ("pinky", "Pinky")) for i in (1, 2, 3)}}
+
+
+def motion_standard_name(name: str) -> str | None:
+    """The standard bone for a BVH joint: Mixamo/MASS (``Character1_LeftArm``), CMU ASF (``lhumerus``) or Daz (``lShldr``)."""
+    key = name.lower().split(":")[-1]
+    if key in _MOCAP_BODY:
+        return f"mixamorig:{_MOCAP_BODY[key]}"
+    if key[:1] in "lr" and key[1:] in _MOCAP_LIMB:
+        return f"mixamorig:{'Left' if key[0] == 'l' else 'Right'}{_MOCAP_LIMB[key[1:]]}"
+    return standard_name(name) or standard_name(key.split("_", 1)[-1])

@@ -13,14 +13,20 @@ import torch
 from torch import Tensor
 
 
+def _is_float_array(a) -> bool:
+    return isinstance(a, np.ndarray) and a.dtype.kind == "f"
+
+
 def array_api(fn):
-    """Lets a torch function take and return numpy arrays: numpy inputs are viewed as torch, results turned back."""
+    """Lets a torch function take and return numpy arrays: float numpy inputs become float64 tensors, results
+    numpy again; integer arrays (index arrays such as ``parents``) pass through untouched."""
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        if not any(isinstance(a, np.ndarray) for a in args):
+        if not any(_is_float_array(a) for a in (*args, *kwargs.values())):
             return fn(*args, **kwargs)
-        out = fn(*(torch.from_numpy(np.asarray(a, np.float64)) if isinstance(a, np.ndarray) else a for a in args), **kwargs)
+        as_torch = lambda a: torch.from_numpy(np.asarray(a, np.float64)) if _is_float_array(a) else a
+        out = fn(*map(as_torch, args), **{k: as_torch(v) for k, v in kwargs.items()})
         return tuple(o.numpy() for o in out) if isinstance(out, tuple) else out.numpy()
 
     return wrapper

@@ -1,0 +1,1 @@
+"""Looking at and measuring rigs: previews now, the paper's metrics later."""
