@@ -113,8 +113,11 @@ def ancestor_mask(parents: np.ndarray) -> np.ndarray:
 
 
 def topological_order(parents: np.ndarray) -> np.ndarray:
-    """(K,) indices ordering any parents array so that each parent comes before its children (stable by depth)."""
+    """(K,) indices ordering any parents array so that each parent comes before its children: the identity when it
+    already does, else stable by depth."""
     parents = np.asarray(parents)
+    if (parents < np.arange(len(parents))).all():
+        return np.arange(len(parents))
     depth = np.full(len(parents), -1)
     for k in range(len(parents)):
         chain, j = [], k

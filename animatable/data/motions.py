@@ -45,3 +45,6 @@ def walk_cycle(skeleton: Skeleton | None = None, seconds: float = 2.0, fps: floa
     return Motion(names=skeleton.names, parents=skeleton.parents.copy(), offsets=offsets,
                   rotations=matrix_to_quat(R), translations=translations, fps=fps,
                   end_offsets=ends, name="walk")
+
+
+MOTIONS = {"walk": walk_cycle}  # built-in motions by name

@@ -25,7 +25,7 @@ def array_api(fn):
     def wrapper(*args, **kwargs):
         if not any(_is_float_array(a) for a in (*args, *kwargs.values())):
             return fn(*args, **kwargs)
-        as_torch = lambda a: torch.from_numpy(np.asarray(a, np.float64)) if _is_float_array(a) else a
+        as_torch = lambda a: torch.from_numpy(np.require(a, np.float64, ['W'])) if _is_float_array(a) else a
         out = fn(*map(as_torch, args), **{k: as_torch(v) for k, v in kwargs.items()})
         return tuple(o.numpy() for o in out) if isinstance(out, tuple) else out.numpy()
 

@@ -5,11 +5,9 @@ from __future__ import annotations
 import base64
 import json
 import struct
-import warnings
 from pathlib import Path
 
 import numpy as np
-import pygltflib
 
 from ..geometry import kinematics, transforms
 from ..geometry.rotations import matrix_to_quat, quat_slerp, quat_to_matrix
@@ -25,7 +23,31 @@ UNSUPPORTED = {"KHR_draco_mesh_compression": "Draco compression", "EXT_meshopt_c
 GLB_MAGIC, JSON_CHUNK, BIN_CHUNK = b"glTF", 0x4E4F534A, 0x004E4942
 
 
-def load_gltf(path: Path, data: bytes) -> tuple[pygltflib.GLTF2, bytes | None]:
+class _Json:
+    """Attribute access over the glTF JSON (missing keys read as None); far faster than decoding into dataclasses.
+    ``extras`` and ``extensions`` stay plain dicts."""
+
+    __slots__ = ("_d", "_cache")
+
+    def __init__(self, d: dict):
+        self._d, self._cache = d, {}
+
+    def __getattr__(self, key):
+        if key not in self._cache:
+            value = self._d.get(key)
+            self._cache[key] = value if key in ("extras", "extensions") else _wrap(value)
+        return self._cache[key]
+
+
+def _wrap(value):
+    if isinstance(value, dict):
+        return _Json(value)
+    if isinstance(value, list) and value and isinstance(value[0], dict):
+        return [_Json(v) for v in value]
+    return value
+
+
+def load_gltf(path: Path, data: bytes) -> tuple[_Json, bytes | None]:
     """The parsed document and its GLB binary chunk, with one-line errors for each way a file can be broken."""
     if data[:4] == GLB_MAGIC:
         if len(data) < 20:
@@ -48,11 +70,10 @@ def load_gltf(path: Path, data: bytes) -> tuple[pygltflib.GLTF2, bytes | None]:
     else:
         text, blob = data, None
     try:
-        doc = text.decode("utf-8").rstrip("\x00 ")
-        json.loads(doc)  # a clear JSON error before pygltflib's own
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            gltf = pygltflib.GLTF2.from_json(doc)
+        doc = json.loads(text.decode("utf-8").rstrip("\x00 "))
+        if not isinstance(doc, dict):
+            raise ValueError("top level is not an object")
+        gltf = _Json(doc)
     except (UnicodeDecodeError, json.JSONDecodeError, TypeError, KeyError, ValueError) as err:
         raise InputError(f"{path}: corrupt glTF JSON ({type(err).__name__}: {str(err)[:100]})") from None
     if not str((gltf.asset and gltf.asset.version) or "").startswith("2"):
@@ -66,7 +87,7 @@ def load_gltf(path: Path, data: bytes) -> tuple[pygltflib.GLTF2, bytes | None]:
 class _Buffers:
     """Resolves buffers (GLB chunk, data URI or file next to the .gltf) and reads accessors as numpy arrays."""
 
-    def __init__(self, path: Path, gltf: pygltflib.GLTF2, blob: bytes | None):
+    def __init__(self, path: Path, gltf: _Json, blob: bytes | None):
         self.path, self.gltf, self.blob, self._cache = path, gltf, blob, {}
 
     def buffer(self, index: int) -> bytes:
@@ -121,7 +142,7 @@ class _Buffers:
         return out[:, 0] if width == 1 else out
 
 
-def node_local(node: pygltflib.Node) -> np.ndarray:
+def node_local(node) -> np.ndarray:
     """(4, 4) local transform of a node (matrix, or T * R * S)."""
     if node.matrix is not None:
         return np.asarray(node.matrix, np.float64).reshape(4, 4).T
@@ -131,7 +152,7 @@ def node_local(node: pygltflib.Node) -> np.ndarray:
     return transforms.trs_matrix(t, np.array([w, x, y, z], np.float64), s)
 
 
-def scene_graph(gltf: pygltflib.GLTF2) -> tuple[dict[int, np.ndarray], dict[int, int]]:
+def scene_graph(gltf: _Json) -> tuple[dict[int, np.ndarray], dict[int, int]]:
     """World matrices of the default scene's nodes and each node's parent (-1 for scene roots)."""
     roots = gltf.scenes[gltf.scene or 0].nodes if gltf.scenes else range(len(gltf.nodes))
     world, parent, stack = {}, {}, [(int(r), -1, np.eye(4)) for r in roots]
@@ -289,7 +310,25 @@ def _rig(path, gltf, buffers, world, parent, joint_nodes, pieces) -> Rig:
     tails = _tails(gltf, nodes, B, parents)
     pose = kinematics.local_transforms(pose_world, parents)
     clips = tuple(c for c in (_clip(gltf, buffers, a, nodes, world, parent) for a in gltf.animations or []) if c is not None)
-    return Rig(names=names, parents=parents, bind=B, tails=tails, weights=W, pose=pose, clips=clips)
+    rig = Rig(names=names, parents=parents, bind=B, tails=tails, weights=W, pose=pose, clips=clips)
+    return _without_end_joints(rig, [bool((gltf.nodes[n].extras or {}).get("end")) for n in nodes])
+
+
+def _without_end_joints(rig: Rig, is_end: list[bool]) -> Rig:
+    """The rig minus the end joints we write at leaf tails (marked ``extras.end``); their names become end_names."""
+    end = np.array(is_end)
+    if not end.any():
+        return rig
+    keep = np.flatnonzero(~end)
+    remap = np.full(rig.n_joints, -1)
+    remap[keep] = np.arange(len(keep))
+    end_names = [""] * len(keep)
+    for j in np.flatnonzero(end):
+        end_names[remap[rig.parents[j]]] = rig.names[j]
+    clips = tuple(Clip(c.name, c.times, c.rotations[:, keep], c.translations[:, keep]) for c in rig.clips)
+    return Rig(names=tuple(rig.names[k] for k in keep), parents=np.where(rig.parents[keep] >= 0, remap[rig.parents[keep]], -1),
+               bind=rig.bind[keep], tails=rig.tails[keep], weights=rig.weights[:, keep], pose=rig.pose[keep],
+               clips=clips, end_names=tuple(end_names))
 
 
 def _tails(gltf, nodes, bind, parents) -> np.ndarray:
@@ -372,7 +411,7 @@ def _assemble(path, gltf, buffers, pieces, rig) -> Mesh:
 def _materials(gltf, buffers: _Buffers) -> list[Material]:
     out = []
     for m in gltf.materials or []:
-        pbr = m.pbrMetallicRoughness or pygltflib.PbrMetallicRoughness()
+        pbr = m.pbrMetallicRoughness or _Json({})
         slots = {"baseColor": pbr.baseColorTexture, "metallicRoughness": pbr.metallicRoughnessTexture,
                  "normal": m.normalTexture, "occlusion": m.occlusionTexture, "emissive": m.emissiveTexture}
         textures = {k: t for k, t in ((k, _texture(gltf, buffers, info)) for k, info in slots.items()) if t is not None}

@@ -137,8 +137,7 @@ def _add_skeleton(b: _Builder, rig: Rig, rename: dict) -> list[int]:
         node = pygltflib.Node(name=rename.get(name, name), translation=t[j].tolist(), rotation=q[j, [1, 2, 3, 0]].tolist())
         if not np.allclose(s[j], 1, atol=1e-6):
             node.scale = s[j].tolist()
-        if j < rig.n_joints:
-            node.extras = {"tail": rig.tails[j].tolist()}
+        node.extras = {"tail": rig.tails[j].tolist()} if j < rig.n_joints else {"end": True}
         gltf.nodes.append(node)
     for j, p in enumerate(parents):
         if p >= 0:

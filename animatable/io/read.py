@@ -9,7 +9,7 @@ from .errors import InputError
 from .files import read_input_bytes
 from .gltf import read_gltf
 from .mesh import Mesh, read_trimesh
-from .splats import Splats, is_splat_ply, read_points
+from .splats import Splats, is_splat_ply, read_points, rig_from_sidecar
 
 MESH_SUFFIXES = {".glb", ".gltf", ".vrm", ".obj", ".ply", ".stl", ".fbx"}
 POINT_SUFFIXES = {".ply", ".xyz", ".pts"}
@@ -30,7 +30,7 @@ def read_character(path: str | Path, min_opacity: float = 0.0) -> Mesh | Splats:
     if suffix == ".ply" and data[:3] != b"ply":
         raise InputError(f"{path}: not a PLY file (missing 'ply' magic)")
     if suffix in (".xyz", ".pts") or (suffix == ".ply" and (is_splat_ply(data) or not _ply_has_faces(data))):
-        return read_points(path, data, min_opacity=min_opacity)
+        return rig_from_sidecar(read_points(path, data, min_opacity=min_opacity))
     return read_trimesh(path, data, suffix[1:])
 
 

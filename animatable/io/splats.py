@@ -155,3 +155,33 @@ def write_rigged_splats(path: str | Path, splats: Splats) -> tuple[Path, Path]:
     sidecar = path.with_suffix(".skeleton.json")
     write_atomic(sidecar, skeleton_json(splats.rig, splats.frame.up).encode())
     return write_atomic(path, splat_ply_bytes(splats)), sidecar
+
+
+def rig_from_sidecar(splats: Splats) -> Splats:
+    """Splats with the rig stored beside them (``joint_i``/``weight_i`` properties plus ``.skeleton.json``), if any."""
+    sidecar = Path(splats.frame.path).with_suffix(".skeleton.json")
+    props = splats.properties
+    if props is None or "joint_0" not in props.dtype.names or not sidecar.is_file():
+        return splats
+    try:
+        joints = json.loads(sidecar.read_text())["joints"]
+        to_y = axis_to_y_up(splats.frame.up)
+        bind = to_y @ np.array([j["bind"] for j in joints], np.float64)
+        tails = np.array([j["tail"] for j in joints], np.float64) @ to_y[:3, :3].T
+        parents = np.array([j["parent"] for j in joints])
+        names = tuple(j["name"] for j in joints)
+    except (KeyError, ValueError, TypeError, json.JSONDecodeError) as err:
+        raise InputError(f"{sidecar}: corrupt skeleton sidecar ({type(err).__name__}: {err})") from None
+    n_inf = sum(1 for n in props.dtype.names if n.startswith("joint_"))
+    idx = np.stack([props[f"joint_{i}"] for i in range(n_inf)], 1).astype(int)
+    w = np.stack([props[f"weight_{i}"] for i in range(n_inf)], 1).astype(np.float32)
+    if idx.max() >= len(names):
+        raise InputError(f"{splats.frame.path}: splat joint index {idx.max()} is past the {len(names)} joints of {sidecar.name}")
+    W = np.zeros((len(props), len(names)), np.float32)
+    np.add.at(W, (np.arange(len(props))[:, None].repeat(n_inf, 1), idx), w)
+    keep = [n for n in props.dtype.names if not n.startswith(("joint_", "weight_"))]
+    base = np.zeros(len(props), [(n, props.dtype[n]) for n in keep])
+    for n in keep:
+        base[n] = props[n]
+    rig = Rig(names=names, parents=parents, bind=bind, tails=tails, weights=W)
+    return replace(splats, rig=rig, properties=base)

@@ -1,0 +1,27 @@
+# Two commands for a fresh machine:  make demo  (set up, rig/animate the bundled sample)  and  make test.
+PYTHON ?= $(shell command -v python3.11 || command -v python3)
+VENV := .venv
+BIN := $(VENV)/bin
+NODE_DIR := .cache/node
+VALIDATOR := $(NODE_DIR)/node_modules/gltf-validator/package.json
+
+.PHONY: setup demo test clean
+
+setup: $(VENV)/.installed
+
+$(VENV)/.installed: pyproject.toml requirements.lock
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet -c requirements.lock -e '.[dev,train]'
+	touch $@
+
+$(VALIDATOR):
+	npm install --silent --no-audit --no-fund --prefix $(NODE_DIR) gltf-validator@2.0.0-dev.3.10
+
+demo: setup
+	$(BIN)/animatable demo -o out/demo.glb
+
+test: setup $(VALIDATOR)
+	NODE_PATH=$(abspath $(NODE_DIR))/node_modules $(BIN)/python -m pytest -q -n 2
+
+clean:
+	rm -rf $(VENV) $(NODE_DIR) out

@@ -1,0 +1,82 @@
+"""Command line: parse, call `pipeline`, report. User mistakes end in a one-line error and exit code 2."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+from . import pipeline
+from .io import InputError
+from .skeleton import SpecError
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="animatable", description="Make 3D humanoid characters animation-ready.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    info = sub.add_parser("info", help="what a file holds: meshes, vertices, splats, skins, joints, animations")
+    info.add_argument("file", type=Path)
+    info.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+    anim = sub.add_parser("animate", help="play a motion on a rigged character and export it")
+    anim.add_argument("rigged", type=Path, help="rigged GLB/VRM/FBX, or a rigged splat PLY with its .skeleton.json")
+    anim.add_argument("--motion", "-m", required=True, help="a BVH file or a built-in motion: " + ", ".join(pipeline.MOTIONS))
+    anim.add_argument("-o", "--output", required=True, type=Path, help="output .glb (or .fbx with Blender; .ply for splats)")
+    anim.add_argument("--in-place", action="store_true", help="keep the character on the spot (no horizontal root motion)")
+    anim.add_argument("--frame", type=int, default=None, help="splats: write one posed frame as PLY instead of a clip")
+
+    demo = sub.add_parser("demo", help="animate the bundled sample character with the built-in walk")
+    demo.add_argument("-o", "--output", type=Path, default=Path("out/demo.glb"))
+
+    prev = sub.add_parser("preview", help="PNG of a character and its skeleton (front and side), optionally mid-motion")
+    prev.add_argument("file", type=Path)
+    prev.add_argument("-o", "--output", required=True, type=Path)
+    prev.add_argument("--motion", "-m", default=None, help="show frames of this motion (BVH or built-in name)")
+    prev.add_argument("--frames", type=int, default=4, help="how many frames of the motion to show")
+    return parser
+
+
+def _print_info(info: dict) -> None:
+    width = max(len(k) for k in info)
+    for key, value in info.items():
+        if key == "animations":
+            value = ", ".join(f"{a['name']} ({a['frames']} frames, {a['seconds']} s)" for a in value) or "none"
+        print(f"{key:<{width}}  {value}")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.command == "info":
+        info = pipeline.describe(args.file)
+        print(json.dumps(info, indent=1)) if args.json else _print_info(info)
+    elif args.command == "animate":
+        start = time.perf_counter()
+        out = pipeline.animate_file(args.rigged, args.motion, args.output, in_place=args.in_place, frame=args.frame)
+        print(f"wrote {out} ({time.perf_counter() - start:.1f} s)")
+    elif args.command == "demo":
+        start = time.perf_counter()
+        out = pipeline.animate_file(pipeline.SAMPLE, "walk", args.output)
+        print(f"wrote {out.resolve()} ({time.perf_counter() - start:.1f} s): the sample character walking; "
+              f"open it in Blender, a glTF viewer or https://gltf-viewer.donmccurdy.com/")
+    elif args.command == "preview":
+        out = pipeline.preview_file(args.file, args.output, args.motion, args.frames)
+        print(f"wrote {out}")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return run(args)
+    except (InputError, SpecError) as err:
+        print(f"animatable: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("animatable: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,138 @@
+"""The stages chained end to end: read -> (rig) -> animate -> write. The CLI and the app call only this module."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from .data.motions import MOTIONS
+from .io import InputError, Mesh, Splats, read_character
+from .io.bvh import read_bvh
+from .io.gltf_export import write_glb
+from .io.mesh import Frame, Part
+from .io.splats import posed, write_rigged_splats
+from .motion import Motion, retarget
+from .rig import Rig
+
+OUTPUT_SUFFIXES = (".glb", ".fbx", ".ply")
+SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"
+
+
+def load_motion(spec: str | Path) -> Motion:
+    """A built-in motion by name (see `MOTIONS`) or a BVH file."""
+    if str(spec) in MOTIONS:
+        return MOTIONS[str(spec)]()
+    path = Path(spec)
+    if path.suffix.lower() != ".bvh":
+        raise InputError(f"{path}: not a motion (give a .bvh file or one of: {', '.join(MOTIONS)})")
+    return read_bvh(path)
+
+
+def check_output(output: str | Path, inputs: list[str | Path]) -> Path:
+    """The output path, refused when it would overwrite an input or has a suffix we cannot write."""
+    output = Path(output)
+    if output.suffix.lower() not in OUTPUT_SUFFIXES:
+        raise InputError(f"{output}: cannot write {output.suffix or 'files without a suffix'} (choose {', '.join(OUTPUT_SUFFIXES)})")
+    for src in inputs:
+        if Path(src).exists() and output.resolve() == Path(src).resolve():
+            raise InputError(f"{output}: refusing to overwrite the input; choose another output path")
+    return output
+
+
+def animate_file(rigged: str | Path, motion: str | Path, output: str | Path, in_place: bool = False,
+                 frame: int | None = None) -> Path:
+    """Play a motion on a rigged character and write it: GLB (or FBX via Blender) with the clip, or for rigged
+    splats a GLB of skinned points with the clip, or with ``frame`` a splat PLY posed at that frame."""
+    output = check_output(output, [rigged, motion])
+    character = read_character(rigged)
+    if character.rig is None:
+        raise InputError(f"{rigged}: has no skin to animate (rig it first: animatable rig)")
+    clip = _retarget(load_motion(motion), character.rig, in_place, rigged)
+    rig = character.rig.with_clips([clip])
+    if isinstance(character, Splats):
+        if frame is not None or output.suffix.lower() == ".ply":
+            t = min(frame or 0, clip.n_frames - 1)
+            moved = replace(posed(character, rig, clip.local_matrices()[t]), rig=character.rig)
+            return write_rigged_splats(output.with_suffix(".ply"), moved)[0]
+        return write_glb(output, splats_as_points(character), rig)
+    return write_character(output, character, rig)
+
+
+def _retarget(motion: Motion, rig: Rig, in_place: bool, where) -> "Clip":
+    try:
+        return retarget(motion, rig, in_place=in_place)
+    except ValueError as err:
+        raise InputError(f"{where}: {err}") from None
+
+
+def write_character(output: Path, mesh: Mesh, rig: Rig | None) -> Path:
+    """A GLB, or an FBX converted from it by Blender in a separate process."""
+    if output.suffix.lower() == ".fbx":
+        import tempfile
+
+        from .io.fbx import glb_to_fbx
+
+        with tempfile.TemporaryDirectory() as tmp:
+            glb = write_glb(Path(tmp) / "out.glb", mesh, rig)
+            return glb_to_fbx(glb, output)
+    if output.suffix.lower() != ".glb":
+        raise InputError(f"{output}: a mesh is written as .glb or .fbx")
+    return write_glb(output, mesh, rig)
+
+
+def splats_as_points(splats: Splats) -> Mesh:
+    """A point-primitive Mesh of splat centres (with colours) for GLB export and viewing."""
+    colors = None if splats.colors is None else np.c_[splats.colors, np.ones(splats.n_splats)]
+    return Mesh(vertices=splats.positions, faces=np.zeros((0, 3), np.int64), colors=colors,
+                parts=(Part("splats", 0, splats.n_splats, 0, 0),), frame=Frame(splats.frame.path, "glb"))
+
+
+def describe(path: str | Path) -> dict:
+    """What a file holds: meshes, vertices, faces, splats, skins, joints, animations, frame."""
+    character = read_character(path)
+    info = {"file": str(path), "format": character.frame.format, "up_axis": character.frame.up, "unit": character.frame.unit}
+    if isinstance(character, Splats):
+        info.update(kind="gaussian splats" if character.is_gaussian else "point cloud", splats=character.n_splats)
+        points = character.positions
+    else:
+        info.update(kind="mesh", parts=len(character.parts), vertices=character.n_verts, faces=len(character.faces),
+                    materials=len(character.materials),
+                    textures=sum(len(m.textures) for m in character.materials))
+        points = character.vertices
+    info["bounds"] = [points.min(0).round(4).tolist(), points.max(0).round(4).tolist()]
+    rig = character.rig
+    if rig is not None:
+        from .skeleton import standard_name
+
+        info.update(joints=rig.n_joints, standard_joints=sum(standard_name(n) is not None for n in rig.names),
+                    skinned_vertices=int((rig.weights.sum(1) > 0).sum()),
+                    animations=[{"name": c.name, "frames": c.n_frames, "seconds": round(float(c.times[-1]), 3)} for c in rig.clips])
+    return info
+
+
+def preview_file(path: str | Path, output: str | Path, motion: str | None = None, n_frames: int = 4) -> Path:
+    """A PNG of the character (rest pose, or ``n_frames`` frames of ``motion``) with its skeleton."""
+    from .eval.preview import preview_png
+    from .geometry import kinematics
+
+    output = Path(output)
+    if output.suffix.lower() != ".png":
+        raise InputError(f"{output}: previews are written as .png")
+    character = read_character(path)
+    points = character.positions if isinstance(character, Splats) else character.vertices
+    faces = np.zeros((0, 3), np.int64) if isinstance(character, Splats) else character.faces
+    rig = character.rig
+    if rig is None:
+        frames, parents, titles = [(points, np.zeros((0, 3)))], np.zeros(0, int), ["no rig"]
+    elif motion is None:
+        frames, parents, titles = [(points, rig.heads)], rig.parents, ["bind pose"]
+    else:
+        clip = _retarget(load_motion(motion), rig, True, path)
+        local = clip.local_matrices()
+        picks = np.linspace(0, clip.n_frames - 1, n_frames).round().astype(int)
+        frames = [(rig.deform(points, local[t]), kinematics.global_transforms(local[t], rig.parents)[:, :3, 3]) for t in picks]
+        parents, titles = rig.parents, [f"{clip.name} {clip.times[t]:.2f} s" for t in picks]
+    output.parent.mkdir(parents=True, exist_ok=True)
+    return preview_png(output, frames, faces, parents, titles)

@@ -1,0 +1,66 @@
+"""Shared fixtures: the capsule humanoid, the glTF-Validator, the real dev set (skipped when absent)."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = Path(os.environ.get("ANIMATABLE_SHARED", ROOT.parent / "shared" / "data"))
+VALIDATOR_JS = ROOT / "tools" / "gltf_validate.mjs"
+
+
+def _node_path() -> str | None:
+    for base in filter(None, [*os.environ.get("NODE_PATH", "").split(os.pathsep), str(ROOT / ".cache/node/node_modules")]):
+        if (Path(base) / "gltf-validator" / "package.json").is_file():
+            return base
+    return None
+
+
+def validate_gltf(*paths) -> list[dict]:
+    """Khronos glTF-Validator reports for the files; skips (or fails under `make test`) when it is not installed."""
+    node_path = _node_path()
+    if node_path is None or shutil.which("node") is None:
+        if os.environ.get("ANIMATABLE_REQUIRE_VALIDATOR"):
+            pytest.fail("glTF-Validator not installed although make test installs it")
+        pytest.skip("glTF-Validator not installed (make test installs it)")
+    out = subprocess.run(["node", str(VALIDATOR_JS), *map(str, paths)], capture_output=True, text=True, check=True,
+                         env={**os.environ, "NODE_PATH": node_path})
+    return [json.loads(line) for line in out.stdout.splitlines()]
+
+
+def assert_valid_gltf(*paths):
+    for report in validate_gltf(*paths):
+        assert report["errors"] == 0, report
+
+
+def shared_file(*parts) -> Path:
+    path = SHARED.joinpath(*parts)
+    if not path.exists():
+        pytest.skip(f"dev set not present ({path})")
+    return path
+
+
+def shared_glob(pattern: str) -> list[Path]:
+    if not SHARED.is_dir():
+        pytest.skip(f"dev set not present ({SHARED})")
+    return sorted(SHARED.glob(pattern))
+
+
+@pytest.fixture(scope="session")
+def capsule():
+    from animatable.data.capsule import capsule_humanoid
+
+    return capsule_humanoid()
+
+
+@pytest.fixture(scope="session")
+def skeleton():
+    from animatable.skeleton import load_skeleton
+
+    return load_skeleton("standard")

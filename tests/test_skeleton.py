@@ -1,0 +1,119 @@
+import json
+
+import numpy as np
+import pytest
+
+from animatable.skeleton import (SpecError, ancestor_mask, load_skeleton, motion_standard_name, spec_dict, standard_name,
+                                 topological_order, tree_levels, unreal_names, vrm_names)
+
+
+def test_standard_has_the_52_mixamo_bones_and_tree(skeleton):
+    assert skeleton.n_bones == 52
+    assert all(n.startswith("mixamorig:") for n in skeleton.names)
+    parent = lambda n: skeleton.names[skeleton.parents[skeleton.index(f"mixamorig:{n}")]]
+    for child in ("LeftShoulder", "RightShoulder", "Neck"):
+        assert parent(child) == "mixamorig:Spine2"
+    for child in ("LeftUpLeg", "RightUpLeg", "Spine"):
+        assert parent(child) == "mixamorig:Hips"
+    for side in ("Left", "Right"):
+        for f in ("Thumb", "Index", "Middle", "Ring", "Pinky"):
+            assert parent(f"{side}Hand{f}1") == f"mixamorig:{side}Hand"
+            assert parent(f"{side}Hand{f}3") == f"mixamorig:{side}Hand{f}2"
+    assert skeleton.fingers.sum() == 30
+    assert skeleton.parents[0] == -1 and (skeleton.parents[1:] < np.arange(1, 52)).all()
+
+
+def test_template_is_a_symmetric_t_pose(skeleton):
+    mirror = skeleton.mirror_index()
+    flipped = skeleton.heads[mirror] * [-1, 1, 1]
+    assert np.allclose(flipped, skeleton.heads, atol=1e-5)
+    left = [skeleton.index(f"mixamorig:Left{b}") for b in ("Arm", "ForeArm", "Hand")]
+    assert (skeleton.heads[left, 0] > 0).all()                        # left is +X
+    arm = skeleton.tails[left[0]] - skeleton.heads[left[0]]
+    assert abs(arm[1]) / np.linalg.norm(arm) < 0.05                   # upper arm horizontal: a T-pose
+    assert skeleton.heads[:, 1].min() >= 0                           # standing on y = 0
+
+
+def test_connected_bones_start_at_their_parent_tail(skeleton):
+    k = np.flatnonzero(skeleton.connected)
+    assert len(k) > 20
+    assert np.allclose(skeleton.heads[k], skeleton.tails[skeleton.parents[k]])
+
+
+def test_levels_and_ancestor_mask_against_walking_the_tree(skeleton):
+    for i in range(skeleton.n_bones):
+        chain, j = set(), skeleton.parents[i]
+        while j >= 0:
+            chain.add(j)
+            j = skeleton.parents[j]
+        assert set(np.flatnonzero(skeleton.ancestor_mask[i])) == chain
+        assert skeleton.levels[i] == len(chain)
+    assert skeleton.levels[skeleton.index("mixamorig:LeftHandIndex3")] == 10  # Hips-Spine-Spine1-Spine2-Shoulder-Arm-ForeArm-Hand-1-2-3
+
+
+def test_topological_order_puts_parents_first():
+    parents = np.array([2, -1, 1, 0, 2])                               # root is 1
+    order = topological_order(parents)
+    pos = np.argsort(order)
+    assert all(pos[p] < pos[c] for c, p in enumerate(parents) if p >= 0)
+    with pytest.raises(ValueError):
+        topological_order(np.array([1, 0]))
+
+
+def test_tree_helpers_on_a_chain():
+    parents = np.array([-1, 0, 1])
+    assert tree_levels(parents).tolist() == [0, 1, 2]
+    assert ancestor_mask(parents).astype(int).tolist() == [[0, 0, 0], [1, 0, 0], [1, 1, 0]]
+
+
+def test_ears_tail_extends_the_standard(skeleton):
+    extra = load_skeleton("ears-tail")
+    assert extra.n_bones == 61 and extra.n_base == 52
+    assert extra.names[:52] == skeleton.names
+    assert extra.extra_mask.sum() == 9
+    assert extra.names[extra.parents[extra.index("Tail1")]] == "mixamorig:Hips"
+    assert extra.names[extra.parents[extra.index("LeftEar1")]] == "mixamorig:Head"
+    assert extra.tails[extra.index("Tail5")][2] < extra.heads[extra.index("Tail1")][2]  # the tail points backwards
+
+
+def test_user_spec_round_trips_and_bad_specs_are_rejected(tmp_path, skeleton):
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps(spec_dict(skeleton)))
+    again = load_skeleton(path)
+    assert again.names == skeleton.names and np.allclose(again.heads, skeleton.heads)
+    assert [tuple(p) for p in again.symmetry] == [tuple(p) for p in skeleton.symmetry]
+    bad = spec_dict(skeleton)
+    bad["bones"][3]["parent"] = "nope"
+    path.write_text(json.dumps(bad))
+    with pytest.raises(SpecError, match="unknown parent"):
+        load_skeleton(path)
+    path.write_text("{not json")
+    with pytest.raises(SpecError, match="not valid JSON"):
+        load_skeleton(path)
+    with pytest.raises(SpecError, match="not found"):
+        load_skeleton(tmp_path / "missing.json")
+
+
+def test_name_maps(skeleton):
+    vrm, ue = vrm_names(), unreal_names()
+    assert len(vrm) == len(ue) == 52 and set(vrm) == set(skeleton.names)
+    assert vrm["mixamorig:Spine2"] == "upperChest" and vrm["mixamorig:LeftHandThumb1"] == "leftThumbMetacarpal"
+    assert vrm_names(vrm0=True)["mixamorig:LeftHandThumb1"] == "leftThumbProximal"
+    assert ue["mixamorig:RightForeArm"] == "lowerarm_r" and ue["mixamorig:LeftHandPinky3"] == "pinky_03_l"
+    assert len(set(vrm.values())) == 52 and len(set(ue.values())) == 52
+    for std, name in ue.items():
+        assert standard_name(name) == std
+    assert standard_name("mixamorig1:LeftArm") == "mixamorig:LeftArm"
+    assert standard_name("leftUpperLeg") == "mixamorig:LeftUpLeg"
+    assert standard_name("Body") is None
+    assert motion_standard_name("Character1_LeftForeArm") == "mixamorig:LeftForeArm"
+    assert motion_standard_name("lhumerus") == "mixamorig:LeftArm"
+    assert motion_standard_name("rShin") == "mixamorig:RightLeg"
+
+
+def test_without_fingers_is_mixamos_small_rig(skeleton):
+    small = skeleton.without_fingers()
+    assert small.n_bones == 22 and not small.fingers.any()
+    hand = small.index("mixamorig:LeftHand")
+    assert small.end_names[hand] == "mixamorig:LeftHand_End"
+    assert small.names[small.parents[hand]] == "mixamorig:LeftForeArm"

@@ -1,0 +1,70 @@
+import numpy as np
+import torch
+
+from animatable.geometry import kinematics
+from animatable.geometry.rotations import axis_angle_to_matrix, matrix_to_quat, quat_to_matrix
+from animatable.geometry.skinning import dual_quaternion_blend, linear_blend, posed_splats
+from animatable.geometry.transforms import compose
+
+
+def quarter_turn_z():
+    return compose(axis_angle_to_matrix(np.array([0, 0, np.pi / 2])))
+
+
+def test_linear_blend_quarter_turn():
+    bones = np.stack([np.eye(4), quarter_turn_z()])
+    x = np.array([[1.0, 0.0, 0.0]])
+    assert np.allclose(linear_blend(x, np.array([[0.0, 1.0]]), bones), [[0, 1, 0]])
+    assert np.allclose(linear_blend(x, np.array([[0.5, 0.5]]), bones), [[0.5, 0.5, 0]])
+    t = linear_blend(torch.tensor(x, dtype=torch.float32), torch.tensor([[0.0, 1.0]]), torch.tensor(bones, dtype=torch.float32))
+    assert t.dtype == torch.float32 and torch.allclose(t, torch.tensor([[0.0, 1.0, 0.0]]), atol=1e-6)
+
+
+def test_dual_quaternion_blend_keeps_volume_where_lbs_collapses():
+    twist = compose(axis_angle_to_matrix(np.array([np.pi, 0, 0])))              # 180 deg twist about the bone (x)
+    bones = np.stack([np.eye(4), twist])
+    ring = np.array([[0.0, np.cos(a), np.sin(a)] for a in np.linspace(0, 2 * np.pi, 8, endpoint=False)])
+    w = np.full((8, 2), 0.5)
+    lbs = linear_blend(ring, w, bones)
+    dqs = dual_quaternion_blend(ring, w, bones)
+    assert np.allclose(np.linalg.norm(lbs[:, 1:], axis=1), 0, atol=1e-9)      # the candy wrapper: all on the axis
+    assert np.allclose(np.linalg.norm(dqs[:, 1:], axis=1), 1, atol=1e-9)      # DQS keeps the radius
+    one = np.tile([0.0, 1.0], (8, 1))
+    assert np.allclose(dual_quaternion_blend(ring, one, bones), linear_blend(ring, one, bones))
+
+
+def test_splats_turn_with_their_bone():
+    bones = np.stack([np.eye(4), compose(axis_angle_to_matrix(np.array([0, 0, np.pi / 2])), np.array([0, 0, 1.0]))])
+    pts = np.array([[1.0, 0, 0], [2.0, 0, 0]])
+    rot = np.tile([1.0, 0, 0, 0], (2, 1))
+    w = np.array([[0.0, 1.0], [0.0, 1.0]])
+    for method in ("dqs", "lbs"):
+        moved, q = posed_splats(pts, rot, w, bones, method)
+        assert np.allclose(moved, [[0, 1, 1], [0, 2, 1]])
+        # covariance diag(4, 1, 1) along x must end up along y
+        S = np.diag([4.0, 1, 1])
+        R = quat_to_matrix(q[0])
+        assert np.allclose(R @ S @ R.T, np.diag([1.0, 4, 1]), atol=1e-9)
+
+
+def test_forward_kinematics_of_a_chain():
+    parents = np.array([-1, 0, 1])
+    local = np.stack([compose(axis_angle_to_matrix(np.array([0, 0, np.pi / 2]))),
+                      compose(t=np.array([1.0, 0, 0])), compose(t=np.array([1.0, 0, 0]))])
+    world = kinematics.global_transforms(local, parents)
+    assert np.allclose(world[:, :3, 3], [[0, 0, 0], [0, 1, 0], [0, 2, 0]])
+    assert np.allclose(kinematics.local_transforms(world, parents), local)
+    batch = kinematics.global_transforms(np.stack([local, local]), parents)
+    assert batch.shape == (2, 3, 4, 4) and np.allclose(batch[1], world)
+
+
+def test_rig_deform_identity_and_rotation(capsule):
+    mesh, rig = capsule
+    assert np.allclose(rig.deform(mesh.vertices, rig.rest_local()), mesh.vertices)
+    local = rig.rest_local().copy()
+    hips = rig.index("mixamorig:Hips")
+    local[hips, :3, :3] = axis_angle_to_matrix(np.array([0, np.pi / 2, 0]))    # whole body turns about the hips
+    posed = rig.deform(mesh.vertices, local)
+    centre = rig.heads[hips]
+    expect = (mesh.vertices - centre) @ axis_angle_to_matrix(np.array([0, np.pi / 2, 0])).T + centre
+    assert np.allclose(posed, expect, atol=1e-9)
