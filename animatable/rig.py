@@ -80,8 +80,10 @@ class Rig:
 
     def top_influences(self, k: int = 4) -> tuple[np.ndarray, np.ndarray]:
         """The k strongest joints per vertex (V, k) int and their weights (V, k), renormalised to sum to 1."""
-        order = np.argsort(-self.weights, axis=1, kind="stable")[:, :k]     # (V, k)
+        order = np.argsort(-self.weights, axis=1, kind="stable")[:, :k]     # (V, min(k, K))
         w = np.take_along_axis(self.weights, order, 1).astype(np.float64)
+        pad = k - order.shape[1]                                            # fewer joints than slots: zero-weight slots
+        order, w = np.pad(order, ((0, 0), (0, pad))), np.pad(w, ((0, 0), (0, pad)))
         total = w.sum(1, keepdims=True)
         w = np.where(total > 0, w / np.where(total > 0, total, 1), 0.0)
         return order, w

@@ -10,6 +10,7 @@ name pairs) and ``parallel`` (groups of bones that share one direction at rest).
 from __future__ import annotations
 
 import json
+import re
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -239,8 +240,32 @@ def unreal_names() -> dict[str, str]:
 
 
 def standard_name(name: str) -> str | None:
-    """The standard bone name for a joint named in Mixamo (any prefix), VRM or Unreal convention; None if unknown."""
-    return _ALIASES.get(name.lower().split(":")[-1].split("|")[-1])
+    """The standard bone name for a joint named in Mixamo (any prefix), VRM, Unreal or a common generic convention
+    (``UpperArm.L``, ``LowerLegL``, ``thigh_r``, ``Left_Hand``); None if unknown."""
+    short = name.split(":")[-1].split("|")[-1]
+    return _ALIASES.get(short.lower()) or _generic_name(short)
+
+
+_GENERIC_BODY = {"hips": "Hips", "hip": "Hips", "pelvis": "Hips", "abdomen": "Spine", "spine": "Spine", "torso": "Spine1",
+                 "chest": "Spine2", "upperchest": "Spine2", "neck": "Neck", "head": "Head"}
+_GENERIC_LIMB = {"shoulder": "Shoulder", "clavicle": "Shoulder", "collar": "Shoulder", "upperarm": "Arm", "arm": "Arm",
+                 "lowerarm": "ForeArm", "forearm": "ForeArm", "hand": "Hand", "wrist": "Hand", "upperleg": "UpLeg",
+                 "upleg": "UpLeg", "thigh": "UpLeg", "lowerleg": "Leg", "leg": "Leg", "calf": "Leg", "shin": "Leg",
+                 "foot": "Foot", "ankle": "Foot", "toe": "ToeBase", "toes": "ToeBase", "toebase": "ToeBase", "ball": "ToeBase",
+                 **{f"{f.lower()}{i}": f"Hand{f}{i}" for f in FINGERS for i in (1, 2, 3)}}
+_SIDE = re.compile(r"^(?:(?P<pre>left|right)[._\- ]?|(?P<p1>[lr])[._\- ])?(?P<body>.+?)"
+                   r"(?:[._\- ](?P<s1>[lr])|(?<=[a-z0-9])(?P<s2>[LR])|[._\- ]?(?P<post>left|right))?$", re.IGNORECASE)
+
+
+def _generic_name(short: str) -> str | None:
+    m = _SIDE.match(short)
+    if m is None:
+        return None
+    side = (m["pre"] or m["p1"] or m["s1"] or m["s2"] or m["post"] or "").lower()[:1]
+    body = re.sub(r"[._\- ]|_\d+$", "", re.sub(r"_\d+$", "", m["body"])).lower()
+    if not side:
+        return f"mixamorig:{_GENERIC_BODY[body]}" if body in _GENERIC_BODY else None
+    return f"mixamorig:{'Left' if side == 'l' else 'Right'}{_GENERIC_LIMB[body]}" if body in _GENERIC_LIMB else None
 
 
 def _aliases() -> dict[str, str]:

@@ -122,7 +122,7 @@ def bvh_text(motion: Motion) -> str:
 
     emit(0, 0)
     zxy = np.degrees(_matrix_to_zxy(quat_to_matrix(motion.rotations)))     # (T, J, 3)
-    lines += ["MOTION", f"Frames: {motion.n_frames}", f"Frame Time: {1.0 / motion.fps:.6f}"]
+    lines += ["MOTION", f"Frames: {motion.n_frames}", f"Frame Time: {1.0 / motion.fps:.9f}"]
     for t in range(motion.n_frames):
         row = [motion.translations[t, 0]] + [zxy[t, j] for j in range(len(motion.names))]
         lines.append(" ".join(f"{v:.5f}" for v in np.concatenate(row)))

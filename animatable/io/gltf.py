@@ -50,7 +50,7 @@ def _wrap(value):
 def load_gltf(path: Path, data: bytes) -> tuple[_Json, bytes | None]:
     """The parsed document and its GLB binary chunk, with one-line errors for each way a file can be broken."""
     if data[:4] == GLB_MAGIC:
-        if len(data) < 20:
+        if len(data) < 12:
             raise InputError(f"{path}: corrupt GLB (truncated header)")
         _, version, length = struct.unpack_from("<4sII", data)
         if version != 2:
