@@ -14,7 +14,7 @@ import numpy as np
 from .geometry import kinematics, transforms
 from .geometry.rotations import matrix_to_quat, quat_to_matrix, rotation_between
 from .rig import Clip, Rig
-from .skeleton import motion_standard_name, standard_name
+from .skeleton import motion_standard_name
 
 # Which standard bone a bone points at in the rest pose; used for rest-pose alignment.
 _CHAIN = {"Hips": "Spine", "Spine": "Spine1", "Spine1": "Spine2", "Spine2": "Neck", "Neck": "Head",
@@ -47,10 +47,10 @@ class Motion:
         return kinematics.global_transforms(local, self.parents)
 
 
-def _standard_index(names, lookup) -> dict[str, int]:
+def _standard_index(standard: list[str | None]) -> dict[str, int]:
+    """Standard bone name -> first index that plays it."""
     out = {}
-    for i, n in enumerate(names):
-        std = lookup(n)
+    for i, std in enumerate(standard):
         if std is not None and std not in out:
             out[std] = i
     return out
@@ -76,8 +76,9 @@ def _chain_target(std: str, present) -> str | None:
 
 def retarget(motion: Motion, rig: Rig, in_place: bool = False, name: str | None = None) -> Clip:
     """A clip that plays ``motion`` on ``rig``; joints are matched by standard (Mixamo) names via alias tables."""
-    rig_std = _standard_index(rig.names, standard_name)
-    mot_std = _standard_index(motion.names, motion_standard_name)
+    rig_roles = rig.standard_names()
+    rig_std = _standard_index(rig_roles)
+    mot_std = _standard_index([motion_standard_name(n) for n in motion.names])
     shared = [s for s in rig_std if s in mot_std]
     if "mixamorig:Hips" not in shared or len(shared) < 5:
         raise ValueError(f"motion {motion.name!r} and the rig share only {len(shared)} named bones "
@@ -89,8 +90,8 @@ def retarget(motion: Motion, rig: Rig, in_place: bool = False, name: str | None 
     heads = rig.heads
     delta = np.tile(np.eye(3), (T, K, 1, 1))                                # world rotation applied to each rest bone
     for k in range(K):
-        std = standard_name(rig.names[k])
-        if std in shared:
+        std = rig_roles[k]
+        if std in shared and rig_std[std] == k:
             align = np.eye(3)
             target = _chain_target(std, lambda s: s in shared) if std != "mixamorig:Hips" else None
             if target is not None:

@@ -104,9 +104,7 @@ def describe(path: str | Path) -> dict:
     info["bounds"] = [points.min(0).round(4).tolist(), points.max(0).round(4).tolist()]
     rig = character.rig
     if rig is not None:
-        from .skeleton import standard_name
-
-        info.update(joints=rig.n_joints, standard_joints=sum(standard_name(n) is not None for n in rig.names),
+        info.update(joints=rig.n_joints, standard_joints=sum(s is not None for s in rig.standard_names()),
                     skinned_vertices=int((rig.weights.sum(1) > 0).sum()),
                     animations=[{"name": c.name, "frames": c.n_frames, "seconds": round(float(c.times[-1]), 3)} for c in rig.clips])
     return info

@@ -6,13 +6,13 @@ skeleton spec (bind transforms are pure translations to the bone heads, so rest 
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from .geometry import kinematics, skinning, transforms
 from .geometry.rotations import matrix_to_quat, quat_to_matrix
-from .skeleton import Skeleton
+from .skeleton import Skeleton, standard_name
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,6 +41,7 @@ class Rig:
     pose: np.ndarray | None = None  # (K, 4, 4) joint-local transforms of the file's default pose; None = bind pose
     clips: tuple[Clip, ...] = ()
     end_names: tuple[str, ...] = () # (K,) name of the end joint carrying each leaf bone's tail, "" for none
+    humanoid: dict = field(default_factory=dict)  # joint name -> standard bone name declared by the file (VRM)
 
     def __post_init__(self):
         K = len(self.names)
@@ -93,6 +94,10 @@ class Rig:
 
     def index(self, name: str) -> int:
         return self.names.index(name)
+
+    def standard_names(self) -> list[str | None]:
+        """(K,) the standard (Mixamo) bone each joint plays: declared by the file, else guessed from its name."""
+        return [self.humanoid.get(n) or standard_name(n) for n in self.names]
 
 
 def rig_from_bones(skeleton: Skeleton, heads: np.ndarray, tails: np.ndarray, weights: np.ndarray,

@@ -12,7 +12,7 @@ import numpy as np
 from ..geometry import kinematics, transforms
 from ..geometry.rotations import matrix_to_quat, quat_slerp, quat_to_matrix
 from ..rig import Clip, Rig, decompose
-from ..skeleton import topological_order
+from ..skeleton import topological_order, vrm_names
 from .errors import InputError
 from .mesh import Frame, Material, Mesh, Part, Texture, checked_vertices, unit_normals
 
@@ -310,8 +310,24 @@ def _rig(path, gltf, buffers, world, parent, joint_nodes, pieces) -> Rig:
     tails = _tails(gltf, nodes, B, parents)
     pose = kinematics.local_transforms(pose_world, parents)
     clips = tuple(c for c in (_clip(gltf, buffers, a, nodes, world, parent) for a in gltf.animations or []) if c is not None)
-    rig = Rig(names=names, parents=parents, bind=B, tails=tails, weights=W, pose=pose, clips=clips)
+    rig = Rig(names=names, parents=parents, bind=B, tails=tails, weights=W, pose=pose, clips=clips,
+              humanoid=_vrm_humanoid(gltf, nodes))
     return _without_end_joints(rig, [bool((gltf.nodes[n].extras or {}).get("end")) for n in nodes])
+
+
+def _vrm_humanoid(gltf, nodes) -> dict[str, str]:
+    """Joint name -> standard bone from a VRM 1.0 (VRMC_vrm) or 0.x (VRM) humanoid declaration; {} for plain glTF."""
+    ext = gltf.extensions or {}
+    if "VRMC_vrm" in ext:
+        bones = {name: b.get("node") for name, b in ext["VRMC_vrm"].get("humanoid", {}).get("humanBones", {}).items()}
+        table = {v: k for k, v in vrm_names().items()}
+    elif "VRM" in ext:
+        bones = {b.get("bone"): b.get("node") for b in ext["VRM"].get("humanoid", {}).get("humanBones", [])}
+        table = {v: k for k, v in vrm_names(vrm0=True).items()}
+    else:
+        return {}
+    names = {n: gltf.nodes[n].name or f"joint{n}" for n in nodes}
+    return {names[node]: table[bone] for bone, node in bones.items() if bone in table and node in names}
 
 
 def _without_end_joints(rig: Rig, is_end: list[bool]) -> Rig:
@@ -328,7 +344,7 @@ def _without_end_joints(rig: Rig, is_end: list[bool]) -> Rig:
     clips = tuple(Clip(c.name, c.times, c.rotations[:, keep], c.translations[:, keep]) for c in rig.clips)
     return Rig(names=tuple(rig.names[k] for k in keep), parents=np.where(rig.parents[keep] >= 0, remap[rig.parents[keep]], -1),
                bind=rig.bind[keep], tails=rig.tails[keep], weights=rig.weights[:, keep], pose=rig.pose[keep],
-               clips=clips, end_names=tuple(end_names))
+               clips=clips, end_names=tuple(end_names), humanoid=rig.humanoid)
 
 
 def _tails(gltf, nodes, bind, parents) -> np.ndarray:
