@@ -299,3 +299,26 @@ def motion_standard_name(name: str) -> str | None:
     if key[:1] in "lr" and key[1:] in _MOCAP_LIMB:
         return f"mixamorig:{'Left' if key[0] == 'l' else 'Right'}{_MOCAP_LIMB[key[1:]]}"
     return standard_name(name) or standard_name(key.split("_", 1)[-1])
+
+
+_MIRROR = [("Left", "Right"), ("left", "right"), (".L", ".R"), ("_L", "_R"), (".l", ".r"), ("_l", "_r"), ("L_", "R_")]
+
+
+def mirror_names(names) -> list[str]:
+    """Each joint's left/right partner by name (``LeftArm``/``RightArm``, ``Arm.L``/``Arm.R``, ``arm_l``/``arm_r``,
+    ``ArmL``/``ArmR``); a joint without a partner in ``names`` is its own."""
+    present = set(names)
+    out = []
+    for n in names:
+        partner = n
+        for a, b in _MIRROR:
+            for x, y in ((a, b), (b, a)):
+                if x in n and n.replace(x, y, 1) in present and n.replace(x, y, 1) != n:
+                    partner = n.replace(x, y, 1)
+                    break
+            if partner != n:
+                break
+        if partner == n and n[-1:] in "LR" and n[:-1] + {"L": "R", "R": "L"}[n[-1]] in present:
+            partner = n[:-1] + {"L": "R", "R": "L"}[n[-1]]
+        out.append(partner)
+    return out
