@@ -28,6 +28,16 @@ def build_parser() -> argparse.ArgumentParser:
     anim.add_argument("--in-place", action="store_true", help="keep the character on the spot (no horizontal root motion)")
     anim.add_argument("--frame", type=int, default=None, help="splats: write one posed frame as PLY instead of a clip")
 
+    skin = sub.add_parser("skin", help="blend weights for a given skeleton by bone heat (meshes, multi-part meshes, splats)")
+    skin.add_argument("input", type=Path, help="mesh (GLB/glTF/VRM/OBJ/PLY/STL/FBX), 3DGS .ply or point cloud")
+    skin.add_argument("--skeleton", "-s", required=True,
+                      help="a rigged GLB/VRM/FBX whose joints to use, a skeleton .json, or a shipped spec (standard, ears-tail)")
+    skin.add_argument("-o", "--output", required=True, type=Path, help="rigged .glb (or .fbx; .ply for splats)")
+    skin.add_argument("--influences", type=int, choices=(4, 8), default=4, help="joints kept per vertex")
+    skin.add_argument("--off", nargs="*", default=[], metavar="BONE", help="bones that take no weight (end joints, helpers)")
+    skin.add_argument("--symmetric", action="store_true", help="mirror-average the weights of a symmetric character")
+    skin.add_argument("--smooth", type=int, default=0, metavar="N", help="extra weight-smoothing iterations")
+
     demo = sub.add_parser("demo", help="animate the bundled sample character with the built-in walk")
     demo.add_argument("-o", "--output", type=Path, default=Path("out/demo.glb"))
 
@@ -54,6 +64,13 @@ def run(args: argparse.Namespace) -> int:
     elif args.command == "animate":
         start = time.perf_counter()
         out = pipeline.animate_file(args.rigged, args.motion, args.output, in_place=args.in_place, frame=args.frame)
+        print(f"wrote {out} ({time.perf_counter() - start:.1f} s)")
+    elif args.command == "skin":
+        start = time.perf_counter()
+        out, warnings = pipeline.skin_file(args.input, args.skeleton, args.output, off=tuple(args.off),
+                                           influences=args.influences, symmetric=args.symmetric, smooth=args.smooth)
+        for line in warnings:
+            print(f"animatable: warning: {line}", file=sys.stderr)
         print(f"wrote {out} ({time.perf_counter() - start:.1f} s)")
     elif args.command == "demo":
         start = time.perf_counter()

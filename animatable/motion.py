@@ -14,13 +14,7 @@ import numpy as np
 from .geometry import kinematics, transforms
 from .geometry.rotations import matrix_to_quat, quat_to_matrix, rotation_between
 from .rig import Clip, Rig
-from .skeleton import motion_standard_name
-
-# Which standard bone a bone points at in the rest pose; used for rest-pose alignment.
-_CHAIN = {"Hips": "Spine", "Spine": "Spine1", "Spine1": "Spine2", "Spine2": "Neck", "Neck": "Head",
-          "Shoulder": "Arm", "Arm": "ForeArm", "ForeArm": "Hand", "Hand": "HandMiddle1",
-          "UpLeg": "Leg", "Leg": "Foot", "Foot": "ToeBase"}
-
+from .skeleton import chain_child_name, motion_standard_name
 
 @dataclass(frozen=True, eq=False)
 class Motion:
@@ -58,19 +52,10 @@ def _standard_index(standard: list[str | None]) -> dict[str, int]:
 
 def _chain_target(std: str, present) -> str | None:
     """The first standard bone down the rest-pose chain from ``std`` that ``present`` accepts."""
-    side = "Left" if "Left" in std else "Right" if "Right" in std else ""
-    base = std.split(":")[-1].replace(side, "", 1)
     for _ in range(4):
-        if base.startswith("Hand") and base[-1] in "12":
-            nxt = base[:-1] + str(int(base[-1]) + 1)
-        else:
-            nxt = _CHAIN.get(base)
-        if nxt is None:
-            return None
-        name = f"mixamorig:{side}{nxt}" if nxt not in ("Spine", "Spine1", "Spine2", "Neck", "Head") else f"mixamorig:{nxt}"
-        if present(name):
-            return name
-        base = nxt
+        std = chain_child_name(std)
+        if std is None or present(std):
+            return std
     return None
 
 

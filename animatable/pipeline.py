@@ -134,3 +134,52 @@ def preview_file(path: str | Path, output: str | Path, motion: str | None = None
         parents, titles = rig.parents, [f"{clip.name} {clip.times[t]:.2f} s" for t in picks]
     output.parent.mkdir(parents=True, exist_ok=True)
     return preview_png(output, frames, faces, parents, titles)
+
+
+def load_bones(spec: str | Path) -> Rig:
+    """A skeleton to skin with: a rigged file's joints (weights dropped; its unweighted joints stay off) or a
+    skeleton spec (shipped name or JSON path) at its template positions. The returned rig has one dummy weight row."""
+    from .rig import rig_from_bones
+    from .skeleton import SHIPPED, load_skeleton
+
+    if str(spec) in SHIPPED or str(spec).lower().endswith(".json"):
+        s = load_skeleton(spec)
+        return rig_from_bones(s, s.heads, s.tails, np.ones((1, s.n_bones), np.float32) / s.n_bones)
+    source = read_character(spec)
+    if source.rig is None:
+        raise InputError(f"{spec}: has no skeleton (give a rigged GLB/VRM/FBX or a skeleton .json)")
+    rig = source.rig
+    used = rig.weights.sum(0) > 0
+    return replace(rig, weights=(used / used.sum())[None].astype(np.float32), pose=None, clips=())
+
+
+def skin_file(input: str | Path, skeleton: str | Path, output: str | Path, off: tuple[str, ...] = (),
+              influences: int = 4, symmetric: bool = False, smooth: int = 0) -> tuple[Path, tuple[str, ...]]:
+    """Weights for a given skeleton by bone heat, written as a rigged GLB (or rigged splat PLY); returns the path
+    and the solver's warnings."""
+    from .skeleton import mirror_names
+    from .skinning.heat import HeatOptions, heat_weights
+
+    output = check_output(output, [input, skeleton])
+    character = read_character(input)
+    bones = load_bones(skeleton)
+    unknown = [n for n in off if n not in bones.names]
+    if unknown:
+        raise InputError(f"{skeleton}: no bone named {', '.join(unknown)} (for --off)")
+    active = (bones.weights[0] > 0) & ~np.isin(bones.names, off)
+    points = character.positions if isinstance(character, Splats) else character.vertices
+    faces = None if isinstance(character, Splats) else character.faces
+    mirror = np.array([bones.names.index(m) for m in mirror_names(bones.names)])
+    try:
+        result = heat_weights(points, faces, bones.heads, bones.tails, active=active, mirror=mirror,
+                              options=HeatOptions(influences=influences, symmetric=symmetric, smooth=smooth))
+    except ValueError as err:
+        raise InputError(f"{skeleton}: {err}") from None
+    rig = replace(bones, weights=result.weights)
+    if isinstance(character, Splats):
+        if output.suffix.lower() == ".ply":
+            return write_rigged_splats(output, replace(character, rig=rig))[0], result.warnings
+        return write_glb(output, splats_as_points(character), rig, max_influences=influences), result.warnings
+    if output.suffix.lower() == ".fbx":
+        return write_character(output, character, rig), result.warnings
+    return write_glb(output, character, rig, max_influences=influences), result.warnings

@@ -322,3 +322,23 @@ def mirror_names(names) -> list[str]:
             partner = n[:-1] + {"L": "R", "R": "L"}[n[-1]]
         out.append(partner)
     return out
+
+
+# Which standard bone each standard bone points at in the rest pose.
+_CHAIN = {"Hips": "Spine", "Spine": "Spine1", "Spine1": "Spine2", "Spine2": "Neck", "Neck": "Head",
+          "Shoulder": "Arm", "Arm": "ForeArm", "ForeArm": "Hand", "Hand": "HandMiddle1",
+          "UpLeg": "Leg", "Leg": "Foot", "Foot": "ToeBase"}
+
+
+def chain_child_name(std: str) -> str | None:
+    """The standard bone that ``std`` points at (``mixamorig:Hips`` -> ``mixamorig:Spine``); None for leaves."""
+    bare = std.split(":")[-1]
+    side = "Left" if bare.startswith("Left") else "Right" if bare.startswith("Right") else ""
+    base = bare[len(side):]
+    if base.startswith("Hand") and base[-1:] in "12" and len(base) > 4:
+        nxt = base[:-1] + str(int(base[-1]) + 1)
+    else:
+        nxt = _CHAIN.get(base)
+    if nxt is None:
+        return None
+    return f"mixamorig:{'' if nxt in _GENERIC_BODY.values() else side}{nxt}"

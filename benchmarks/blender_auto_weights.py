@@ -24,6 +24,7 @@ bpy.ops.import_scene.gltf(filepath=src)
 arm = next(o for o in bpy.data.objects if o.type == "ARMATURE")
 for bone in arm.data.bones:
     bone.use_deform = bone.name in deform
+arm.data.pose_position = "REST"  # weight against the bind pose, as we do (the file's default pose may differ)
 meshes = [o for o in bpy.data.objects if o.type == "MESH"]
 seconds = 0.0
 for obj in meshes:

@@ -37,15 +37,22 @@ def blender_weights(path: Path, mesh, rig, deform: list[str]):
         subprocess.run(["blender", "-b", "--factory-startup", "--python", str(HERE / "blender_auto_weights.py"), "--",
                         str(path), str(out), str(bones)], capture_output=True, check=True, timeout=1800)
         wall = time.perf_counter() - start
-        data = np.load(out)
-        dist, idx = cKDTree(data["positions"]).query(mesh.vertices)
+        data = dict(np.load(out))
+        pos = data["positions"]
+    # Blender may place a skinned mesh by its node transform where we (and trimesh) use the skin's frame: when the
+    # extents agree, undo the shift before matching vertices by position.
+    lo, hi = mesh.vertices.min(0), mesh.vertices.max(0)
+    if np.allclose(np.ptp(pos, axis=0), hi - lo, rtol=1e-3):
+        pos = pos + (lo + hi) / 2 - (pos.min(0) + pos.max(0)) / 2
+    dist, idx = cKDTree(pos).query(mesh.vertices)
     col = [rig.names.index(n) for n in deform]
     W = np.zeros((mesh.n_verts, rig.n_joints))
     W[:, col] = data["weights"][idx]
+    unmatched = float((dist > 1e-4 * np.ptp(mesh.vertices[:, 1])).mean())
     total = W.sum(1, keepdims=True)
     failed = float((total[:, 0] < 1e-9).mean())
     W = np.where(total > 0, W / np.where(total > 0, total, 1), 0)
-    return W, float(data["seconds"]), wall, failed, float(dist.max())
+    return W, float(data["seconds"]), wall, failed, unmatched
 
 
 def main():
@@ -72,11 +79,11 @@ def main():
                "ours_seconds": ours_s, "ours_warnings": list(result.warnings)}
         if use_blender:
             deform = [n for n, a in zip(rig.names, active) if a]
-            W, secs, wall, failed, gap = blender_weights(path, mesh, rig, deform)
+            W, secs, wall, failed, unmatched = blender_weights(path, mesh, rig, deform)
             row.update(blender_weight_error=weight_error(W, truth),
                        blender_deform_error_pct=deformation_error(rig, mesh.vertices, W, truth, poses),
                        blender_seconds=secs, blender_wall_seconds=wall, blender_unweighted_fraction=failed,
-                       blender_vertex_match_max_dist=gap)
+                       blender_unmatched_vertex_fraction=unmatched)
         rows.append(row)
         print(json.dumps(row))
     (HERE / "results").mkdir(exist_ok=True)

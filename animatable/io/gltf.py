@@ -12,7 +12,7 @@ import numpy as np
 from ..geometry import kinematics, transforms
 from ..geometry.rotations import matrix_to_quat, quat_slerp, quat_to_matrix
 from ..rig import Clip, Rig, decompose
-from ..skeleton import topological_order, vrm_names
+from ..skeleton import chain_child_name, standard_name, topological_order, vrm_names
 from .errors import InputError
 from .mesh import Frame, Material, Mesh, Part, Texture, checked_vertices, unit_normals
 
@@ -348,8 +348,10 @@ def _without_end_joints(rig: Rig, is_end: list[bool]) -> Rig:
 
 
 def _tails(gltf, nodes, bind, parents) -> np.ndarray:
-    """(K, 3) bone tails: from node extras when we wrote them, else the mean child head, else a stub along the parent."""
+    """(K, 3) bone tails: from node extras when we wrote them, else the head of the child that continues the chain,
+    else a stub along the parent's direction."""
     heads = bind[:, :3, 3]
+    names = [gltf.nodes[n].name or "" for n in nodes]
     tails = heads.copy()
     for k, n in enumerate(nodes):
         extras = gltf.nodes[n].extras or {}
@@ -357,10 +359,25 @@ def _tails(gltf, nodes, bind, parents) -> np.ndarray:
         if isinstance(extras, dict) and "tail" in extras:
             tails[k] = extras["tail"]
         elif len(kids):
-            tails[k] = heads[kids].mean(0)
+            tails[k] = heads[_chain_child(names, parents, k, kids)]
         elif parents[k] >= 0:
             tails[k] = heads[k] + 0.5 * (heads[k] - heads[parents[k]])
     return tails
+
+
+def _chain_child(names, parents, k, kids) -> int:
+    """The child a bone points at: the standard chain's next bone when names tell (Hips -> Spine, Spine2 -> Neck,
+    Hand -> middle finger), else the child with the most descendants."""
+    wanted = chain_child_name(standard_name(names[k]) or "")
+    for c in kids:
+        if wanted and standard_name(names[c]) == wanted:
+            return c
+    size = np.zeros(len(parents), int)
+    for j in range(len(parents) - 1, -1, -1):                           # parents come first: sum up the tree
+        size[j] += 1
+        if parents[j] >= 0:
+            size[parents[j]] += size[j]
+    return kids[np.argmax(size[kids])]
 
 
 def _clip(gltf, buffers: _Buffers, anim, nodes, world, parent) -> Clip | None:

@@ -14,11 +14,16 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
-from scipy.sparse.linalg import splu
 from scipy.spatial import cKDTree
 
 from ..geometry.segments import closest_on_segments
+from ..geometry.inside import inside_mesh
 from ..geometry.normals import point_normals, vertex_normals
+
+
+
+
+SHARPNESS = 2.0  # exponent on the diffused weights; measured best of 1, 1.5, 2, 3 on the dev set (benchmarks/)
 
 
 @dataclass(frozen=True)
@@ -26,7 +31,7 @@ class HeatOptions:
     influences: int = 4                 # top-k joints kept per vertex (4 or 8)
     smooth: int = 0                     # extra Laplacian smoothing iterations on the weights
     symmetric: bool = False             # average each vertex with its mirror image (x about the skeleton's midline)
-    max_points: int = 150_000           # above this many vertices, solve on surface samples and transfer back
+    max_points: int = 60_000            # above this many vertices, solve on a proxy and transfer back
     candidates: int = 4                 # nearest bones tested for visibility per vertex
     seed: int = 0
 
@@ -52,20 +57,26 @@ def heat_weights(points: np.ndarray, faces: np.ndarray | None, heads: np.ndarray
         raise ValueError("no bone may take weight")
     warnings = _skeleton_warnings(heads, tails, active)
     faces = None if faces is None or len(faces) == 0 else np.asarray(faces, np.int64)
-    if len(points) > options.max_points:
-        solve_pts, solve_faces, solve_normals = _surface_samples(points, faces, options.max_points, options.seed), None, None
-    else:
-        solve_pts, solve_faces = points, faces
-        solve_normals = vertex_normals(points, faces) if faces is not None else None
-    W, more = _solve(solve_pts, solve_faces, solve_normals, heads, tails, active, options)
-    warnings += more
-    if solve_pts is not points:
-        W = _transfer(solve_pts, W, points)
+    welded, inverse = _welded(points)
+    if faces is not None:
+        faces = _nondegenerate(inverse[faces])
+    if options.symmetric and mirror is None:
+        raise ValueError("symmetric weights need the bones' mirror partners")
+    big = len(welded) > options.max_points
+    # Huge inputs are solved on a proxy: a vertex-clustered mesh, or a random subset of a point cloud.
+    pts, tri = (_proxy(welded, faces, options) if big else (welded, faces))
+    if tri is not None:
+        outside = _outside_fraction(pts, tri, 0.5 * (heads[active] + tails[active]))
+        if outside > 0.3:
+            warnings.append(f"{100 * outside:.0f}% of the bones lie outside the surface: is the skeleton placed in this mesh?")
+    normals = vertex_normals(pts, tri) if tri is not None else None
+    W, more = _solve(pts, tri, normals, heads, tails, active, options)
     if options.symmetric:
-        if mirror is None:
-            raise ValueError("symmetric weights need the bones' mirror partners")
-        W = _symmetrised(points, W, heads, np.asarray(mirror))
-    return HeatResult(weights=pruned(W, options.influences), warnings=tuple(warnings))
+        W = _symmetrised(pts, W, heads, np.asarray(mirror))
+    W = pruned(W, options.influences)
+    if big:
+        W = _transfer(pts, W, welded, options.influences)
+    return HeatResult(weights=W[inverse], warnings=tuple(warnings + more))  # duplicates share their weights
 
 
 def _solve(points, faces, normals, heads, tails, active, options):
@@ -86,31 +97,51 @@ def _solve(points, faces, normals, heads, tails, active, options):
     # Orient normals away from the nearest bone: robust to flipped or inconsistent winding, and to splats.
     outward = points - closest[np.arange(V), nearest]
     normals = np.where(((outward * normals).sum(1) < 0)[:, None], -normals, normals)
-    visible_bone, seen = _nearest_visible(points, normals, closest, dist, options.candidates)
+    nearest_ok, seen = _nearest_visible(points, normals, closest, dist, options.candidates)
     warnings = []
-    middles = 0.5 * (heads[active] + tails[active])
-    outside = _outside_fraction(points, normals, middles)
-    if outside > 0.3:
-        warnings.append(f"{100 * outside:.0f}% of the bones lie outside the surface: is the skeleton placed in this mesh?")
+    # No heat where a nearer bone hides behind the surface (as Blender does): those weights come by diffusion.
+    # Points that see no bone at all keep their nearest bone's heat (Blender would leave them unweighted).
+    heated = ~seen | nearest_ok
     if (~seen).any():
         warnings.append(f"{(~seen).sum()} of {V} vertices ({100 * (~seen).mean():.1f}%) see no bone; they take their nearest bone")
-    bone = np.where(seen, visible_bone, nearest)
-    d = dist[np.arange(V), bone]
+    orphans = _unheated_parts(L, heated)
+    if orphans.any():
+        warnings.append(f"{orphans.sum()} of {V} vertices lie on parts no bone reaches; they take their nearest bone")
+        heated |= orphans
+    d = dist[np.arange(V), nearest]
     scale = np.ptp(points, axis=0).max()
-    H = 1.0 / np.maximum(d, 1e-4 * scale) ** 2                            # (V,)
+    H = np.where(heated, 1.0 / np.maximum(d, 1e-4 * scale) ** 2, 0.0)       # (V,)
     mass = np.asarray(M.diagonal()).copy()
     mass = np.maximum(mass, 1e-8 * max(mass.mean(), 1e-30))
-    P = np.zeros((V, K))
-    P[np.arange(V), bone] = 1.0
-    A = (L + sp.diags(mass * H)).tocsc()
-    W = splu(A, permc_spec="MMD_AT_PLUS_A").solve(np.ascontiguousarray((mass * H)[:, None] * P))  # (V, K), all bones at once
-    W = np.clip(W, 0.0, None)
+    P = (dist <= d[:, None] * (1 + 1e-4) + 1e-12 * scale).astype(np.float64)  # (V, K) equally near bones share
+    P /= P.sum(1, keepdims=True)
+    W = _solve_spd(L + sp.diags(mass * H), (mass * H)[:, None] * P)      # (V, K), one factorisation for all bones
+    W = np.clip(W, 0.0, None) ** SHARPNESS                                  # heat spreads wider than artists paint
     W[:, ~active] = 0.0
     for _ in range(options.smooth):
         W = _smoothed(L, W)
     total = W.sum(1, keepdims=True)
-    W = np.where(total > 1e-12, W / np.where(total > 1e-12, total, 1.0), P)
-    return W, warnings
+    return np.where(total > 1e-12, W / np.where(total > 1e-12, total, 1.0), P), warnings
+
+
+def _solve_spd(A: sp.spmatrix, B: np.ndarray) -> np.ndarray:
+    """X (N, K) with A X = B for a sparse symmetric positive definite A: one LDL^T factorisation (AMD ordering,
+    QDLDL), then one cheap solve per non-zero column of B. SuperLU's ordering made this 50x slower at 50k points."""
+    import qdldl
+
+    solver = qdldl.Solver(sp.triu(A, format="csc"))
+    X = np.zeros_like(B)
+    for k in np.flatnonzero(np.abs(B).sum(0) > 0):
+        X[:, k] = solver.solve(np.ascontiguousarray(B[:, k]))
+    return X
+
+
+def _welded(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unique points (U, 3), merging coincident ones (within 1e-7 of the size: UV seams, flat shading), and the
+    index (V,) of each input point among them."""
+    tol = 1e-7 * max(np.ptp(points, axis=0).max(), 1e-12)
+    _, first, inverse = np.unique(np.round(points / tol).astype(np.int64), axis=0, return_index=True, return_inverse=True)
+    return points[first], inverse.ravel()
 
 
 def closest_on_segments_chunked(points, heads, tails, chunk: int = 32768):
@@ -120,28 +151,43 @@ def closest_on_segments_chunked(points, heads, tails, chunk: int = 32768):
 
 
 def _nearest_visible(points, normals, closest, dist, candidates):
-    """Index (N,) of the nearest bone whose closest point is visible from each point, and whether one was found.
+    """Per point (N,): whether its nearest bone is visible, and whether any of its ``candidates`` nearest bones is.
 
-    The straight path from a surface point to its bone must stay inside the shape: at a few points along it, the
+    The straight path from a surface point to a bone must stay inside the shape: at a few points along it, the
     nearest surface point's outward normal must face away from the path point (a vectorised inside test).
     """
     N = len(points)
-    order = np.argsort(dist, axis=1)[:, :candidates]                        # (N, C) nearest bones first
     tree = cKDTree(points)
     spacing = np.median(tree.query(points[: min(N, 4096)], k=2)[0][:, 1])
     ts = np.array([0.3, 0.55, 0.8])
-    visible = np.zeros(order.shape, bool)
-    for c in range(order.shape[1]):
-        target = closest[np.arange(N), order[:, c]]                        # (N, 3)
-        path = points[:, None] + ts[None, :, None] * (target - points)[:, None]  # (N, T, 3)
+
+    def visible(rows, bones):
+        target = closest[rows, bones]                                       # (n, 3)
+        path = points[rows, None] + ts[None, :, None] * (target - points[rows])[:, None]  # (n, T, 3)
         _, q = tree.query(path.reshape(-1, 3))
-        side = ((path.reshape(-1, 3) - points[q]) * normals[q]).sum(1).reshape(N, len(ts))
-        visible[:, c] = (side < spacing).all(1) & np.isfinite(dist[np.arange(N), order[:, c]])
-    first = visible.argmax(1)
-    return order[np.arange(N), first], visible.any(1)
+        side = ((path.reshape(-1, 3) - points[q]) * normals[q]).sum(1).reshape(len(rows), len(ts))
+        return (side < spacing).all(1) & np.isfinite(dist[rows, bones])
+
+    rows = np.arange(N)
+    nearest_ok = visible(rows, dist.argmin(1))
+    seen = nearest_ok.copy()
+    hidden = np.flatnonzero(~nearest_ok)                                    # usually few: try the next bones
+    if len(hidden):
+        order = np.argsort(dist[hidden], axis=1)[:, 1:candidates]
+        for c in range(order.shape[1]):
+            seen[hidden] |= visible(hidden, order[:, c])
+    return nearest_ok, seen
 
 
-def _coupling(points, faces, k: int = 6) -> sp.csr_matrix:
+def _unheated_parts(L, heated) -> np.ndarray:
+    """(N,) bool: points on connected parts of the Laplacian's graph that hold no heated point."""
+    n_parts, label = connected_components(L, directed=False)
+    hot = np.zeros(n_parts, bool)
+    hot[label[heated]] = True
+    return ~hot[label]
+
+
+def _coupling(points, faces, k: int = 3) -> sp.csr_matrix:
     """Graph Laplacian of edges joining each vertex to its nearest vertices on *other* connected parts, within a
     small radius: seams, duplicate vertices and touching parts exchange weight."""
     V = len(points)
@@ -175,23 +221,43 @@ def _smoothed(L, W):
     return np.where(deg[:, None] > 0, 0.5 * W + 0.5 * avg, W)
 
 
-def _surface_samples(points, faces, n, seed):
-    """(n, 3) samples standing in for a huge mesh (area-weighted on faces) or point cloud (random subset)."""
-    rng = np.random.default_rng(seed)
+def _nondegenerate(faces: np.ndarray) -> np.ndarray:
+    return faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+
+
+def _proxy(points, faces, options: HeatOptions):
+    """A smaller stand-in (points (P, 3), faces (G, 3) or None) with about ``options.max_points`` points: vertices
+    clustered on a grid (each cluster at its mean) for meshes, a seeded random subset for point clouds."""
+    n = options.max_points
     if faces is None:
-        return points[np.sort(rng.choice(len(points), n, replace=False))]
-    import trimesh
+        rng = np.random.default_rng(options.seed)
+        return points[np.sort(rng.choice(len(points), n, replace=False))], None
+    tri = points[faces]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+    cell = np.sqrt(area / n)                                                # ~n cells on the surface
+    for _ in range(8):                                                      # grow the cell until it fits
+        _, cluster, counts = np.unique(np.floor(points / cell).astype(np.int64), axis=0, return_inverse=True, return_counts=True)
+        if len(counts) <= n:
+            break
+        cell *= 1.25
+    cluster = cluster.ravel()
+    centres = np.zeros((len(counts), 3))
+    np.add.at(centres, cluster, points)
+    centres /= counts[:, None]
+    small = np.unique(np.sort(_nondegenerate(cluster[faces]), axis=1), axis=0)
+    return centres, small
 
-    samples, _ = trimesh.sample.sample_surface(trimesh.Trimesh(points, faces, process=False), n, seed=seed)
-    return np.asarray(samples)
 
-
-def _transfer(source, W, target, k: int = 4):
-    """Weights at target points (M, K) by inverse-distance blending of the k nearest source points."""
-    dist, idx = cKDTree(source).query(target, k=k)
-    inv = 1.0 / np.maximum(dist, 1e-12)
-    inv /= inv.sum(1, keepdims=True)
-    return np.einsum("mk,mkj->mj", inv, W[idx])                            # (M, K)
+def _transfer(source, W, target, influences: int, k: int = 4, chunk: int = 100_000):
+    """Weights at target points (M, K) float32, pruned, by inverse-distance blending of the k nearest source points."""
+    tree = cKDTree(source)
+    out = np.empty((len(target), W.shape[1]), np.float32)
+    for start in range(0, len(target), chunk):
+        dist, idx = tree.query(target[start: start + chunk], k=k)
+        inv = 1.0 / np.maximum(dist, 1e-12)
+        inv /= inv.sum(1, keepdims=True)
+        out[start: start + chunk] = pruned(np.einsum("mk,mkj->mj", inv, W[idx]), influences)  # (m, K)
+    return out
 
 
 def _symmetrised(points, W, heads, mirror):
@@ -225,9 +291,8 @@ def _skeleton_warnings(heads, tails, active) -> list[str]:
     return [f"{zero.sum()} bones have zero length; they act as points"] if zero.any() else []
 
 
-def _outside_fraction(points: np.ndarray, normals: np.ndarray, probes: np.ndarray) -> float:
-    """Fraction of probe points (P, 3) lying outside the surface given by points (N, 3) with outward normals."""
-    tree = cKDTree(points)
-    _, q = tree.query(probes)
-    spacing = np.median(tree.query(points[: min(len(points), 4096)], k=2)[0][:, 1])
-    return float((((probes - points[q]) * normals[q]).sum(1) > spacing).mean())
+def _outside_fraction(points: np.ndarray, faces: np.ndarray, probes: np.ndarray) -> float:
+    """Fraction of probe points (P, 3) outside the mesh (ray parity; approximate on open meshes); 16 probes at most,
+    spread evenly, since this only decides a warning."""
+    probes = probes[np.linspace(0, len(probes) - 1, min(16, len(probes))).round().astype(int)]
+    return float(1.0 - inside_mesh(points, faces, probes).mean())
