@@ -38,6 +38,21 @@ def build_parser() -> argparse.ArgumentParser:
     skin.add_argument("--symmetric", action="store_true", help="mirror-average the weights of a symmetric character")
     skin.add_argument("--smooth", type=int, default=0, metavar="N", help="extra weight-smoothing iterations")
 
+    data = sub.add_parser("data", help="synthetic training data: generate shards, preview them")
+    data_sub = data.add_subparsers(dest="data_command", required=True, metavar="ACTION")
+    gen = data_sub.add_parser("generate", help="write N samples with exact ground truth to sharded .npz files")
+    gen.add_argument("--n", type=int, required=True, help="number of samples")
+    gen.add_argument("--seed", type=int, default=0)
+    gen.add_argument("--out", type=Path, required=True, help="output folder")
+    gen.add_argument("--shard-size", type=int, default=256)
+    gen.add_argument("--global-rotation", action="store_true", help="rotate whole bodies arbitrarily (coarse-stage data)")
+    gen.add_argument("--stylise", type=float, default=1.0, help="strength of cartoon proportions, 0 for realistic only")
+    look = data_sub.add_parser("preview", help="contact sheet of samples (and a few as rigged GLBs with --glb)")
+    look.add_argument("folder", type=Path)
+    look.add_argument("-o", "--output", type=Path, required=True, help="sheet .png")
+    look.add_argument("--n", type=int, default=16)
+    look.add_argument("--glb", type=Path, default=None, metavar="DIR", help="also write 4 samples as walking GLBs here")
+
     demo = sub.add_parser("demo", help="animate the bundled sample character with the built-in walk")
     demo.add_argument("-o", "--output", type=Path, default=Path("out/demo.glb"))
 
@@ -72,6 +87,14 @@ def run(args: argparse.Namespace) -> int:
         for line in warnings:
             print(f"animatable: warning: {line}", file=sys.stderr)
         print(f"wrote {out} ({time.perf_counter() - start:.1f} s)")
+    elif args.command == "data" and args.data_command == "generate":
+        start = time.perf_counter()
+        paths = pipeline.generate_data(args.out, args.n, args.seed, args.shard_size, args.global_rotation, args.stylise)
+        seconds = time.perf_counter() - start
+        print(f"wrote {args.n} samples in {len(paths)} shards to {args.out} ({seconds:.1f} s, {args.n / seconds:.1f} samples/s)")
+    elif args.command == "data":
+        for path in pipeline.preview_data(args.folder, args.output, args.n, args.glb):
+            print(f"wrote {path}")
     elif args.command == "demo":
         start = time.perf_counter()
         out = pipeline.animate_file(pipeline.SAMPLE, "walk", args.output)

@@ -183,3 +183,42 @@ def skin_file(input: str | Path, skeleton: str | Path, output: str | Path, off: 
     if output.suffix.lower() == ".fbx":
         return write_character(output, character, rig), result.warnings
     return write_glb(output, character, rig, max_influences=influences), result.warnings
+
+
+def generate_data(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, global_rotation: bool = False,
+                  stylise: float = 1.0) -> list[Path]:
+    """Synthetic training samples into shard files (see `data.shards`)."""
+    from .data.shards import write_shards
+    from .data.synthetic import SampleConfig
+
+    if n <= 0 or shard_size <= 0:
+        raise InputError(f"--n and --shard-size must be positive (got {n}, {shard_size})")
+    return write_shards(out, n, seed, shard_size, SampleConfig(global_rotation=global_rotation, stylise=stylise))
+
+
+def preview_data(folder: str | Path, output: str | Path, n: int = 16, glb_dir: str | Path | None = None) -> list[Path]:
+    """A contact sheet of the first ``n`` samples of a shard folder; with ``glb_dir``, the first few samples' bodies
+    as rigged GLBs playing the built-in walk."""
+    from .data.shards import ShardDataset
+    from .eval.preview import sample_sheet_png
+    from .skeleton import load_skeleton
+
+    try:
+        data = ShardDataset(folder)
+    except FileNotFoundError as err:
+        raise InputError(str(err)) from None
+    samples = [data[i] for i in range(min(n, len(data)))]
+    written = [sample_sheet_png(output, samples, load_skeleton("standard").parents)]
+    if glb_dir is not None:
+        from .data.bodies import AnnyBodies, stylised
+        from .rig import rig_from_bones
+
+        bodies = AnnyBodies()
+        for i, s in enumerate(samples[:4]):
+            body = stylised(bodies.bodies(s["phenotype"][None].astype(np.float64))[0], s["bone_scales"].astype(np.float64))
+            mesh = Mesh(vertices=body.vertices, faces=body.faces, parts=(Part("body", 0, len(body.vertices), 0, len(body.faces)),),
+                        frame=Frame(f"sample{i}", "glb", unit="m"))
+            rig = rig_from_bones(body.skeleton, body.heads, body.tails, body.weights)
+            rig = rig.with_clips([retarget(load_motion("walk"), rig)])
+            written.append(write_glb(Path(glb_dir) / f"sample_{i:02d}.glb", mesh, rig))
+    return written

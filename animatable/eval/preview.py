@@ -56,3 +56,30 @@ def preview_png(path: str | Path, frames: list[tuple[np.ndarray, np.ndarray]], f
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return Path(path)
+
+
+def sample_sheet_png(path: str | Path, samples: list[dict], parents: np.ndarray, columns: int = 8, size: float = 2.0) -> Path:
+    """A contact sheet of training samples: front view of the surface samples coloured by dominant bone, with the
+    posed skeleton drawn over them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = int(np.ceil(len(samples) / columns))
+    fig, axes = plt.subplots(rows, columns, figsize=(size * columns, size * 1.3 * rows), squeeze=False)
+    palette = plt.get_cmap("tab20")
+    for ax, s in zip(axes.ravel(), samples):
+        pts, heads = s["points"], s["heads"]
+        dominant = s["point_weights"].argmax(1)
+        ax.scatter(pts[:, 0], pts[:, 1], s=0.3, c=palette(dominant % 20), linewidths=0)
+        for k, p in enumerate(parents):
+            if p >= 0:
+                ax.plot(heads[[p, k], 0], heads[[p, k], 1], color="black", lw=0.6)
+        ax.set_aspect("equal")
+    for ax in axes.ravel():
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return Path(path)

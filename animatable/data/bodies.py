@@ -1,0 +1,177 @@
+"""Rest-pose bodies for the synthetic engine: the CC0 MPFB2 body of `anny` over its phenotype space, turned into the
+standard T-pose, and cartoon proportions by per-bone scaling that keeps bones and weights exactly consistent."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import cached_property
+
+import numpy as np
+
+from ..geometry import kinematics, transforms
+from ..geometry.rotations import rotation_between
+from ..geometry.skinning import linear_blend
+from ..skeleton import Skeleton, load_skeleton
+
+PHENOTYPES = ("gender", "age", "muscle", "weight", "height", "proportions")  # anny's controls, each in [0, 1]
+T_POSE_BONES = ("Arm", "ForeArm", "Hand", "UpLeg", "Leg")                    # turned onto the template's directions
+
+
+@dataclass(frozen=True, eq=False)
+class Body:
+    vertices: np.ndarray            # (V, 3) rest pose (standard T-pose), Y-up, metres
+    faces: np.ndarray               # (F, 3) int
+    weights: np.ndarray             # (V, K) float32, rows sum to 1
+    heads: np.ndarray               # (K, 3) rest bone heads
+    tails: np.ndarray               # (K, 3) rest bone tails
+    skeleton: Skeleton
+    info: dict                      # how it was made (phenotype, bone scales, ...)
+
+
+def posed_by_bones(body: Body, local: np.ndarray) -> Body:
+    """The body moved by joint-local transforms (K, 4, 4) about its rest heads (rest rotations are the identity):
+    vertices by linear blend skinning, heads and tails by their bone. Used to T-pose and to stylise."""
+    rest = transforms.compose(t=body.heads)
+    M = kinematics.global_transforms(local, body.skeleton.parents) @ np.linalg.inv(rest)  # (K, 4, 4)
+    return replace(body, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M),
+                   heads=M[:, :3, 3] + np.einsum("kij,kj->ki", M[:, :3, :3], body.heads),
+                   tails=M[:, :3, 3] + np.einsum("kij,kj->ki", M[:, :3, :3], body.tails))
+
+
+def on_the_floor(body: Body) -> Body:
+    """The body moved up or down so its lowest vertex is at y = 0."""
+    lift = np.array([0.0, -body.vertices[:, 1].min(), 0.0])
+    return replace(body, vertices=body.vertices + lift, heads=body.heads + lift, tails=body.tails + lift)
+
+
+def rest_local(body: Body) -> np.ndarray:
+    """(K, 4, 4) joint-local rest transforms: pure offsets from the parent's head."""
+    return kinematics.local_transforms(transforms.compose(t=body.heads), body.skeleton.parents)
+
+
+def t_posed(body: Body) -> Body:
+    """The body with each arm and leg bone turned (with its subtree) onto the template T-pose direction."""
+    s = body.skeleton
+    wanted = {s.index(f"mixamorig:{side}{b}") for side in ("Left", "Right") for b in T_POSE_BONES}
+    delta = np.tile(np.eye(3), (s.n_bones, 1, 1))                          # world rotation per bone
+    for k in range(s.n_bones):
+        above = delta[s.parents[k]] if s.parents[k] >= 0 else np.eye(3)
+        delta[k] = above
+        if k in wanted:
+            now = above @ (body.tails[k] - body.heads[k])
+            delta[k] = rotation_between(now, s.tails[k] - s.heads[k]) @ above
+    local = rest_local(body)
+    par = np.where(s.parents >= 0, s.parents, 0)
+    local[:, :3, :3] = np.where((s.parents >= 0)[:, None, None], np.swapaxes(delta[par], 1, 2) @ delta, delta)
+    return posed_by_bones(body, local)
+
+
+def stylised(body: Body, scales: np.ndarray) -> Body:
+    """Cartoon proportions: bone k and the geometry it carries grow by ``scales[k]`` (K,) about its head; children
+    move with the parent's growth. Bones and weights stay exactly consistent with the new mesh."""
+    s = body.skeleton
+    heads = body.heads.copy()
+    for k in range(s.n_bones):
+        p = s.parents[k]
+        if p >= 0:
+            heads[k] = heads[p] + scales[p] * (body.heads[k] - body.heads[p])
+    # vertex transform of bone k: v -> heads'[k] + scales[k] * (v - heads[k])
+    M = transforms.compose(np.eye(3) * scales[:, None, None], heads - scales[:, None] * body.heads)
+    tails = heads + scales[:, None] * (body.tails - body.heads)
+    vertices = linear_blend(body.vertices, body.weights.astype(np.float64), M)
+    return replace(body, vertices=vertices, heads=heads, tails=tails, info={**body.info, "bone_scales": scales.tolist()})
+
+
+def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: float = 1.0) -> np.ndarray:
+    """(K,) per-bone scales for a random cartoon character, symmetric left/right: heads up to 3x (chibi), limbs,
+    torso, hands and feet from 0.6x to 1.6x. ``strength`` 0 gives all ones."""
+    def pick(lo, hi):
+        return float(np.exp(rng.uniform(np.log(lo), np.log(hi)) * strength))
+
+    groups = {"Head": pick(0.8, 3.0), "Neck": pick(0.6, 1.5), "Spine": pick(0.75, 1.4), "Shoulder": pick(0.7, 1.6),
+              "Arm": pick(0.6, 1.5), "Hand": pick(0.6, 1.8), "Leg": pick(0.55, 1.4), "Foot": pick(0.6, 1.8)}
+    out = np.ones(skeleton.n_bones)
+    for k, name in enumerate(skeleton.names):
+        bare = name.split(":")[-1].replace("Left", "").replace("Right", "")
+        if bare == "Head":
+            out[k] = groups["Head"]
+        elif bare == "Neck":
+            out[k] = groups["Neck"]
+        elif bare.startswith("Spine"):
+            out[k] = groups["Spine"]
+        elif bare == "Shoulder":
+            out[k] = groups["Shoulder"]
+        elif bare in ("Arm", "ForeArm"):
+            out[k] = groups["Arm"]
+        elif bare.startswith("Hand"):
+            out[k] = groups["Hand"] if bare == "Hand" else 1.0
+        elif bare in ("UpLeg", "Leg"):
+            out[k] = groups["Leg"]
+        elif bare in ("Foot", "ToeBase"):
+            out[k] = groups["Foot"]
+    return out
+
+
+class AnnyBodies:
+    """The MPFB2 body from `anny` with its 52-bone `mixamo` rig, in our standard bone order and axes.
+
+    The first construction builds anny's cache (about a minute, ~0.8 GB); later ones load in under a second.
+    """
+
+    def __init__(self, skeleton: Skeleton | None = None):
+        import anny
+        import torch
+
+        self.skeleton = skeleton or load_skeleton("standard")
+        with _quiet():
+            self.model = anny.Anny(rig="mixamo")
+        self._torch = torch
+        labels = list(self.model.bone_labels)
+        self.order = np.array([labels.index(n) for n in self.skeleton.names])  # ours -> anny
+        idx = self.model.vertex_bone_indices.numpy()
+        w = self.model.vertex_bone_weights.numpy().astype(np.float64)
+        to_ours = np.argsort(self.order)                                   # anny -> ours
+        W = np.zeros((len(idx), self.skeleton.n_bones))
+        np.add.at(W, (np.repeat(np.arange(len(idx)), idx.shape[1]), to_ours[idx.ravel()]), w.ravel())
+        self.weights = (W / W.sum(1, keepdims=True)).astype(np.float32)
+
+    @cached_property
+    def faces(self) -> np.ndarray:
+        return self.model.get_triangular_faces().numpy().astype(np.int64)
+
+    def bodies(self, phenotypes: np.ndarray) -> list[Body]:
+        """T-posed bodies for phenotype rows (B, 6) in [0, 1] (order: `PHENOTYPES`)."""
+        torch = self._torch
+        B = len(phenotypes)
+        with torch.no_grad():
+            out = self.model(pose_parameters=torch.eye(4, dtype=torch.float64)[None, None].expand(B, self.model.bone_count, 4, 4).clone(),
+                             phenotype_kwargs=torch.as_tensor(phenotypes, dtype=torch.float64))
+        y_up = lambda a: np.stack([a[..., 0], a[..., 2], -a[..., 1]], -1)  # Blender Z-up, -Y forward -> Y-up, +Z forward
+        verts = y_up(out["rest_vertices"].numpy())
+        heads = y_up(out["rest_bone_heads"].numpy())[:, self.order]
+        tails = y_up(out["rest_bone_tails"].numpy())[:, self.order]
+        result = []
+        for b in range(B):
+            body = t_posed(Body(vertices=verts[b], faces=self.faces, weights=self.weights, heads=heads[b], tails=tails[b],
+                                skeleton=self.skeleton, info={"phenotype": dict(zip(PHENOTYPES, map(float, phenotypes[b])))}))
+            result.append(on_the_floor(body))
+        return result
+
+
+class _quiet:
+    """Silences anny's deprecation warnings and warp's start-up banner."""
+
+    def __enter__(self):
+        import contextlib
+        import io
+        import warnings
+
+        self._stack = contextlib.ExitStack()
+        self._stack.enter_context(warnings.catch_warnings())
+        warnings.simplefilter("ignore")
+        self._stack.enter_context(contextlib.redirect_stdout(io.StringIO()))
+        return self
+
+    def __exit__(self, *exc):
+        self._stack.close()
+        return False

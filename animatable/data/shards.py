@@ -1,0 +1,117 @@
+"""Writing synthetic samples to sharded .npz files, reading them back, and generating on the fly, for training.
+
+A shard ``shard-00000.npz`` stacks ``shard_size`` samples: every field of `synthetic.posed_sample` with a leading
+(B,) axis, plus ``phenotype`` (B, 6) and ``bone_scales`` (B, K). Weight fields are stored as their 4 strongest
+joints (``*_weights_idx`` uint8, ``*_weights_val`` float16) and made dense again on reading. Generation is deterministic for a seed: sample i of
+a run uses the generator seeded with (seed, i), whatever the shard size or worker count.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ..io.files import write_atomic
+from .bodies import PHENOTYPES, AnnyBodies
+from .synthetic import SampleConfig, random_sample
+
+
+def sample_at(bodies: AnnyBodies, seed: int, index: int, config: SampleConfig) -> dict:
+    """Sample number ``index`` of the run ``seed``: a random phenotype, proportions and pose."""
+    rng = np.random.default_rng([seed, index])
+    phenotype = rng.random((1, len(PHENOTYPES)))
+    body = bodies.bodies(phenotype)[0]
+    sample = random_sample(body, rng, config)
+    scales = np.asarray(body.info.get("bone_scales", np.ones(body.skeleton.n_bones)), np.float32)
+    return {**sample, "phenotype": phenotype[0].astype(np.float32), "bone_scales": scales}
+
+
+WEIGHT_FIELDS = ("point_weights", "query_weights")
+
+
+def top4(W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The 4 strongest joints (..., 4) uint8 and their weights (..., 4) float16 of dense weights (..., K)."""
+    idx = np.argsort(-W, axis=-1)[..., :4]
+    return idx.astype(np.uint8), np.take_along_axis(W, idx, -1).astype(np.float16)
+
+
+def dense(idx: np.ndarray, val: np.ndarray, K: int) -> np.ndarray:
+    """Dense float32 weights (..., K) from top-4 joints and weights, renormalised to sum to 1."""
+    out = np.zeros((*idx.shape[:-1], K), np.float32)
+    np.put_along_axis(out, idx.astype(np.int64), val.astype(np.float32), -1)
+    return out / np.maximum(out.sum(-1, keepdims=True), 1e-12)
+
+
+def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, config: SampleConfig = SampleConfig(),
+                 progress: bool = True) -> list[Path]:
+    """Generate ``n`` samples into ``out/shard-*.npz`` (atomically, one shard at a time) plus ``out/meta.json``."""
+    from tqdm import tqdm
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    bodies = AnnyBodies()
+    paths = []
+    bar = tqdm(total=n, desc="samples", unit="sample", disable=not progress)
+    for shard, start in enumerate(range(0, n, shard_size)):
+        samples = []
+        for i in range(start, min(start + shard_size, n)):
+            samples.append(sample_at(bodies, seed, i, config))
+            bar.update(1)
+        stacked = {k: np.stack([s[k] for s in samples]) for k in samples[0]}
+        for key in WEIGHT_FIELDS:
+            stacked[f"{key}_idx"], stacked[f"{key}_val"] = top4(stacked.pop(key))
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **stacked)
+        paths.append(write_atomic(out / f"shard-{shard:05d}.npz", buf.getvalue()))
+    bar.close()
+    meta = {"n": n, "seed": seed, "shard_size": shard_size, "config": config.__dict__,
+            "skeleton": list(bodies.skeleton.names), "phenotypes": list(PHENOTYPES)}
+    write_atomic(out / "meta.json", json.dumps(meta, indent=1).encode())
+    return paths
+
+
+class ShardDataset:
+    """A map-style dataset (usable with torch's DataLoader) over the samples of a shard folder."""
+
+    def __init__(self, folder: str | Path):
+        self.paths = sorted(Path(folder).glob("shard-*.npz"))
+        if not self.paths:
+            raise FileNotFoundError(f"{folder}: no shard-*.npz files")
+        self.sizes = [len(np.load(p)["bone_mask"]) for p in self.paths]
+        self.starts = np.cumsum([0] + self.sizes)
+        self._cache: tuple[int, dict] | None = None
+
+    def __len__(self) -> int:
+        return int(self.starts[-1])
+
+    def __getitem__(self, i: int) -> dict:
+        shard = int(np.searchsorted(self.starts, i, side="right") - 1)
+        if self._cache is None or self._cache[0] != shard:
+            with np.load(self.paths[shard]) as data:
+                self._cache = (shard, {k: data[k] for k in data.files})
+        row = {k: v[i - self.starts[shard]] for k, v in self._cache[1].items()}
+        K = len(row["bone_mask"])
+        for key in WEIGHT_FIELDS:
+            row[key] = dense(row.pop(f"{key}_idx"), row.pop(f"{key}_val"), K)
+        return row
+
+
+class OnTheFlyDataset:
+    """An endless stream of fresh samples (an iterable for torch's DataLoader); each worker draws its own indices."""
+
+    def __init__(self, seed: int = 0, config: SampleConfig = SampleConfig()):
+        self.seed, self.config = seed, config
+
+    def __iter__(self):
+        import torch.utils.data
+
+        info = torch.utils.data.get_worker_info()
+        worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
+        bodies = AnnyBodies()
+        index = worker
+        while True:
+            yield sample_at(bodies, self.seed, index, self.config)
+            index += workers

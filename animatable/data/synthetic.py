@@ -1,0 +1,67 @@
+"""One training sample with exact ground truth: a rest body posed by joint rotations, surface samples, query
+vertices with weights, posed and rest bones, and the per-bone pose-to-rest transform as a dual quaternion."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry import kinematics, transforms
+from ..geometry.dual_quaternions import dq_from_matrix
+from ..geometry.sampling import face_normals, interpolate, sample_surface
+from ..geometry.skinning import linear_blend
+from .bodies import Body, on_the_floor, random_bone_scales, rest_local, stylised
+from .poses import random_pose
+
+
+@dataclass(frozen=True)
+class SampleConfig:
+    n_points: int = 8192            # N surface samples fed to the encoder
+    n_queries: int = 4096           # Q vertices with ground-truth weights
+    rest_fraction: float = 0.2      # share of samples left in the T-pose
+    global_rotation: bool = False   # arbitrary whole-body rotation (the coarse stage's data)
+    stylise: float = 1.0            # strength of random cartoon proportions (0: realistic bodies only)
+
+
+def pose_transforms(body: Body, R: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) skinning transforms (rest -> posed) for local rotations R (K, 3, 3) about the rest heads."""
+    local = rest_local(body)
+    local[:, :3, :3] = R
+    world = kinematics.global_transforms(local, body.skeleton.parents)
+    return world @ np.linalg.inv(transforms.compose(t=body.heads))
+
+
+def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: SampleConfig) -> dict:
+    """Ground truth arrays for ``body`` in pose R (K, 3, 3); float32 unless noted."""
+    M = pose_transforms(body, R)                                            # (K, 4, 4)
+    verts = linear_blend(body.vertices, body.weights.astype(np.float64), M)  # (V, 3)
+    points, face, bary = sample_surface(verts, body.faces, config.n_points, rng)
+    normals = face_normals(verts, body.faces)[face]
+    q = rng.choice(len(verts), size=min(config.n_queries, len(verts)), replace=False)
+    heads = transforms.apply(M, body.heads[:, None])[:, 0]
+    tails = transforms.apply(M, body.tails[:, None])[:, 0]
+    f32 = lambda a: np.asarray(a, np.float32)
+    return {
+        "points": f32(points), "normals": f32(normals),                    # (N, 3) each
+        "point_weights": f32(interpolate(body.weights, body.faces, face, bary)),  # (N, K)
+        "query_points": f32(verts[q]), "query_weights": f32(body.weights[q]),     # (Q, 3), (Q, K)
+        "query_index": q.astype(np.int32),                                 # (Q,) which rest vertices
+        "posed_height": np.float32(np.ptp(verts[:, 1])),
+        "heads": f32(heads), "tails": f32(tails),                          # (K, 3) posed
+        "rest_heads": f32(body.heads), "rest_tails": f32(body.tails),      # (K, 3)
+        "pose_to_rest": f32(dq_from_matrix(np.linalg.inv(M))),             # (K, 8)
+        "bone_mask": np.ones(body.skeleton.n_bones, bool),                 # (K,) bones present
+    }
+
+
+def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = SampleConfig()) -> dict:
+    """A random cartoon version of ``body`` in a random pose (or the T-pose for ``rest_fraction`` of samples)."""
+    skeleton = body.skeleton
+    if config.stylise > 0:
+        body = on_the_floor(stylised(body, random_bone_scales(skeleton, rng, strength=config.stylise * rng.random())))
+    if rng.random() < config.rest_fraction:
+        R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
+    else:
+        R = random_pose(skeleton, rng, global_rotation=config.global_rotation)
+    return posed_sample(body, R, rng, config)

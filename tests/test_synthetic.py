@@ -1,0 +1,114 @@
+"""The synthetic engine's ground truth is exact: checked on the capsule body (fast) and on the anny body."""
+
+import numpy as np
+import pytest
+
+from animatable.data.bodies import Body, random_bone_scales, stylised, t_posed
+from animatable.data.poses import joint_limits, mirrored_pose, random_pose
+from animatable.data.synthetic import SampleConfig, pose_transforms, posed_sample
+from animatable.geometry import transforms
+from animatable.geometry.dual_quaternions import dq_to_matrix
+from animatable.geometry.skinning import linear_blend
+
+
+@pytest.fixture(scope="module")
+def body(capsule):
+    mesh, rig = capsule
+    from animatable.skeleton import load_skeleton
+    return Body(vertices=mesh.vertices, faces=mesh.faces, weights=rig.weights, heads=rig.heads, tails=rig.tails,
+                skeleton=load_skeleton("standard"), info={})
+
+
+def check_ground_truth(body, R, rng):
+    sample = posed_sample(body, R, rng, SampleConfig(n_points=512, n_queries=256))
+    height = np.ptp(body.vertices[:, 1])
+    M = pose_transforms(body, R)
+    posed = linear_blend(body.vertices, body.weights.astype(np.float64), M)
+    # query vertices are rest vertices skinned by the ground-truth pose
+    back = transforms.apply(dq_to_matrix(sample["pose_to_rest"].astype(np.float64)), sample["heads"][:, None].astype(np.float64))[:, 0]
+    assert np.abs(back - body.heads).max() <= 1e-5 * height                # pose-to-rest takes posed bones to rest bones
+    tails = transforms.apply(dq_to_matrix(sample["pose_to_rest"].astype(np.float64)), sample["tails"][:, None].astype(np.float64))[:, 0]
+    assert np.abs(tails - body.tails).max() <= 1e-5 * height
+    q = sample["query_index"]
+    assert np.abs(sample["query_points"] - posed[q]).max() <= 1e-5 * height  # skinned rest = posed surface
+    assert np.array_equal(sample["query_weights"], body.weights[q])
+    assert np.allclose(sample["point_weights"].sum(1), 1, atol=1e-5) and np.allclose(sample["query_weights"].sum(1), 1, atol=1e-5)
+    return sample
+
+
+def test_ground_truth_is_consistent(body):
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        check_ground_truth(body, random_pose(body.skeleton, rng, global_rotation=True), rng)
+
+
+def test_surface_samples_lie_on_the_posed_mesh():
+    from animatable.geometry.sampling import sample_surface
+    import trimesh
+    box = trimesh.creation.box(extents=[2.0, 1.0, 0.5])
+    pts, face, bary = sample_surface(box.vertices, box.faces, 4000, np.random.default_rng(0))
+    assert np.allclose(np.max(np.abs(pts) / [1.0, 0.5, 0.25], axis=1), 1)  # every sample on a face of the box
+    area_share = np.bincount(np.abs(box.face_normals[face]).argmax(1), minlength=3) / 4000
+    assert np.allclose(area_share, [1 / 7, 2 / 7, 4 / 7], atol=0.03)       # faces picked by area: 1 : 2 : 4
+    assert np.allclose(bary.sum(1), 1) and (bary >= 0).all()
+
+
+def test_stylised_bones_and_mesh_stay_consistent(body):
+    rng = np.random.default_rng(3)
+    scales = random_bone_scales(body.skeleton, rng)
+    big = stylised(body, scales)
+    head = body.skeleton.index("mixamorig:Head")
+    ratio = np.linalg.norm(big.tails[head] - big.heads[head]) / np.linalg.norm(body.tails[head] - body.heads[head])
+    assert np.isclose(ratio, scales[head])
+    connected = np.flatnonzero(body.skeleton.connected)
+    assert np.allclose(big.heads[connected], big.tails[body.skeleton.parents[connected]], atol=1e-9)
+    check_ground_truth(big, random_pose(body.skeleton, rng), rng)
+    assert np.allclose(random_bone_scales(body.skeleton, rng, strength=0.0), 1)
+
+
+def test_symmetric_body_gives_mirrored_ground_truth(body):
+    rng = np.random.default_rng(4)
+    R = random_pose(body.skeleton, rng)
+    a = posed_sample(body, R, rng, SampleConfig(n_points=16, n_queries=16))
+    b = posed_sample(body, mirrored_pose(body.skeleton, R), rng, SampleConfig(n_points=16, n_queries=16))
+    mirror = body.skeleton.mirror_index()
+    assert np.allclose(b["heads"], a["heads"][mirror] * [-1, 1, 1], atol=1e-5)
+
+
+def test_limits_are_mirrored_and_poses_stay_inside():
+    from animatable.skeleton import load_skeleton
+    s = load_skeleton("standard")
+    lim = joint_limits(s)
+    left, right = s.index("mixamorig:LeftArm"), s.index("mixamorig:RightArm")
+    assert np.allclose(lim[right, 0], lim[left, 0]) and np.allclose(lim[right, 1:], -lim[left, 1:, ::-1])
+    rest = random_pose(s, np.random.default_rng(0), intensity=0.0)
+    assert np.allclose(rest, np.eye(3))
+
+
+def test_anny_bodies_are_t_posed_standard_skeletons(skeleton):
+    pytest.importorskip("anny")
+    from animatable.data.bodies import AnnyBodies
+    bodies = AnnyBodies().bodies(np.array([[0.5] * 6, [0.0, 0.1, 1.0, 1.0, 0.0, 1.0]]))
+    for body in bodies:
+        assert body.skeleton.names == skeleton.names and np.allclose(body.weights.sum(1), 1, atol=1e-5)
+        arm = body.skeleton.index("mixamorig:LeftArm")
+        d = body.tails[arm] - body.heads[arm]
+        assert abs(d[1]) / np.linalg.norm(d) < 0.02 and d[0] > 0            # upper arm horizontal, left at +X
+        assert body.vertices[:, 1].min() == pytest.approx(0, abs=1e-6)
+        check_ground_truth(body, random_pose(body.skeleton, np.random.default_rng(5)), np.random.default_rng(6))
+    assert np.ptp(bodies[0].vertices[:, 1]) != pytest.approx(np.ptp(bodies[1].vertices[:, 1]), rel=0.02)
+
+
+def test_generate_and_read_shards_deterministically(tmp_path):
+    pytest.importorskip("anny")
+    from animatable.cli import main
+    from animatable.data.shards import ShardDataset
+    for name in ("a", "b"):
+        assert main(["data", "generate", "--n", "5", "--seed", "7", "--shard-size", "2", "--out", str(tmp_path / name)]) == 0
+    a, b = ShardDataset(tmp_path / "a"), ShardDataset(tmp_path / "b")
+    assert len(a) == 5 and len(a.paths) == 3
+    for i in range(5):
+        assert all(np.array_equal(a[i][k], b[i][k]) for k in a[i])
+    assert np.allclose(a[4]["query_weights"].sum(1), 1, atol=1e-3)
+    assert main(["data", "preview", str(tmp_path / "a"), "-o", str(tmp_path / "sheet.png"), "--n", "5"]) == 0
+    assert (tmp_path / "sheet.png").stat().st_size > 10_000
