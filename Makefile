@@ -21,7 +21,7 @@ demo: setup
 	$(BIN)/animatable demo -o out/demo.glb
 
 test: setup $(VALIDATOR)
-	ANIMATABLE_REQUIRE_VALIDATOR=1 NODE_PATH=$(abspath $(NODE_DIR))/node_modules $(BIN)/python -m pytest -q -n 2
+	ANIMATABLE_REQUIRE_VALIDATOR=1 NODE_PATH=$(abspath $(NODE_DIR))/node_modules $(BIN)/python -m pytest -q -n 2 --dist loadgroup
 
 clean:
 	rm -rf $(VENV) $(NODE_DIR) out

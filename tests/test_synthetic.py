@@ -85,6 +85,7 @@ def test_limits_are_mirrored_and_poses_stay_inside():
     assert np.allclose(rest, np.eye(3))
 
 
+@pytest.mark.xdist_group("anny")  # one worker builds anny's cache on a fresh machine, not two at once
 def test_anny_bodies_are_t_posed_standard_skeletons(skeleton):
     pytest.importorskip("anny")
     from animatable.data.bodies import AnnyBodies
@@ -99,6 +100,7 @@ def test_anny_bodies_are_t_posed_standard_skeletons(skeleton):
     assert np.ptp(bodies[0].vertices[:, 1]) != pytest.approx(np.ptp(bodies[1].vertices[:, 1]), rel=0.02)
 
 
+@pytest.mark.xdist_group("anny")
 def test_generate_and_read_shards_deterministically(tmp_path):
     pytest.importorskip("anny")
     from animatable.cli import main
