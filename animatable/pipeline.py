@@ -186,14 +186,19 @@ def skin_file(input: str | Path, skeleton: str | Path, output: str | Path, off: 
 
 
 def generate_data(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, global_rotation: bool = False,
-                  stylise: float = 1.0) -> list[Path]:
-    """Synthetic training samples into shard files (see `data.shards`)."""
+                  stylise: float = 1.0, real: str | Path | None = None) -> list[Path]:
+    """Synthetic training samples into shard files (see `data.shards`); from real rigged characters with ``real``."""
     from .data.shards import write_shards
     from .data.synthetic import SampleConfig
 
     if n <= 0 or shard_size <= 0:
         raise InputError(f"--n and --shard-size must be positive (got {n}, {shard_size})")
-    return write_shards(out, n, seed, shard_size, SampleConfig(global_rotation=global_rotation, stylise=stylise))
+    if real is not None and not Path(real).is_dir():
+        raise InputError(f"{real}: not a folder of rigged characters")
+    try:
+        return write_shards(out, n, seed, shard_size, SampleConfig(global_rotation=global_rotation, stylise=stylise), real=real)
+    except ValueError as err:
+        raise InputError(str(err)) from None
 
 
 def preview_data(folder: str | Path, output: str | Path, n: int = 16, glb_dir: str | Path | None = None) -> list[Path]:
@@ -214,7 +219,7 @@ def preview_data(folder: str | Path, output: str | Path, n: int = 16, glb_dir: s
         from .rig import rig_from_bones
 
         bodies = AnnyBodies()
-        for i, s in enumerate(samples[:4]):
+        for i, s in enumerate(s for s in samples[:4] if s["phenotype"][0] >= 0):
             body = stylised(bodies.bodies(s["phenotype"][None].astype(np.float64))[0], s["bone_scales"].astype(np.float64))
             mesh = Mesh(vertices=body.vertices, faces=body.faces, parts=(Part("body", 0, len(body.vertices), 0, len(body.faces)),),
                         frame=Frame(f"sample{i}", "glb", unit="m"))

@@ -114,3 +114,29 @@ def test_generate_and_read_shards_deterministically(tmp_path):
     assert np.allclose(a[4]["query_weights"].sum(1), 1, atol=1e-3)
     assert main(["data", "preview", str(tmp_path / "a"), "-o", str(tmp_path / "sheet.png"), "--n", "5"]) == 0
     assert (tmp_path / "sheet.png").stat().st_size > 10_000
+
+
+def test_real_rigs_become_standard_bodies(capsule):
+    from animatable.data.real import standard_body
+    from animatable.io.gltf_export import write_glb
+    from animatable.io import read_character
+    import tempfile, pathlib
+    mesh, rig = capsule
+    with tempfile.TemporaryDirectory() as tmp:
+        back = read_character(write_glb(pathlib.Path(tmp) / "c.glb", mesh, rig))
+    body, mask = standard_body(back)
+    assert mask.all() and np.allclose(body.heads, rig.heads, atol=1e-6)
+    assert np.abs(body.weights - rig.weights).max() < 1e-6
+    check_ground_truth(body, random_pose(body.skeleton, np.random.default_rng(0)), np.random.default_rng(1))
+
+
+def test_dev_set_characters_load_with_masks():
+    from conftest import shared_glob
+    from animatable.data.real import real_bodies
+    folder = shared_glob("characters/humanoid/*.glb")[0].parent
+    items = real_bodies(folder)
+    assert len(items) >= 10
+    for body, mask in items:
+        assert np.allclose(body.weights.sum(1), 1, atol=1e-4) and mask[0]
+        assert (body.weights[:, ~mask] == 0).all()                         # missing bones carry no weight
+        check_ground_truth(body, random_pose(body.skeleton, np.random.default_rng(2)), np.random.default_rng(3))

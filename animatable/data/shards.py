@@ -10,23 +10,50 @@ from __future__ import annotations
 
 import io
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ..io.files import write_atomic
+from ..skeleton import load_skeleton
 from .bodies import PHENOTYPES, AnnyBodies
 from .synthetic import SampleConfig, random_sample
 
 
-def sample_at(bodies: AnnyBodies, seed: int, index: int, config: SampleConfig) -> dict:
-    """Sample number ``index`` of the run ``seed``: a random phenotype, proportions and pose."""
+class RealSource:
+    """Draws from a folder of real rigged characters (see `data.real`); ``phenotype`` is -1 for them."""
+
+    def __init__(self, folder: str | Path):
+        from .real import real_bodies
+
+        self.items = real_bodies(folder)
+        if not self.items:
+            raise ValueError(f"{folder}: no rigged character with a hips joint")
+
+    def draw(self, rng: np.random.Generator):
+        body, mask = self.items[rng.integers(len(self.items))]
+        return body, mask, np.full(len(PHENOTYPES), -1.0)
+
+
+class AnnySource:
+    """Draws the anny body at a random phenotype."""
+
+    def __init__(self):
+        self.bodies = AnnyBodies()
+
+    def draw(self, rng: np.random.Generator):
+        phenotype = rng.random((1, len(PHENOTYPES)))
+        return self.bodies.bodies(phenotype)[0], None, phenotype[0]
+
+
+def sample_at(source, seed: int, index: int, config: SampleConfig) -> dict:
+    """Sample number ``index`` of the run ``seed``: a body from ``source``, random proportions and pose."""
     rng = np.random.default_rng([seed, index])
-    phenotype = rng.random((1, len(PHENOTYPES)))
-    body = bodies.bodies(phenotype)[0]
-    sample = random_sample(body, rng, config)
-    scales = np.asarray(body.info.get("bone_scales", np.ones(body.skeleton.n_bones)), np.float32)
-    return {**sample, "phenotype": phenotype[0].astype(np.float32), "bone_scales": scales}
+    body, mask, phenotype = source.draw(rng)
+    sample = random_sample(body, rng, config, mask)
+    scales = np.asarray(sample.pop("bone_scales", np.ones(body.skeleton.n_bones)), np.float32)
+    return {**sample, "phenotype": np.asarray(phenotype, np.float32), "bone_scales": scales}
 
 
 WEIGHT_FIELDS = ("point_weights", "query_weights")
@@ -46,19 +73,22 @@ def dense(idx: np.ndarray, val: np.ndarray, K: int) -> np.ndarray:
 
 
 def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, config: SampleConfig = SampleConfig(),
-                 progress: bool = True) -> list[Path]:
-    """Generate ``n`` samples into ``out/shard-*.npz`` (atomically, one shard at a time) plus ``out/meta.json``."""
+                 progress: bool = True, real: str | Path | None = None) -> list[Path]:
+    """Generate ``n`` samples into ``out/shard-*.npz`` (atomically, one shard at a time) plus ``out/meta.json``;
+    from the anny body, or from the rigged characters in the folder ``real``."""
     from tqdm import tqdm
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    bodies = AnnyBodies()
+    source = RealSource(real) if real is not None else AnnySource()
+    if real is not None:  # real rigs place joints their own way; cartoon scaling assumes well-placed ones
+        config = replace(config, stylise=0.0)
     paths = []
     bar = tqdm(total=n, desc="samples", unit="sample", disable=not progress)
     for shard, start in enumerate(range(0, n, shard_size)):
         samples = []
         for i in range(start, min(start + shard_size, n)):
-            samples.append(sample_at(bodies, seed, i, config))
+            samples.append(sample_at(source, seed, i, config))
             bar.update(1)
         stacked = {k: np.stack([s[k] for s in samples]) for k in samples[0]}
         for key in WEIGHT_FIELDS:
@@ -67,8 +97,8 @@ def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, 
         np.savez_compressed(buf, **stacked)
         paths.append(write_atomic(out / f"shard-{shard:05d}.npz", buf.getvalue()))
     bar.close()
-    meta = {"n": n, "seed": seed, "shard_size": shard_size, "config": config.__dict__,
-            "skeleton": list(bodies.skeleton.names), "phenotypes": list(PHENOTYPES)}
+    meta = {"n": n, "seed": seed, "shard_size": shard_size, "config": config.__dict__, "real": str(real) if real else None,
+            "skeleton": list(load_skeleton("standard").names), "phenotypes": list(PHENOTYPES)}
     write_atomic(out / "meta.json", json.dumps(meta, indent=1).encode())
     return paths
 
@@ -110,8 +140,8 @@ class OnTheFlyDataset:
 
         info = torch.utils.data.get_worker_info()
         worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
-        bodies = AnnyBodies()
+        source = AnnySource()
         index = worker
         while True:
-            yield sample_at(bodies, self.seed, index, self.config)
+            yield sample_at(source, self.seed, index, self.config)
             index += workers

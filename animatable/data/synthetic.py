@@ -32,13 +32,15 @@ def pose_transforms(body: Body, R: np.ndarray) -> np.ndarray:
     return world @ np.linalg.inv(transforms.compose(t=body.heads))
 
 
-def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: SampleConfig) -> dict:
-    """Ground truth arrays for ``body`` in pose R (K, 3, 3); float32 unless noted."""
+def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: SampleConfig,
+                 mask: np.ndarray | None = None) -> dict:
+    """Ground truth arrays for ``body`` in pose R (K, 3, 3); ``mask`` (K,) marks the bones it really has (real rigs
+    may lack some); float32 unless noted."""
     M = pose_transforms(body, R)                                            # (K, 4, 4)
     verts = linear_blend(body.vertices, body.weights.astype(np.float64), M)  # (V, 3)
     points, face, bary = sample_surface(verts, body.faces, config.n_points, rng)
     normals = face_normals(verts, body.faces)[face]
-    q = rng.choice(len(verts), size=min(config.n_queries, len(verts)), replace=False)
+    q = rng.choice(len(verts), size=config.n_queries, replace=len(verts) < config.n_queries)  # fixed Q for stacking
     heads = transforms.apply(M, body.heads[:, None])[:, 0]
     tails = transforms.apply(M, body.tails[:, None])[:, 0]
     f32 = lambda a: np.asarray(a, np.float32)
@@ -51,17 +53,18 @@ def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: Sa
         "heads": f32(heads), "tails": f32(tails),                          # (K, 3) posed
         "rest_heads": f32(body.heads), "rest_tails": f32(body.tails),      # (K, 3)
         "pose_to_rest": f32(dq_from_matrix(np.linalg.inv(M))),             # (K, 8)
-        "bone_mask": np.ones(body.skeleton.n_bones, bool),                 # (K,) bones present
+        "bone_mask": np.ones(body.skeleton.n_bones, bool) if mask is None else np.asarray(mask, bool),  # (K,)
     }
 
 
-def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = SampleConfig()) -> dict:
+def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = SampleConfig(),
+                  mask: np.ndarray | None = None) -> dict:
     """A random cartoon version of ``body`` in a random pose (or the T-pose for ``rest_fraction`` of samples)."""
     skeleton = body.skeleton
-    if config.stylise > 0:
-        body = on_the_floor(stylised(body, random_bone_scales(skeleton, rng, strength=config.stylise * rng.random())))
+    scales = random_bone_scales(skeleton, rng, strength=config.stylise * rng.random())
+    body = on_the_floor(stylised(body, scales))
     if rng.random() < config.rest_fraction:
         R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
     else:
         R = random_pose(skeleton, rng, global_rotation=config.global_rotation)
-    return posed_sample(body, R, rng, config)
+    return {**posed_sample(body, R, rng, config, mask), "bone_scales": scales.astype(np.float32)}

@@ -1,0 +1,82 @@
+"""Real rigged characters (GLB/VRM/FBX with skins) as `Body` values on the standard skeleton, so they train and
+validate like synthetic ones.
+
+Joints are matched to standard bones by name (`Rig.standard_names`: VRM metadata, Mixamo, Unreal and common names).
+Weights of unmatched joints roll up to their nearest matched ancestor (helpers above the hips go to the hips).
+Standard bones the rig lacks are masked (paper S3.1) and placed on their parent so the tree stays whole.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..io import Mesh, read_character
+from ..skeleton import Skeleton, chain_child_name, load_skeleton
+from .bodies import Body
+
+
+def standard_body(mesh: Mesh, skeleton: Skeleton | None = None) -> tuple[Body, np.ndarray]:
+    """A Body on the standard skeleton from a rigged mesh, and the (K,) mask of bones the rig really has."""
+    skeleton = skeleton or load_skeleton("standard")
+    rig = mesh.rig
+    if rig is None:
+        raise ValueError(f"{mesh.frame.path}: has no skin")
+    roles = rig.standard_names()
+    K = skeleton.n_bones
+    column = {}
+    for j, role in enumerate(roles):
+        if role in skeleton.names and role not in column.values():
+            column[j] = skeleton.index(role)
+    if skeleton.index("mixamorig:Hips") not in column.values():
+        raise ValueError(f"{mesh.frame.path}: no joint plays the hips")
+    hips = skeleton.index("mixamorig:Hips")
+    owner = np.full(rig.n_joints, hips)                                     # standard bone that takes each joint's weight
+    for j in range(rig.n_joints):
+        a = j
+        while a >= 0 and a not in column:
+            a = rig.parents[a]
+        if a >= 0:
+            owner[j] = column[a]
+    W = np.zeros((mesh.n_verts, K), np.float32)
+    np.add.at(W.T, owner, rig.weights.T)
+    mask = np.zeros(K, bool)
+    mapped_heads = np.zeros((K, 3))
+    joint_of = {}
+    for j, k in column.items():
+        mask[k], mapped_heads[k], joint_of[k] = True, rig.heads[j], j
+    scale = _scale(mapped_heads, skeleton, mask)
+    heads, tails = np.zeros((K, 3)), np.zeros((K, 3))
+    for k in range(K):                                                      # parents come first
+        p = skeleton.parents[k]
+        heads[k] = mapped_heads[k] if mask[k] else (tails[p] if p >= 0 else skeleton.heads[k] * scale)
+        child = chain_child_name(skeleton.names[k])
+        if child is not None and mask[skeleton.index(child)]:
+            tails[k] = mapped_heads[skeleton.index(child)]
+        elif k in joint_of:
+            tails[k] = rig.tails[joint_of[k]]
+        else:                                                               # missing: the template's bone, to scale
+            tails[k] = heads[k] + (skeleton.tails[k] - skeleton.heads[k]) * scale
+    body = Body(vertices=mesh.vertices, faces=mesh.faces, weights=W, heads=heads, tails=tails, skeleton=skeleton,
+                info={"source": mesh.frame.path, "mapped_bones": int(mask.sum())})
+    return body, mask
+
+
+def _scale(heads, skeleton, mask) -> float:
+    """Size of the character relative to the template, from the hips-to-head distance where both exist."""
+    h, top = skeleton.index("mixamorig:Hips"), skeleton.index("mixamorig:Head")
+    if mask[h] and mask[top]:
+        return np.linalg.norm(heads[top] - heads[h]) / np.linalg.norm(skeleton.heads[top] - skeleton.heads[h])
+    return 1.0
+
+
+def real_bodies(folder: str | Path, skeleton: Skeleton | None = None) -> list[tuple[Body, np.ndarray]]:
+    """Every rigged GLB/VRM in a folder as (Body, mask); files without a usable rig are skipped with a message."""
+    out = []
+    for path in sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in (".glb", ".gltf", ".vrm")):
+        try:
+            out.append(standard_body(read_character(path), skeleton))
+        except ValueError as err:
+            print(f"skipping {err}")
+    return out
