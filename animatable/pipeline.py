@@ -186,7 +186,8 @@ def skin_file(input: str | Path, skeleton: str | Path, output: str | Path, off: 
 
 
 def generate_data(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, global_rotation: bool = False,
-                  stylise: float = 1.0, real: str | Path | None = None) -> list[Path]:
+                  stylise: float = 1.0, real: str | Path | None = None, accessories: float = 0.5,
+                  extra_bones: bool = False) -> list[Path]:
     """Synthetic training samples into shard files (see `data.shards`); from real rigged characters with ``real``."""
     from .data.shards import write_shards
     from .data.synthetic import SampleConfig
@@ -196,7 +197,7 @@ def generate_data(out: str | Path, n: int, seed: int = 0, shard_size: int = 256,
     if real is not None and not Path(real).is_dir():
         raise InputError(f"{real}: not a folder of rigged characters")
     try:
-        return write_shards(out, n, seed, shard_size, SampleConfig(global_rotation=global_rotation, stylise=stylise), real=real)
+        return write_shards(out, n, seed, shard_size, SampleConfig(global_rotation=global_rotation, stylise=stylise, accessories=accessories, extra_bones=extra_bones), real=real)
     except ValueError as err:
         raise InputError(str(err)) from None
 

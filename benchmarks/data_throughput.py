@@ -13,7 +13,7 @@ import time
 import numpy as np
 import torch
 
-from animatable.data.bodies import AnnyBodies
+from animatable.data.shards import AnnySource
 from animatable.data.shards import sample_at
 from animatable.data.synthetic import SampleConfig
 
@@ -23,13 +23,14 @@ def main():
     parser.add_argument("--n", type=int, default=200)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    bodies = AnnyBodies()
+    bodies = AnnySource()
     config = SampleConfig()
     sample_at(bodies, 0, 0, config)                                         # warm-up
     start = time.perf_counter()
     samples = [sample_at(bodies, 0, i, config) for i in range(args.n)]
+    n_verts = np.array([x["query_index"].max() + 1 for x in samples])  # a lower bound: the highest vertex drawn
     rate = args.n / (time.perf_counter() - start)
-    s = bodies.skeleton
+    s = bodies.bodies.skeleton
     head, hips = s.index("mixamorig:Head"), s.index("mixamorig:Hips")
     arms = [s.index("mixamorig:LeftHand"), s.index("mixamorig:RightHand")]
     foot = s.index("mixamorig:LeftFoot")
@@ -46,7 +47,7 @@ def main():
                     ("wrist-to-wrist span / height", span), ("hip height / height", legs)):
         lo, mid, hi = np.percentile(v, [5, 50, 95])
         print(f"| {name} | {lo:.2f} | {mid:.2f} | {hi:.2f} |")
-    print(f"vertices per body: {len(bodies.weights)} (one connected body; accessories not generated yet)")
+    print(f"vertices per sample: median {int(np.median(n_verts))}, 5-95%: {int(np.percentile(n_verts, 5))}-{int(np.percentile(n_verts, 95))} (the bare body has {len(bodies.bodies.weights)})")
 
 
 if __name__ == "__main__":

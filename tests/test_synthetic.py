@@ -140,3 +140,23 @@ def test_dev_set_characters_load_with_masks():
         assert np.allclose(body.weights.sum(1), 1, atol=1e-4) and mask[0]
         assert (body.weights[:, ~mask] == 0).all()                         # missing bones carry no weight
         check_ground_truth(body, random_pose(body.skeleton, np.random.default_rng(2)), np.random.default_rng(3))
+
+
+def test_accessories_keep_ground_truth_exact(body):
+    from animatable.data.accessories import CLOTHES, chain_tubes, clothing_shell, decimated, dressed, hat, prop, with_holes
+    from animatable.skeleton import load_skeleton
+    rng = np.random.default_rng(7)
+    shirt = clothing_shell(body, "coat", 0.02)
+    assert len(shirt.vertices) > len(body.vertices) and np.allclose(shirt.weights.sum(1), 1, atol=1e-5)
+    extra = np.arange(len(body.vertices), len(shirt.vertices))
+    gap = np.linalg.norm(shirt.vertices[extra][:, None] - body.vertices[None], axis=-1).min(1)
+    assert gap.max() <= 0.02 + 1e-9 and np.median(gap) == pytest.approx(0.02, abs=1e-6)  # the shell floats 2 cm off the skin
+    with_prop = prop(hat(body, rng), rng)
+    hand_bound = with_prop.weights[len(body.vertices):].max(1) == 1.0
+    assert hand_bound.all()                                                     # rigid parts follow one bone
+    grown = chain_tubes(dressed(body, rng, 1.0), load_skeleton("ears-tail"), 0.03)
+    assert grown.skeleton.n_bones == 61 and grown.weights.shape[1] == 61
+    assert (grown.weights[:, 52:].sum(0) > 0).all()                             # every ear and tail bone carries skin
+    for b in (shirt, with_prop, grown, decimated(body, 0.5), with_holes(body, rng, 0.03)):
+        check_ground_truth(b, random_pose(b.skeleton, rng), rng)
+    assert len(decimated(body, 0.5).vertices) < len(body.vertices)

@@ -98,7 +98,7 @@ def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, 
         paths.append(write_atomic(out / f"shard-{shard:05d}.npz", buf.getvalue()))
     bar.close()
     meta = {"n": n, "seed": seed, "shard_size": shard_size, "config": config.__dict__, "real": str(real) if real else None,
-            "skeleton": list(load_skeleton("standard").names), "phenotypes": list(PHENOTYPES)}
+            "skeleton": list(load_skeleton("ears-tail" if config.extra_bones else "standard").names), "phenotypes": list(PHENOTYPES)}
     write_atomic(out / "meta.json", json.dumps(meta, indent=1).encode())
     return paths
 

@@ -11,6 +11,8 @@ from ..geometry import kinematics, transforms
 from ..geometry.dual_quaternions import dq_from_matrix
 from ..geometry.sampling import face_normals, interpolate, sample_surface
 from ..geometry.skinning import linear_blend
+from ..skeleton import load_skeleton
+from .accessories import chain_tubes, dressed
 from .bodies import Body, on_the_floor, random_bone_scales, rest_local, stylised
 from .poses import random_pose
 
@@ -22,6 +24,8 @@ class SampleConfig:
     rest_fraction: float = 0.2      # share of samples left in the T-pose
     global_rotation: bool = False   # arbitrary whole-body rotation (the coarse stage's data)
     stylise: float = 1.0            # strength of random cartoon proportions (0: realistic bodies only)
+    accessories: float = 0.5        # chance scale for clothes, hair, hats, props, eyeballs and mesh variety
+    extra_bones: bool = False       # grow ears and a tail (the ears-tail skeleton, for the extra-bone fine-tune)
 
 
 def pose_transforms(body: Body, R: np.ndarray) -> np.ndarray:
@@ -38,8 +42,9 @@ def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: Sa
     may lack some); float32 unless noted."""
     M = pose_transforms(body, R)                                            # (K, 4, 4)
     verts = linear_blend(body.vertices, body.weights.astype(np.float64), M)  # (V, 3)
-    points, face, bary = sample_surface(verts, body.faces, config.n_points, rng)
-    normals = face_normals(verts, body.faces)[face]
+    unit, areas = face_normals(verts, body.faces)
+    points, face, bary = sample_surface(verts, body.faces, config.n_points, rng, areas)
+    normals = unit[face]
     q = rng.choice(len(verts), size=config.n_queries, replace=len(verts) < config.n_queries)  # fixed Q for stacking
     heads = transforms.apply(M, body.heads[:, None])[:, 0]
     tails = transforms.apply(M, body.tails[:, None])[:, 0]
@@ -62,7 +67,11 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
     """A random cartoon version of ``body`` in a random pose (or the T-pose for ``rest_fraction`` of samples)."""
     skeleton = body.skeleton
     scales = random_bone_scales(skeleton, rng, strength=config.stylise * rng.random())
-    body = on_the_floor(stylised(body, scales))
+    body = dressed(on_the_floor(stylised(body, scales)), rng, config.accessories)
+    if config.extra_bones:
+        body = chain_tubes(body, load_skeleton("ears-tail"), radius=0.03)
+        mask = None if mask is None else np.concatenate([mask, np.ones(body.skeleton.n_bones - len(mask), bool)])
+        skeleton = body.skeleton
     if rng.random() < config.rest_fraction:
         R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
     else:

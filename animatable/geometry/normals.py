@@ -10,9 +10,8 @@ def vertex_normals(points: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(V, 3) unit vertex normals, the area-weighted sum of incident face normals; isolated vertices get +Y."""
     tri = points[faces]                                                     # (F, 3, 3)
     cross = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])          # (F, 3), length = 2 * area
-    out = np.zeros_like(points)
-    for corner in range(3):
-        np.add.at(out, faces[:, corner], cross)
+    idx = faces.ravel()                                                     # (3F,) corners
+    out = np.stack([np.bincount(idx, np.repeat(cross[:, c], 3), minlength=len(points)) for c in range(3)], 1)
     length = np.linalg.norm(out, axis=1, keepdims=True)
     return np.where(length > 1e-20, out / np.maximum(length, 1e-30), [0.0, 1.0, 0.0])
 

@@ -11,12 +11,14 @@ def face_areas(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
 
 
-def sample_surface(vertices: np.ndarray, faces: np.ndarray, n: int, rng: np.random.Generator):
+def sample_surface(vertices: np.ndarray, faces: np.ndarray, n: int, rng: np.random.Generator,
+                   areas: np.ndarray | None = None):
     """Points (n, 3) uniform over the surface, their faces (n,) and barycentric coordinates (n, 3).
 
-    Faces are picked by cumulative area (searchsorted), and the unit square folds into the triangle.
+    Faces are picked by cumulative area (searchsorted), and the unit square folds into the triangle; pass ``areas``
+    (F,) when they are already known.
     """
-    area = face_areas(vertices, faces)
+    area = face_areas(vertices, faces) if areas is None else areas
     cum = np.cumsum(area)
     face = np.minimum(np.searchsorted(cum, rng.random(n) * cum[-1], side="right"), len(faces) - 1)
     u, v = rng.random(n), rng.random(n)
@@ -27,12 +29,12 @@ def sample_surface(vertices: np.ndarray, faces: np.ndarray, n: int, rng: np.rand
     return points, face, bary
 
 
-def face_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(F, 3) unit face normals (zero-area faces give +Y)."""
+def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(F, 3) unit face normals (zero-area faces give +Y) and (F,) face areas, from one cross product."""
     tri = vertices[faces]
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     length = np.linalg.norm(n, axis=1, keepdims=True)
-    return np.where(length > 1e-20, n / np.maximum(length, 1e-30), [0.0, 1.0, 0.0])
+    return np.where(length > 1e-20, n / np.maximum(length, 1e-30), [0.0, 1.0, 0.0]), 0.5 * length[:, 0]
 
 
 def interpolate(values: np.ndarray, faces: np.ndarray, face: np.ndarray, bary: np.ndarray) -> np.ndarray:

@@ -50,3 +50,4 @@ def posed_splats(points: Tensor, rotations: Tensor, weights: Tensor, transforms:
     turn = matrix_to_quat(nearest_rotation(blended[..., :3, :3]))
     moved = (blended[..., :3, :3] @ points[..., None].to(blended.dtype))[..., 0] + blended[..., :3, 3]
     return moved, quat_multiply(turn, rotations.to(turn.dtype))
+

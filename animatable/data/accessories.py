@@ -1,0 +1,191 @@
+"""Geometry real assets have and the bare body lacks, added as separate parts with exact weights: clothing shells,
+hair and hats, props held in a hand, eyeballs; ear and tail tubes for the extra-bone skeleton; and mesh variety
+(vertex-cluster decimation, holes, noise). Every change keeps rest mesh, bones and weights consistent."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import trimesh
+
+from ..geometry.normals import vertex_normals
+from ..skeleton import Skeleton
+from .bodies import Body
+
+CLOTHES = {  # garment -> bare bone names whose skin it covers
+    "shirt": ("Spine", "Spine1", "Spine2", "Shoulder", "Arm"),
+    "coat": ("Hips", "Spine", "Spine1", "Spine2", "Shoulder", "Arm", "ForeArm", "UpLeg"),
+    "trousers": ("Hips", "UpLeg", "Leg"),
+    "skirt": ("Hips", "UpLeg"),
+    "gloves": ("Hand",),
+    "boots": ("Foot", "ToeBase", "Leg"),
+}
+
+
+def with_part(body: Body, vertices: np.ndarray, faces: np.ndarray, weights: np.ndarray) -> Body:
+    """The body plus a separate part (its own vertices (P, 3), faces and weights (P, K))."""
+    return replace(body, vertices=np.vstack([body.vertices, vertices]), faces=np.vstack([body.faces, faces + len(body.vertices)]),
+                   weights=np.vstack([body.weights, weights.astype(np.float32)]))
+
+
+def _bare(name: str) -> str:
+    bare = name.split(":")[-1].removeprefix("Left").removeprefix("Right")
+    return "Hand" if bare.startswith("Hand") else bare
+
+
+def clothing_shell(body: Body, garment: str, offset: float) -> Body:
+    """A garment: the faces over the garment's bones copied outward by ``offset`` (metres) along the normals, as a
+    separate part whose vertices keep the weights of the skin beneath (so the shell follows exactly)."""
+    bones = CLOTHES[garment]
+    covered = np.array([_bare(n) in bones for n in body.skeleton.names])
+    on = covered[body.weights.argmax(1)]
+    keep = on[body.faces].all(1)
+    if not keep.any():
+        return body
+    faces = body.faces[keep]
+    used = np.unique(faces)
+    remap = np.full(len(body.vertices), -1)
+    remap[used] = np.arange(len(used))
+    normals = vertex_normals(body.vertices, body.faces)[used]
+    return with_part(body, body.vertices[used] + offset * normals, remap[faces], body.weights[used])
+
+
+def rigid_part(body: Body, mesh: trimesh.Trimesh, bone: str) -> Body:
+    """A rigid part (hat, hair volume, prop, eyeball) bound entirely to one bone."""
+    w = np.zeros((len(mesh.vertices), body.skeleton.n_bones), np.float32)
+    w[:, body.skeleton.index(bone)] = 1.0
+    return with_part(body, np.asarray(mesh.vertices, np.float64), np.asarray(mesh.faces, np.int64), w)
+
+
+def _head_frame(body: Body):
+    s = body.skeleton
+    k = s.index("mixamorig:Head")
+    return body.heads[k], body.tails[k], np.linalg.norm(body.tails[k] - body.heads[k])
+
+
+def hat(body: Body, rng: np.random.Generator) -> Body:
+    """A cylinder or cone sitting on the top of the head."""
+    head, top, size = _head_frame(body)
+    radius = size * rng.uniform(0.45, 0.8)
+    height = size * rng.uniform(0.2, 0.9)
+    shape = trimesh.creation.cone(radius, height, sections=16) if rng.random() < 0.5 else \
+        trimesh.creation.cylinder(radius, height, sections=16)
+    shape.apply_transform(trimesh.transformations.rotation_matrix(-np.pi / 2, [1, 0, 0]))  # its z axis -> +Y
+    shape.apply_translation(top - [0, 0.25 * size, 0])
+    return rigid_part(body, shape, "mixamorig:Head")
+
+
+def hair(body: Body, rng: np.random.Generator) -> Body:
+    """A hair volume: an ellipsoid around the upper and back of the head."""
+    head, top, size = _head_frame(body)
+    blob = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    blob.apply_scale([size * rng.uniform(0.5, 0.7), size * rng.uniform(0.5, 0.8), size * rng.uniform(0.55, 0.8)])
+    blob.apply_translation(0.5 * (head + top) + [0, 0.1 * size, -0.1 * size])
+    return rigid_part(body, blob, "mixamorig:Head")
+
+
+def eyeballs(body: Body, rng: np.random.Generator) -> Body:
+    """Two small spheres set into the front of the face."""
+    head, top, size = _head_frame(body)
+    for side in (-1, 1):
+        eye = trimesh.creation.icosphere(subdivisions=1, radius=size * 0.09)
+        eye.apply_translation(head + (top - head) * 0.45 + [side * size * 0.2, 0, size * 0.32])
+        body = rigid_part(body, eye, "mixamorig:Head")
+    return body
+
+
+def prop(body: Body, rng: np.random.Generator) -> Body:
+    """A sword, staff or shield held in one hand."""
+    side = "Left" if rng.random() < 0.5 else "Right"
+    s = body.skeleton
+    k = s.index(f"mixamorig:{side}Hand")
+    grip = 0.5 * (body.heads[k] + body.tails[k])
+    size = np.linalg.norm(body.tails[s.index("mixamorig:Head")] - body.heads[s.index("mixamorig:Hips")])
+    kind = rng.integers(3)
+    if kind == 0:    # sword, pointing forward
+        item = trimesh.creation.box([0.02 * size, 0.05 * size, 0.9 * size])
+        item.apply_translation(grip + [0, 0, 0.45 * size])
+    elif kind == 1:  # staff, vertical
+        item = trimesh.creation.cylinder(0.015 * size, 1.6 * size, sections=8)
+        item.apply_transform(trimesh.transformations.rotation_matrix(-np.pi / 2, [1, 0, 0]))
+        item.apply_translation(grip)
+    else:            # shield, a disc in front of the forearm
+        item = trimesh.creation.cylinder(0.3 * size, 0.02 * size, sections=20)
+        item.apply_translation(grip + [0, 0, 0.06 * size])
+    return rigid_part(body, item, f"mixamorig:{side}Hand")
+
+
+def chain_tubes(body: Body, skeleton: Skeleton, radius: float) -> Body:
+    """Ears and tails: a tapered tube around every extra bone of ``skeleton`` (which extends the body's skeleton),
+    weighted along the chain; the body's weights gain zero columns for the new bones."""
+    K0, K = body.skeleton.n_bones, skeleton.n_bones
+    heads = np.vstack([body.heads, skeleton.heads[K0:] + _extra_offset(body, skeleton)])
+    tails = np.vstack([body.tails, skeleton.tails[K0:] + _extra_offset(body, skeleton)])
+    grown = replace(body, weights=np.hstack([body.weights, np.zeros((len(body.weights), K - K0), np.float32)]),
+                    heads=heads, tails=tails, skeleton=skeleton)
+    for k in range(K0, K):
+        taper = radius * (1.0 - 0.6 * (k - K0 + 1) / (K - K0 + 1))
+        tube = trimesh.creation.cylinder(taper, segment=[heads[k], tails[k]], sections=8)
+        w = np.zeros((len(tube.vertices), K), np.float32)
+        w[:, k] = 1.0
+        grown = with_part(grown, np.asarray(tube.vertices), np.asarray(tube.faces), w)
+    return grown
+
+
+def _extra_offset(body: Body, skeleton: Skeleton) -> np.ndarray:
+    """Moves the template's extra bones onto this body: each chain keeps its template shape, rooted at its parent
+    bone's place on this body."""
+    K0 = body.skeleton.n_bones
+    out = np.zeros((skeleton.n_bones - K0, 3))
+    for k in range(K0, skeleton.n_bones):
+        p = skeleton.parents[k]
+        while p >= K0:
+            p = skeleton.parents[p]
+        anchor = body.tails[p] if skeleton.names[p].endswith("Head") else body.heads[p]
+        template = skeleton.tails[p] if skeleton.names[p].endswith("Head") else skeleton.heads[p]
+        out[k - K0] = anchor - template
+    return out
+
+
+def decimated(body: Body, keep: float) -> Body:
+    """Mesh variety: vertices clustered on a grid so about ``keep`` of them remain, weights averaged per cluster."""
+    tri = body.vertices[body.faces]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+    cell = np.sqrt(area / max(keep * len(body.vertices), 16)) * 0.7
+    g = np.floor(body.vertices / cell).astype(np.int64)
+    g -= g.min(0)
+    key = (g[:, 0] * (g[:, 1].max() + 1) + g[:, 1]) * (g[:, 2].max() + 1) + g[:, 2]  # one integer per grid cell
+    _, cluster, counts = np.unique(key, return_inverse=True, return_counts=True)
+    sums = lambda values: np.stack([np.bincount(cluster, values[:, c], minlength=len(counts)) for c in range(values.shape[1])], 1)
+    verts, weights = sums(body.vertices), sums(body.weights.astype(np.float64))
+    faces = cluster[body.faces]
+    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+    return replace(body, vertices=verts / counts[:, None], faces=faces,
+                   weights=(weights / weights.sum(1, keepdims=True)).astype(np.float32))
+
+
+def with_holes(body: Body, rng: np.random.Generator, fraction: float) -> Body:
+    """Mesh variety: about ``fraction`` of the faces removed in patches around random seed faces."""
+    centres = body.vertices[body.faces].mean(1)
+    n_seeds = max(1, int(fraction * 200))
+    seeds = centres[rng.choice(len(centres), n_seeds, replace=False)]
+    radius = np.sqrt(fraction / n_seeds) * np.ptp(body.vertices, axis=0).max() * 0.8
+    near = (np.linalg.norm(centres[:, None] - seeds[None], axis=-1) < radius).any(1)
+    return replace(body, faces=body.faces[~near]) if (~near).sum() > len(body.faces) // 2 else body
+
+
+def dressed(body: Body, rng: np.random.Generator, chance: float = 0.5) -> Body:
+    """A random outfit: each kind of accessory and variation with probability ``chance`` (holes and decimation
+    at a quarter of it)."""
+    for garment in CLOTHES:
+        if rng.random() < chance / 2:
+            body = clothing_shell(body, garment, offset=rng.uniform(0.005, 0.04))
+    for add in (hat, hair, eyeballs, prop):
+        if rng.random() < chance / 2:
+            body = add(body, rng)
+    if rng.random() < chance / 4:
+        body = decimated(body, rng.uniform(0.2, 0.7))
+    if rng.random() < chance / 4:
+        body = with_holes(body, rng, rng.uniform(0.01, 0.05))
+    return body
