@@ -49,6 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
     gen.add_argument("--stylise", type=float, default=1.0, help="strength of cartoon proportions, 0 for realistic only")
     gen.add_argument("--accessories", type=float, default=0.5, help="chance scale for clothes, hair, props, mesh variety (0: none)")
     gen.add_argument("--extra-bones", action="store_true", help="grow ears and a tail (ears-tail skeleton, 61 bones)")
+    gen.add_argument("--motions", nargs="*", default=[], metavar="BVH",
+                     help="BVH files, folders of them or built-in names: half of the posed samples take their frames")
     gen.add_argument("--real", type=Path, default=None, metavar="DIR",
                      help="draw bodies from your own rigged GLB/VRM characters instead of the anny body")
     look = data_sub.add_parser("preview", help="contact sheet of samples (and a few as rigged GLBs with --glb)")
@@ -94,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
     elif args.command == "data" and args.data_command == "generate":
         start = time.perf_counter()
         paths = pipeline.generate_data(args.out, args.n, args.seed, args.shard_size, args.global_rotation, args.stylise,
-                                       args.real, args.accessories, args.extra_bones)
+                                       args.real, args.accessories, args.extra_bones, tuple(args.motions))
         seconds = time.perf_counter() - start
         print(f"wrote {args.n} samples in {len(paths)} shards to {args.out} ({seconds:.1f} s, {args.n / seconds:.1f} samples/s)")
     elif args.command == "data":

@@ -187,7 +187,7 @@ def skin_file(input: str | Path, skeleton: str | Path, output: str | Path, off: 
 
 def generate_data(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, global_rotation: bool = False,
                   stylise: float = 1.0, real: str | Path | None = None, accessories: float = 0.5,
-                  extra_bones: bool = False) -> list[Path]:
+                  extra_bones: bool = False, motions: tuple = ()) -> list[Path]:
     """Synthetic training samples into shard files (see `data.shards`); from real rigged characters with ``real``."""
     from .data.shards import write_shards
     from .data.synthetic import SampleConfig
@@ -196,8 +196,11 @@ def generate_data(out: str | Path, n: int, seed: int = 0, shard_size: int = 256,
         raise InputError(f"--n and --shard-size must be positive (got {n}, {shard_size})")
     if real is not None and not Path(real).is_dir():
         raise InputError(f"{real}: not a folder of rigged characters")
+    clips = [load_motion(m) for spec in motions
+             for m in (sorted(Path(spec).glob("*.bvh")) if Path(spec).is_dir() else [spec])]
+    config = SampleConfig(global_rotation=global_rotation, stylise=stylise, accessories=accessories, extra_bones=extra_bones)
     try:
-        return write_shards(out, n, seed, shard_size, SampleConfig(global_rotation=global_rotation, stylise=stylise, accessories=accessories, extra_bones=extra_bones), real=real)
+        return write_shards(out, n, seed, shard_size, config, real=real, motions=clips)
     except ValueError as err:
         raise InputError(str(err)) from None
 

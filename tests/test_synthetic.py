@@ -160,3 +160,23 @@ def test_accessories_keep_ground_truth_exact(body):
     for b in (shirt, with_prop, grown, decimated(body, 0.5), with_holes(body, rng, 0.03)):
         check_ground_truth(b, random_pose(b.skeleton, rng), rng)
     assert len(decimated(body, 0.5).vertices) < len(body.vertices)
+
+
+def test_motion_frames_pose_bodies(body):
+    from animatable.data.motions import walk_cycle
+    from animatable.data.poses import PoseLibrary
+    from animatable.data.synthetic import random_sample
+    from animatable.geometry import kinematics
+    library = PoseLibrary([walk_cycle(body.skeleton)], body.skeleton, every=1)
+    assert len(library) == 60
+    # the template playing library frame t puts the joints where the walk puts them (up to the root path)
+    motion = walk_cycle(body.skeleton)
+    local = np.tile(np.eye(4), (body.skeleton.n_bones, 1, 1))
+    local[:, :3, 3] = motion.offsets
+    local[:, :3, :3] = library.rotations[7]
+    got = kinematics.global_transforms(local, body.skeleton.parents)[:, :3, 3]
+    want = motion.world()[7, :, :3, 3]
+    assert np.allclose(got - got[0], want - want[0], atol=1e-6)
+    sample = random_sample(body, np.random.default_rng(0), SampleConfig(n_points=64, n_queries=64, rest_fraction=0.0,
+                                                                      motion_fraction=1.0), library=library)
+    assert np.isfinite(sample["heads"]).all()

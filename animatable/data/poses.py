@@ -64,3 +64,23 @@ def mirrored_pose(skeleton: Skeleton, R: np.ndarray) -> np.ndarray:
     """(K, 3, 3) the left/right mirror image of a pose: bones swapped, each rotation reflected in the YZ plane."""
     flip = np.diag([-1.0, 1.0, 1.0])
     return flip @ R[skeleton.mirror_index()] @ flip
+
+
+class PoseLibrary:
+    """Frames of motion clips retargeted onto the standard T-pose template, as local rotations (P, K, 3, 3) that
+    pose any T-posed body of the same skeleton (their rest rotations are all the identity)."""
+
+    def __init__(self, motions, skeleton: Skeleton, every: int = 4):
+        from ..motion import retarget
+        from ..rig import rig_from_bones
+
+        template = rig_from_bones(skeleton, skeleton.heads, skeleton.tails, np.ones((1, skeleton.n_bones)) / skeleton.n_bones)
+        frames = [quat_to_matrix(retarget(m, template, in_place=True).rotations[::every]) for m in motions]
+        self.rotations = np.concatenate(frames) if frames else np.zeros((0, skeleton.n_bones, 3, 3))
+
+    def __len__(self) -> int:
+        return len(self.rotations)
+
+    def draw(self, rng: np.random.Generator) -> np.ndarray:
+        """(K, 3, 3) a random frame."""
+        return self.rotations[rng.integers(len(self.rotations))].copy()

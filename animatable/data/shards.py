@@ -18,6 +18,7 @@ import numpy as np
 from ..io.files import write_atomic
 from ..skeleton import load_skeleton
 from .bodies import PHENOTYPES, AnnyBodies
+from .poses import PoseLibrary
 from .synthetic import SampleConfig, random_sample
 
 
@@ -47,11 +48,12 @@ class AnnySource:
         return self.bodies.bodies(phenotype)[0], None, phenotype[0]
 
 
-def sample_at(source, seed: int, index: int, config: SampleConfig) -> dict:
-    """Sample number ``index`` of the run ``seed``: a body from ``source``, random proportions and pose."""
+def sample_at(source, seed: int, index: int, config: SampleConfig, library=None) -> dict:
+    """Sample number ``index`` of the run ``seed``: a body from ``source``, random proportions and pose (from the
+    joint limits, or a frame of the `PoseLibrary` ``library``)."""
     rng = np.random.default_rng([seed, index])
     body, mask, phenotype = source.draw(rng)
-    sample = random_sample(body, rng, config, mask)
+    sample = random_sample(body, rng, config, mask, library)
     scales = np.asarray(sample.pop("bone_scales", np.ones(body.skeleton.n_bones)), np.float32)
     return {**sample, "phenotype": np.asarray(phenotype, np.float32), "bone_scales": scales}
 
@@ -73,7 +75,7 @@ def dense(idx: np.ndarray, val: np.ndarray, K: int) -> np.ndarray:
 
 
 def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, config: SampleConfig = SampleConfig(),
-                 progress: bool = True, real: str | Path | None = None) -> list[Path]:
+                 progress: bool = True, real: str | Path | None = None, motions=()) -> list[Path]:
     """Generate ``n`` samples into ``out/shard-*.npz`` (atomically, one shard at a time) plus ``out/meta.json``;
     from the anny body, or from the rigged characters in the folder ``real``."""
     from tqdm import tqdm
@@ -83,12 +85,13 @@ def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, 
     source = RealSource(real) if real is not None else AnnySource()
     if real is not None:  # real rigs place joints their own way; cartoon scaling assumes well-placed ones
         config = replace(config, stylise=0.0)
+    library = PoseLibrary(motions, load_skeleton("standard")) if motions else None
     paths = []
     bar = tqdm(total=n, desc="samples", unit="sample", disable=not progress)
     for shard, start in enumerate(range(0, n, shard_size)):
         samples = []
         for i in range(start, min(start + shard_size, n)):
-            samples.append(sample_at(source, seed, i, config))
+            samples.append(sample_at(source, seed, i, config, library))
             bar.update(1)
         stacked = {k: np.stack([s[k] for s in samples]) for k in samples[0]}
         for key in WEIGHT_FIELDS:
@@ -98,6 +101,7 @@ def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, 
         paths.append(write_atomic(out / f"shard-{shard:05d}.npz", buf.getvalue()))
     bar.close()
     meta = {"n": n, "seed": seed, "shard_size": shard_size, "config": config.__dict__, "real": str(real) if real else None,
+            "motions": [m.name for m in motions],
             "skeleton": list(load_skeleton("ears-tail" if config.extra_bones else "standard").names), "phenotypes": list(PHENOTYPES)}
     write_atomic(out / "meta.json", json.dumps(meta, indent=1).encode())
     return paths

@@ -14,7 +14,7 @@ from ..geometry.skinning import linear_blend
 from ..skeleton import load_skeleton
 from .accessories import chain_tubes, dressed
 from .bodies import Body, on_the_floor, random_bone_scales, rest_local, stylised
-from .poses import random_pose
+from .poses import PoseLibrary, random_pose
 
 
 @dataclass(frozen=True)
@@ -26,6 +26,7 @@ class SampleConfig:
     stylise: float = 1.0            # strength of random cartoon proportions (0: realistic bodies only)
     accessories: float = 0.5        # chance scale for clothes, hair, hats, props, eyeballs and mesh variety
     extra_bones: bool = False       # grow ears and a tail (the ears-tail skeleton, for the extra-bone fine-tune)
+    motion_fraction: float = 0.5    # share of posed samples taking a frame of a motion clip (when a library is given)
 
 
 def pose_transforms(body: Body, R: np.ndarray) -> np.ndarray:
@@ -63,7 +64,7 @@ def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: Sa
 
 
 def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = SampleConfig(),
-                  mask: np.ndarray | None = None) -> dict:
+                  mask: np.ndarray | None = None, library: PoseLibrary | None = None) -> dict:
     """A random cartoon version of ``body`` in a random pose (or the T-pose for ``rest_fraction`` of samples)."""
     skeleton = body.skeleton
     scales = random_bone_scales(skeleton, rng, strength=config.stylise * rng.random())
@@ -74,6 +75,11 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
         skeleton = body.skeleton
     if rng.random() < config.rest_fraction:
         R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
+    elif library is not None and len(library) and rng.random() < config.motion_fraction:
+        R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
+        R[: library.rotations.shape[1]] = library.draw(rng)                 # extra bones (ears, tail) stay straight
+        if config.global_rotation:
+            R[0] = random_pose(skeleton, rng, intensity=0.0, global_rotation=True)[0] @ R[0]
     else:
         R = random_pose(skeleton, rng, global_rotation=config.global_rotation)
     return {**posed_sample(body, R, rng, config, mask), "bone_scales": scales.astype(np.float32)}
