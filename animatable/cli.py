@@ -59,6 +59,11 @@ def build_parser() -> argparse.ArgumentParser:
     look.add_argument("--n", type=int, default=16)
     look.add_argument("--glb", type=Path, default=None, metavar="DIR", help="also write 4 samples as walking GLBs here")
 
+    train = sub.add_parser("train", help="train the rigger (configs in animatable/configs/); resumes from OUT/ckpt.pt")
+    train.add_argument("--config", type=Path, required=True)
+    train.add_argument("--steps", type=int, default=None, help="override the config's step count")
+    train.add_argument("--out", default=None, help="override the config's run folder")
+
     demo = sub.add_parser("demo", help="animate the bundled sample character with the built-in walk")
     demo.add_argument("-o", "--output", type=Path, default=Path("out/demo.glb"))
 
@@ -102,6 +107,9 @@ def run(args: argparse.Namespace) -> int:
     elif args.command == "data":
         for path in pipeline.preview_data(args.folder, args.output, args.n, args.glb):
             print(f"wrote {path}")
+    elif args.command == "train":
+        out = pipeline.train_model(args.config, steps=args.steps, out=args.out)
+        print(f"trained: {out}")
     elif args.command == "demo":
         start = time.perf_counter()
         out = pipeline.animate_file(pipeline.SAMPLE, "walk", args.output)

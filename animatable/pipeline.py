@@ -231,3 +231,14 @@ def preview_data(folder: str | Path, output: str | Path, n: int = 16, glb_dir: s
             rig = rig.with_clips([retarget(load_motion("walk"), rig)])
             written.append(write_glb(Path(glb_dir) / f"sample_{i:02d}.glb", mesh, rig))
     return written
+
+
+def train_model(config: str | Path, **overrides) -> Path:
+    """Run or resume training from a JSON config (see `train.TrainConfig`)."""
+    from .train import TrainConfig, main
+
+    try:
+        cfg = TrainConfig.load(config, **overrides)
+    except (FileNotFoundError, ValueError, TypeError) as err:
+        raise InputError(f"{config}: {err}") from None
+    return main(cfg)

@@ -14,6 +14,7 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import torch.utils.data
 
 from ..io.files import write_atomic
 from ..skeleton import load_skeleton
@@ -133,15 +134,14 @@ class ShardDataset:
         return row
 
 
-class OnTheFlyDataset:
-    """An endless stream of fresh samples (an iterable for torch's DataLoader); each worker draws its own indices."""
+class OnTheFlyDataset(torch.utils.data.IterableDataset):
+    """An endless stream of fresh samples for torch's DataLoader; each worker draws its own indices."""
 
     def __init__(self, seed: int = 0, config: SampleConfig = SampleConfig()):
+        super().__init__()
         self.seed, self.config = seed, config
 
     def __iter__(self):
-        import torch.utils.data
-
         info = torch.utils.data.get_worker_info()
         worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
         source = AnnySource()

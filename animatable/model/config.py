@@ -1,0 +1,32 @@
+"""Model configuration as one small dataclass, presets as data."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    dim: int = 256            # C, width of every token
+    n_heads: int = 8
+    n_enc_layers: int = 4     # self-attention layers over the shape latents
+    n_bone_layers: int = 2    # masked causal layers of the structure-aware transformer
+    n_latents: int = 256      # M, FPS-subsampled latents
+    n_points: int = 8192      # N, surface samples fed to the encoder
+    n_bones: int = 52         # K
+    n_freqs: int = 8          # Fourier frequencies per axis of the positional encoding
+
+    def __post_init__(self):
+        if self.dim % self.n_heads:
+            raise ValueError(f"dim={self.dim} is not divisible by n_heads={self.n_heads}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+PRESETS = {
+    "tiny": ModelConfig(dim=64, n_heads=4, n_enc_layers=1, n_bone_layers=1, n_latents=64, n_points=1024),
+    "cpu": ModelConfig(dim=192, n_heads=6, n_enc_layers=4, n_bone_layers=2, n_latents=256, n_points=4096),
+    "base": ModelConfig(),
+    "paper": ModelConfig(dim=512, n_heads=8, n_enc_layers=8, n_bone_layers=4, n_latents=512, n_points=32768),
+}

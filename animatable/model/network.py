@@ -1,0 +1,66 @@
+"""The rigger network: one shared shape encoding feeds the weight decoder and the bone decoder (the reference
+re-encodes the shape in five separate backbones); ``forward(batch)`` returns outputs and, with targets, losses."""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor, nn
+
+from ..geometry.dual_quaternions import dq_apply
+from ..skeleton import Skeleton
+from .config import ModelConfig
+from .decoders import BoneQueries, WeightDecoder
+from .encoder import ShapeEncoder
+from .losses import joint_loss, pose_loss, prior_loss, weight_loss
+from .structure import StructureAwareTransformer
+
+LOSS_WEIGHTS = {"weights": 1.0, "joints": 1.0, "pose": 1.0, "prior": 0.1}
+
+
+class Rigger(nn.Module):
+    def __init__(self, cfg: ModelConfig, skeleton: Skeleton):
+        super().__init__()
+        assert cfg.n_bones == skeleton.n_bones, "config and skeleton disagree on the bone count"
+        self.cfg, self.skeleton = cfg, skeleton
+        self.encoder = ShapeEncoder(cfg)
+        self.weights = WeightDecoder(cfg)
+        self.bones = BoneQueries(cfg)
+        self.structure = StructureAwareTransformer(cfg, skeleton.parents, skeleton.levels)
+
+    def extra_repr(self) -> str:
+        return f"params={sum(p.numel() for p in self.parameters()) / 1e6:.1f}M, K={self.cfg.n_bones}"
+
+    def forward(self, batch: dict, parent_noise: float = 0.0, self_feed: bool = False) -> tuple[dict, dict | None]:
+        """batch: points, normals (B, N, 3), latent_idx (B, M), queries (B, Q, 3); with targets also query_weights
+        (B, Q, K), heads, tails, rest_heads, rest_tails (B, K, 3), pose_to_rest (B, K, 8), bone_mask (B, K).
+
+        Training feeds ground-truth parent attributes, jittered by ``parent_noise``; with ``self_feed`` the parents
+        are the model's own (detached) first-pass predictions (scheduled sampling), so inference matches training.
+        Without targets the bones are decoded level by level."""
+        latents = self.encoder(batch["points"], batch["normals"], batch["latent_idx"])  # (B, M, C), once per shape
+        out = {"weight_logits": self.weights(batch["queries"], latents)}            # (B, Q, K)
+        tokens = self.bones(latents)                                                # (B, K, C)
+        if "heads" not in batch:
+            out["joints"], out["pose"] = self.structure.decode(tokens)
+            return out, None
+        attrs = torch.cat([batch["heads"], batch["tails"], batch["pose_to_rest"]], -1)  # (B, K, 14)
+        if parent_noise > 0:
+            attrs = attrs + parent_noise * torch.randn_like(attrs)
+        if self_feed:
+            with torch.no_grad():
+                joints, dq = self.structure(tokens, attrs)
+            attrs = torch.cat([joints, dq], -1).to(attrs.dtype)
+        out["joints"], out["pose"] = self.structure(tokens, attrs)
+        return out, self.losses(out, batch)
+
+    def losses(self, out: dict, batch: dict) -> dict:
+        mask = batch["bone_mask"]
+        joints, dq = out["joints"].float(), out["pose"]
+        rest = torch.cat([dq_apply(dq, joints[..., :3]), dq_apply(dq, joints[..., 3:])], -1)  # predicted rest bones
+        terms = {"weights": weight_loss(out["weight_logits"], batch["query_weights"]),
+                 "joints": joint_loss(joints, batch["heads"], batch["tails"], mask),
+                 "pose": pose_loss(dq, batch["pose_to_rest"], batch["heads"], batch["tails"], batch["rest_heads"],
+                                   batch["rest_tails"], mask),
+                 "prior": prior_loss(joints, rest, self.skeleton, mask)}
+        terms["total"] = sum(LOSS_WEIGHTS[k] * v for k, v in terms.items())
+        return terms

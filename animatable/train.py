@@ -1,0 +1,186 @@
+"""Training the rigger: reads top to bottom. Config from a JSON file (unknown keys rejected), data generated on the fly
+in a worker process (or read from shards), AdamW with linear warm-up then cosine decay, bf16 autocast on CPU,
+resumable checkpoints, a JSON-lines log of every loss term and validation metric.
+
+    animatable train --config animatable/configs/fine_cpu.json [--steps N] [--out runs/fine_cpu]
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, fields, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .data.batches import collate
+from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
+from .data.synthetic import SampleConfig
+from .model.config import PRESETS, ModelConfig
+from .model.network import Rigger
+from .skeleton import load_skeleton
+
+CONFIG_DIR = Path(__file__).parent / "configs"
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    model: str = "cpu"              # a preset of model.config.PRESETS
+    out: str = "runs/fine_cpu"      # checkpoints and logs
+    data: str = "onthefly"          # "onthefly", or a folder of shards
+    steps: int = 20000
+    batch_size: int = 8
+    n_queries: int = 1024           # weight queries per sample per step
+    lr: float = 3e-4
+    min_lr: float = 1e-5
+    warmup: float = 0.01            # fraction of the steps
+    weight_decay: float = 0.01
+    parent_noise: float = 0.01      # jitter on teacher-forced parent attributes (unit frame)
+    self_feed: float = 0.3          # share of steps that feed the model's own parent predictions
+    bf16: bool = True
+    val_every: int = 250
+    val_samples: int = 32
+    ckpt_every: int = 250
+    workers: int = 1
+    seed: int = 0
+    global_rotation: bool = False   # coarse-stage data
+
+    @classmethod
+    def load(cls, path: str | Path, **overrides) -> "TrainConfig":
+        data = json.loads(Path(path).read_text())
+        known = {f.name for f in fields(cls)}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"{path}: unknown config keys {sorted(unknown)}")
+        return replace(cls(**data), **{k: v for k, v in overrides.items() if v is not None})
+
+
+def learning_rate(step: int, cfg: TrainConfig) -> float:
+    """Linear warm-up over the first ``warmup`` of the steps, then cosine decay to ``min_lr``."""
+    warm = max(1, int(cfg.warmup * cfg.steps))
+    if step < warm:
+        return cfg.lr * (step + 1) / warm
+    t = min(1.0, (step - warm) / max(1, cfg.steps - warm))
+    return cfg.min_lr + 0.5 * (cfg.lr - cfg.min_lr) * (1 + math.cos(math.pi * t))
+
+
+def batches(cfg: TrainConfig, model_cfg: ModelConfig):
+    """An endless iterator of training batches (torch), generated in ``workers`` background processes."""
+    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, global_rotation=cfg.global_rotation)
+    dataset = OnTheFlyDataset(cfg.seed, sample_cfg) if cfg.data == "onthefly" else ShardDataset(cfg.data)
+    rng = np.random.default_rng(cfg.seed + 1)
+
+    def collate_fn(samples):
+        for s in samples:  # shards hold more queries than a step uses
+            pick = rng.choice(len(s["query_points"]), cfg.n_queries, replace=False) if len(s["query_points"]) > cfg.n_queries else slice(None)
+            s["query_points"], s["query_weights"] = s["query_points"][pick], s["query_weights"][pick]
+        return collate(samples, model_cfg.n_points, model_cfg.n_latents, rng)
+
+    loader = torch.utils.data.DataLoader(dataset, batch_size=cfg.batch_size, collate_fn=collate_fn, num_workers=cfg.workers,
+                                         shuffle=cfg.data != "onthefly", persistent_workers=cfg.workers > 0)
+    while True:
+        yield from loader
+
+
+def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:
+    """Held-out synthetic samples (a seed no training run uses), fixed for the whole run."""
+    source = AnnySource()
+    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, global_rotation=cfg.global_rotation)
+    return [sample_at(source, 10_000 + cfg.seed, i, sample_cfg) for i in range(cfg.val_samples)]
+
+
+@torch.no_grad()
+def validate(model: Rigger, samples: list[dict], cfg: TrainConfig) -> dict:
+    """Bone, weight and pose errors on held-out samples, decoding level by level as at inference; distances in %
+    of the character's height (as the paper's Table 3)."""
+    from .geometry.dual_quaternions import dq_apply
+
+    model.eval()
+    rng = np.random.default_rng(0)
+    out = {"joint_err_pct": [], "weight_err": [], "pose_err_pct": [], "joint_err_teacher_pct": []}
+    for start in range(0, len(samples), cfg.batch_size):
+        chunk = samples[start: start + cfg.batch_size]
+        batch = collate(chunk, model.cfg.n_points, model.cfg.n_latents, rng, train=False)
+        scale = batch["scale"][:, None]
+        height = torch.tensor([float(s["posed_height"]) for s in chunk])[:, None]
+        to_pct = 100 * scale / height
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+            free, _ = model({k: v for k, v in batch.items() if k in ("points", "normals", "latent_idx", "queries")})
+            teacher, _ = model(batch)
+        for name, pred in (("joint_err_pct", free), ("joint_err_teacher_pct", teacher)):
+            j = pred["joints"].float()
+            d = (j[..., :3] - batch["heads"]).norm(dim=-1)                          # (B, K) heads, unit frame
+            out[name] += (d.mean(1, keepdim=True) * to_pct).ravel().tolist()
+        w = free["weight_logits"].float().softmax(-1)
+        out["weight_err"] += (0.5 * (w - batch["query_weights"]).abs().sum(-1).mean(1)).tolist()
+        rest = dq_apply(free["pose"], batch["heads"])
+        out["pose_err_pct"] += ((rest - batch["rest_heads"]).norm(dim=-1).mean(1, keepdim=True) * to_pct).ravel().tolist()
+    model.train()
+    return {k: float(np.mean(v)) for k, v in out.items()}
+
+
+def save(path: Path, model: Rigger, opt, step: int, cfg: TrainConfig, best: float):
+    tmp = path.with_suffix(".tmp")
+    torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "model_config": model.cfg.to_dict(),
+                "train_config": asdict(cfg), "best": best}, tmp)
+    tmp.replace(path)
+
+
+def export_weights(model: Rigger, path: Path, meta: dict) -> Path:
+    """fp16 weights for shipping, with the model config beside them so loading rebuilds the exact model."""
+    state = {k: v.half() if v.is_floating_point() else v for k, v in model.state_dict().items()}
+    torch.save({"model": state, "model_config": model.cfg.to_dict(), "meta": meta}, path)
+    return path
+
+
+def main(cfg: TrainConfig) -> Path:
+    torch.manual_seed(cfg.seed)
+    skeleton = load_skeleton("standard")
+    model_cfg = replace(PRESETS[cfg.model], n_bones=skeleton.n_bones)
+    model = Rigger(model_cfg, skeleton)
+    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    ckpt, log_path = out / "ckpt.pt", out / "log.jsonl"
+    step, best = 0, float("inf")
+    if ckpt.exists():                                                           # resume
+        state = torch.load(ckpt, map_location="cpu", weights_only=False)
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["opt"])
+        step, best = state["step"], state.get("best", float("inf"))
+        print(f"resumed {ckpt} at step {step}")
+    print(f"model {model.extra_repr()}, config {cfg}")
+    val = validation_set(cfg, model_cfg)
+    data = batches(cfg, model_cfg)
+    rng = np.random.default_rng(cfg.seed + step)
+    start = time.perf_counter()
+    with log_path.open("a") as log:
+        while step < cfg.steps:
+            batch = next(data)
+            for group in opt.param_groups:
+                group["lr"] = learning_rate(step, cfg)
+            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+                _, losses = model(batch, parent_noise=cfg.parent_noise, self_feed=rng.random() < cfg.self_feed)
+            opt.zero_grad(set_to_none=True)
+            losses["total"].backward()
+            torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+            opt.step()
+            step += 1
+            record = {"step": step, "lr": opt.param_groups[0]["lr"], **{k: float(v.detach()) for k, v in losses.items()},
+                      "samples_per_s": step * cfg.batch_size / (time.perf_counter() - start)}
+            if step % cfg.val_every == 0 or step == cfg.steps:
+                record.update({f"val_{k}": v for k, v in validate(model, val, cfg).items()})
+                if record["val_joint_err_pct"] < best:
+                    best = record["val_joint_err_pct"]
+                    export_weights(model, out / "best_fp16.pt", {"step": step, "config": asdict(cfg),
+                                                               "val": {k: v for k, v in record.items() if k.startswith("val_")}})
+            log.write(json.dumps(record) + "\n")
+            log.flush()
+            if step % 25 == 0:
+                print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in record.items()), flush=True)
+            if step % cfg.ckpt_every == 0 or step == cfg.steps:
+                save(ckpt, model, opt, step, cfg, best)
+    return out
