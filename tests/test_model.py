@@ -1,0 +1,94 @@
+"""The network's contracts: shapes, the ancestor mask, the zero-initialised normal branch, unit dual quaternions,
+level-by-level decoding equal to teacher forcing on its own outputs, and a tiny model that overfits."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+import torch
+
+from animatable.model.config import PRESETS
+from animatable.model.network import Rigger
+from animatable.model.structure import unit_dual_quaternion
+from animatable.skeleton import load_skeleton
+
+SKELETON = load_skeleton("standard")
+CFG = replace(PRESETS["tiny"], n_points=256, n_latents=32)
+
+
+def fake_batch(B=2, N=256, Q=64, seed=0):
+    g = torch.Generator().manual_seed(seed)
+    return {"points": torch.rand(B, N, 3, generator=g) * 2 - 1, "normals": torch.nn.functional.normalize(torch.randn(B, N, 3, generator=g), dim=-1),
+            "latent_idx": torch.randint(0, N, (B, CFG.n_latents), generator=g), "queries": torch.rand(B, Q, 3, generator=g) * 2 - 1}
+
+
+def test_output_shapes():
+    torch.manual_seed(0)
+    model = Rigger(CFG, SKELETON)
+    out, losses = model(fake_batch())
+    assert losses is None
+    assert out["weight_logits"].shape == (2, 64, 52) and out["joints"].shape == (2, 52, 6) and out["pose"].shape == (2, 52, 8)
+
+
+def test_dual_quaternion_head_is_unit_rigid():
+    dq = unit_dual_quaternion(torch.randn(100, 8) * 3)
+    assert torch.allclose(dq[:, :4].norm(dim=-1), torch.ones(100), atol=1e-6)
+    assert torch.allclose((dq[:, :4] * dq[:, 4:]).sum(-1), torch.zeros(100), atol=1e-6)
+
+
+def test_bones_attend_only_to_ancestors():
+    torch.manual_seed(0)
+    structure = Rigger(CFG, SKELETON).structure.eval()
+    tokens, attrs = torch.randn(1, 52, CFG.dim), torch.randn(1, 52, 14)
+    base, _ = structure(tokens, attrs)
+    hand = SKELETON.index("mixamorig:LeftHand")
+    poked = tokens.clone()
+    poked[0, hand] += torch.randn(CFG.dim) * 3                                   # change the left hand's token
+    moved, _ = structure(poked, attrs)
+    changed = (moved - base).abs().amax(-1)[0] > 1e-6                             # (K,)
+    descendants = {k for k in range(52) if SKELETON.ancestor_mask[k, hand]} | {hand}
+    assert set(np.flatnonzero(changed.numpy())) == descendants                   # only itself and its subtree react
+
+
+def test_normal_branch_has_no_effect_at_initialisation():
+    torch.manual_seed(0)
+    model = Rigger(CFG, SKELETON).eval()
+    batch = fake_batch()
+    a, _ = model(batch)
+    b, _ = model({**batch, "normals": -batch["normals"]})
+    assert torch.allclose(a["weight_logits"], b["weight_logits"]) and torch.allclose(a["joints"], b["joints"])
+
+
+def test_level_by_level_decoding_equals_teacher_forcing_on_its_own_outputs():
+    torch.manual_seed(0)
+    structure = Rigger(CFG, SKELETON).structure.eval()
+    tokens = torch.randn(2, 52, CFG.dim)
+    joints, dq = structure.decode(tokens)
+    again, dq_again = structure(tokens, torch.cat([joints, dq], -1))
+    assert torch.allclose(joints, again, atol=1e-5) and torch.allclose(dq, dq_again, atol=1e-5)
+
+
+def test_tiny_model_overfits_two_samples(capsule):
+    from animatable.data.batches import collate
+    from animatable.data.bodies import Body
+    from animatable.data.poses import random_pose
+    from animatable.data.synthetic import SampleConfig, posed_sample
+    mesh, rig = capsule
+    body = Body(mesh.vertices, mesh.faces, rig.weights, rig.heads, rig.tails, SKELETON, {})
+    rng = np.random.default_rng(0)
+    samples = [posed_sample(body, random_pose(SKELETON, rng, intensity=0.5), rng, SampleConfig(n_points=256, n_queries=64))
+               for _ in range(2)]
+    batch = collate(samples, 256, CFG.n_latents, np.random.default_rng(1), train=False)
+    torch.manual_seed(0)
+    model = Rigger(CFG, SKELETON)
+    opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    first = None
+    for step in range(300):
+        _, losses = model(batch)
+        opt.zero_grad()
+        losses["total"].backward()
+        opt.step()
+        first = first if first is not None else {k: float(v) for k, v in losses.items()}
+    final = {k: float(v) for k, v in losses.items()}
+    assert final["joints"] < 0.1 * first["joints"] and final["joints"] < 0.03          # unit frame: 3 % of the half-size
+    assert final["weights"] < 0.5 * first["weights"]
