@@ -156,7 +156,7 @@ def main(cfg: TrainConfig) -> Path:
     val = validation_set(cfg, model_cfg)
     data = batches(cfg, model_cfg)
     rng = np.random.default_rng(cfg.seed + step)
-    start = time.perf_counter()
+    start, first_step = time.perf_counter(), step
     with log_path.open("a") as log:
         while step < cfg.steps:
             batch = next(data)
@@ -170,7 +170,7 @@ def main(cfg: TrainConfig) -> Path:
             opt.step()
             step += 1
             record = {"step": step, "lr": opt.param_groups[0]["lr"], **{k: float(v.detach()) for k, v in losses.items()},
-                      "samples_per_s": step * cfg.batch_size / (time.perf_counter() - start)}
+                      "samples_per_s": (step - first_step) * cfg.batch_size / (time.perf_counter() - start)}
             if step % cfg.val_every == 0 or step == cfg.steps:
                 record.update({f"val_{k}": v for k, v in validate(model, val, cfg).items()})
                 if record["val_joint_err_pct"] < best:

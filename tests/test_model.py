@@ -92,3 +92,18 @@ def test_tiny_model_overfits_two_samples(capsule):
     final = {k: float(v) for k, v in losses.items()}
     assert final["joints"] < 0.1 * first["joints"] and final["joints"] < 0.03          # unit frame: 3 % of the half-size
     assert final["weights"] < 0.5 * first["weights"]
+
+
+def test_exported_weights_load_back_exactly(tmp_path):
+    from animatable.model.network import load_rigger
+    from animatable.train import export_weights
+    torch.manual_seed(0)
+    model = Rigger(CFG, SKELETON).eval()
+    path = export_weights(model, tmp_path / "w.pt", {"note": "test"})
+    again = load_rigger(path, SKELETON)
+    batch = fake_batch()
+    a, _ = model(batch)
+    b, _ = again(batch)
+    assert torch.allclose(a["joints"], b["joints"], atol=5e-2)                 # fp16 rounding of the weights only
+    with pytest.raises(ValueError, match="do not fit"):
+        load_rigger(path, load_skeleton("ears-tail"))

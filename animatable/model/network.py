@@ -20,7 +20,8 @@ LOSS_WEIGHTS = {"weights": 1.0, "joints": 1.0, "pose": 1.0, "prior": 0.1}
 class Rigger(nn.Module):
     def __init__(self, cfg: ModelConfig, skeleton: Skeleton):
         super().__init__()
-        assert cfg.n_bones == skeleton.n_bones, "config and skeleton disagree on the bone count"
+        if cfg.n_bones != skeleton.n_bones:
+            raise ValueError(f"weights do not fit the skeleton: the model has {cfg.n_bones} bones, {skeleton.name} {skeleton.n_bones}")
         self.cfg, self.skeleton = cfg, skeleton
         self.encoder = ShapeEncoder(cfg)
         self.weights = WeightDecoder(cfg)
@@ -64,3 +65,21 @@ class Rigger(nn.Module):
                  "prior": prior_loss(joints, rest, self.skeleton, mask)}
         terms["total"] = sum(LOSS_WEIGHTS[k] * v for k, v in terms.items())
         return terms
+
+
+def load_rigger(path, skeleton: Skeleton) -> Rigger:
+    """A Rigger rebuilt from shipped fp16 weights: the config stored beside the weights makes the exact model, and
+    every key and shape is checked (a mismatch names the tensor)."""
+    from .config import ModelConfig
+
+    state = torch.load(path, map_location="cpu", weights_only=False)
+    model = Rigger(ModelConfig(**state["model_config"]), skeleton)
+    own = model.state_dict()
+    missing, extra = set(own) - set(state["model"]), set(state["model"]) - set(own)
+    if missing or extra:
+        raise ValueError(f"{path}: weights do not fit the model (missing {sorted(missing)[:3]}, extra {sorted(extra)[:3]})")
+    for key, value in state["model"].items():
+        if value.shape != own[key].shape:
+            raise ValueError(f"{path}: {key} has shape {tuple(value.shape)}, the model wants {tuple(own[key].shape)}")
+    model.load_state_dict({k: v.float() for k, v in state["model"].items()})
+    return model.eval()
