@@ -15,8 +15,12 @@ def masked_mean(x: Tensor, mask: Tensor) -> Tensor:
 
 
 def weight_loss(logits: Tensor, target: Tensor) -> Tensor:
-    """L1 between predicted (softmax) and true weights (B, Q, K): mean over queries of the summed difference."""
-    return (logits.float().softmax(-1) - target).abs().sum(-1).mean()
+    """L1 between predicted (softmax) and true weights (B, Q, K) (mean over queries of the summed difference), plus
+    the soft cross-entropy: L1 alone barely moves near-uniform softmax outputs over 52 bones (measured: no progress
+    in 500 steps), cross-entropy gives them a gradient from the start."""
+    logits = logits.float()
+    l1 = (logits.softmax(-1) - target).abs().sum(-1).mean()
+    return l1 + (-(target * logits.log_softmax(-1)).sum(-1)).mean()
 
 
 def joint_loss(joints: Tensor, heads: Tensor, tails: Tensor, mask: Tensor) -> Tensor:

@@ -36,7 +36,7 @@ class Rigger(nn.Module):
         (B, Q, K), heads, tails, rest_heads, rest_tails (B, K, 3), pose_to_rest (B, K, 8), bone_mask (B, K).
 
         Training feeds ground-truth parent attributes, jittered by ``parent_noise``; with ``self_feed`` the parents
-        are the model's own (detached) first-pass predictions (scheduled sampling), so inference matches training.
+        are the model's own level-by-level predictions (scheduled sampling), so training sees what inference sees.
         Without targets the bones are decoded level by level."""
         latents = self.encoder(batch["points"], batch["normals"], batch["latent_idx"])  # (B, M, C), once per shape
         out = {"weight_logits": self.weights(batch["queries"], latents)}            # (B, Q, K)
@@ -47,9 +47,8 @@ class Rigger(nn.Module):
         attrs = torch.cat([batch["heads"], batch["tails"], batch["pose_to_rest"]], -1)  # (B, K, 14)
         if parent_noise > 0:
             attrs = attrs + parent_noise * torch.randn_like(attrs)
-        if self_feed:
-            with torch.no_grad():
-                joints, dq = self.structure(tokens, attrs)
+        if self_feed:  # parents exactly as inference sees them: the level-by-level decode of this very shape
+            joints, dq = self.structure.decode(tokens.detach())
             attrs = torch.cat([joints, dq], -1).to(attrs.dtype)
         out["joints"], out["pose"] = self.structure(tokens, attrs)
         return out, self.losses(out, batch)
