@@ -180,3 +180,18 @@ def test_motion_frames_pose_bodies(body):
     sample = random_sample(body, np.random.default_rng(0), SampleConfig(n_points=64, n_queries=64, rest_fraction=0.0,
                                                                       motion_fraction=1.0), library=library)
     assert np.isfinite(sample["heads"]).all()
+
+
+def test_batches_are_reproducible_and_in_the_unit_frame(body):
+    from animatable.data.batches import collate
+    rng = np.random.default_rng(0)
+    samples = [posed_sample(body, random_pose(body.skeleton, rng), rng, SampleConfig(n_points=300, n_queries=50)) for _ in range(2)]
+    a = collate(samples, 256, 32, np.random.default_rng(5))
+    b = collate(samples, 256, 32, np.random.default_rng(5))
+    assert all(torch_equal(a[k], b[k]) for k in a)
+    assert float(a["points"].abs().max()) == pytest.approx(1.0, abs=1e-5)
+
+
+def torch_equal(x, y):
+    import torch
+    return bool(torch.equal(x, y))

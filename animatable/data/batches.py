@@ -46,10 +46,10 @@ def corrupted_normals(normals: np.ndarray, rng: np.random.Generator) -> np.ndarr
 
 
 def latent_indices(points: np.ndarray, m: int) -> np.ndarray:
-    """(m,) farthest-point-sampling indices into points (N, 3)."""
+    """(m,) farthest-point-sampling indices into points (N, 3), starting from point 0 so batches are reproducible."""
     import fpsample
 
-    return fpsample.bucket_fps_kdline_sampling(np.ascontiguousarray(points, np.float32), m, h=5).astype(np.int64)
+    return fpsample.bucket_fps_kdline_sampling(np.ascontiguousarray(points, np.float32), m, h=5, start_idx=0).astype(np.int64)
 
 
 def collate(samples: list[dict], n_points: int, n_latents: int, rng: np.random.Generator, train: bool = True) -> dict:
