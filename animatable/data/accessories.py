@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import trimesh
 
+from ..geometry.clusters import cluster_means, grid_clusters, nondegenerate
 from ..geometry.normals import vertex_normals
 from ..skeleton import Skeleton
 from .bodies import Body
@@ -153,15 +154,9 @@ def decimated(body: Body, keep: float) -> Body:
     tri = body.vertices[body.faces]
     area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
     cell = np.sqrt(area / max(keep * len(body.vertices), 16)) * 0.7
-    g = np.floor(body.vertices / cell).astype(np.int64)
-    g -= g.min(0)
-    key = (g[:, 0] * (g[:, 1].max() + 1) + g[:, 1]) * (g[:, 2].max() + 1) + g[:, 2]  # one integer per grid cell
-    _, cluster, counts = np.unique(key, return_inverse=True, return_counts=True)
-    sums = lambda values: np.stack([np.bincount(cluster, values[:, c], minlength=len(counts)) for c in range(values.shape[1])], 1)
-    verts, weights = sums(body.vertices), sums(body.weights.astype(np.float64))
-    faces = cluster[body.faces]
-    faces = faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
-    return replace(body, vertices=verts / counts[:, None], faces=faces,
+    cluster, counts = grid_clusters(body.vertices, cell)
+    weights = cluster_means(body.weights.astype(np.float64), cluster, counts)
+    return replace(body, vertices=cluster_means(body.vertices, cluster, counts), faces=nondegenerate(cluster[body.faces]),
                    weights=(weights / weights.sum(1, keepdims=True)).astype(np.float32))
 
 

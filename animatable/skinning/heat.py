@@ -17,6 +17,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..geometry.segments import closest_on_segments
+from ..geometry.clusters import cluster_means, grid_clusters, nondegenerate
 from ..geometry.inside import inside_mesh
 from ..geometry.normals import point_normals, vertex_normals
 
@@ -59,7 +60,7 @@ def heat_weights(points: np.ndarray, faces: np.ndarray | None, heads: np.ndarray
     faces = None if faces is None or len(faces) == 0 else np.asarray(faces, np.int64)
     welded, inverse = _welded(points)
     if faces is not None:
-        faces = _nondegenerate(inverse[faces])
+        faces = nondegenerate(inverse[faces])
     if options.symmetric and mirror is None:
         raise ValueError("symmetric weights need the bones' mirror partners")
     big = len(welded) > options.max_points
@@ -221,10 +222,6 @@ def _smoothed(L, W):
     return np.where(deg[:, None] > 0, 0.5 * W + 0.5 * avg, W)
 
 
-def _nondegenerate(faces: np.ndarray) -> np.ndarray:
-    return faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
-
-
 def _proxy(points, faces, options: HeatOptions):
     """A smaller stand-in (points (P, 3), faces (G, 3) or None) with about ``options.max_points`` points: vertices
     clustered on a grid (each cluster at its mean) for meshes, a seeded random subset for point clouds."""
@@ -236,16 +233,12 @@ def _proxy(points, faces, options: HeatOptions):
     area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
     cell = np.sqrt(area / n)                                                # ~n cells on the surface
     for _ in range(8):                                                      # grow the cell until it fits
-        _, cluster, counts = np.unique(np.floor(points / cell).astype(np.int64), axis=0, return_inverse=True, return_counts=True)
+        cluster, counts = grid_clusters(points, cell)
         if len(counts) <= n:
             break
         cell *= 1.25
-    cluster = cluster.ravel()
-    centres = np.zeros((len(counts), 3))
-    np.add.at(centres, cluster, points)
-    centres /= counts[:, None]
-    small = np.unique(np.sort(_nondegenerate(cluster[faces]), axis=1), axis=0)
-    return centres, small
+    small = np.unique(np.sort(nondegenerate(cluster[faces]), axis=1), axis=0)
+    return cluster_means(points, cluster, counts), small
 
 
 def _transfer(source, W, target, influences: int, k: int = 4, chunk: int = 100_000):
