@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         start = time.perf_counter()
         out = pipeline.animate_file(pipeline.SAMPLE, "walk", args.output)
         print(f"wrote {out.resolve()} ({time.perf_counter() - start:.1f} s): the sample character walking; "
-              f"open it in Blender, a glTF viewer or https://gltf-viewer.donmccurdy.com/")
+              f"open it in Blender or any glTF viewer")
     elif args.command == "preview":
         out = pipeline.preview_file(args.file, args.output, args.motion, args.frames)
         print(f"wrote {out}")
