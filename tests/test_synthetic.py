@@ -195,3 +195,15 @@ def test_batches_are_reproducible_and_in_the_unit_frame(body):
 def torch_equal(x, y):
     import torch
     return bool(torch.equal(x, y))
+
+
+def test_mesh_variety_and_mittens_keep_ground_truth_exact(body):
+    from animatable.data.accessories import mittens, subdivided, with_inner_faces, with_noise
+    rng = np.random.default_rng(9)
+    fine = subdivided(body)
+    assert len(fine.faces) == 4 * len(body.faces) and np.allclose(fine.weights.sum(1), 1, atol=1e-5)
+    mitt, mask = mittens(body)
+    assert (mitt.weights[:, body.skeleton.fingers] == 0).all() and mask.sum() == 52 - 30
+    assert np.allclose(mitt.weights.sum(1), 1, atol=1e-5)
+    for b in (fine, with_noise(body, rng, 0.002), with_inner_faces(body, rng, 0.1), mitt):
+        check_ground_truth(b, random_pose(b.skeleton, rng), rng)

@@ -1,6 +1,7 @@
 """Geometry real assets have and the bare body lacks, added as separate parts with exact weights: clothing shells,
-hair and hats, props held in a hand, eyeballs; ear and tail tubes for the extra-bone skeleton; and mesh variety
-(vertex-cluster decimation, holes, noise). Every change keeps rest mesh, bones and weights consistent."""
+hair and hats, props held in a hand, eyeballs, mittens; ear and tail tubes for the extra-bone skeleton; and mesh
+variety (vertex-cluster decimation, subdivision, holes, noise, inner faces). Every change keeps rest mesh, bones
+and weights consistent."""
 
 from __future__ import annotations
 
@@ -170,6 +171,50 @@ def with_holes(body: Body, rng: np.random.Generator, fraction: float) -> Body:
     return replace(body, faces=body.faces[~near]) if (~near).sum() > len(body.faces) // 2 else body
 
 
+def subdivided(body: Body) -> Body:
+    """Mesh variety: every triangle split in four; new vertices at edge midpoints with the mean of their ends' weights."""
+    edges = np.sort(np.concatenate([body.faces[:, [0, 1]], body.faces[:, [1, 2]], body.faces[:, [2, 0]]]), axis=1)
+    unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+    mid = len(body.vertices) + inverse.ravel().reshape(3, -1).T                # (F, 3) midpoint ids of edges 01, 12, 20
+    a, b, c = body.faces.T
+    m01, m12, m20 = mid.T
+    faces = np.concatenate([np.stack(f, 1) for f in ((a, m01, m20), (m01, b, m12), (m20, m12, c), (m01, m12, m20))])
+    verts = np.vstack([body.vertices, body.vertices[unique].mean(1)])
+    weights = np.vstack([body.weights, body.weights[unique].mean(1)])
+    return replace(body, vertices=verts, faces=faces, weights=weights.astype(np.float32))
+
+
+def with_noise(body: Body, rng: np.random.Generator, amount: float) -> Body:
+    """Mesh variety: vertices jittered by up to ``amount`` of the character's height (scan-like noise)."""
+    jitter = rng.normal(scale=amount * np.ptp(body.vertices[:, 1]), size=body.vertices.shape)
+    return replace(body, vertices=body.vertices + jitter)
+
+
+def with_inner_faces(body: Body, rng: np.random.Generator, fraction: float) -> Body:
+    """Mesh variety: a share of the faces copied 1 % of the height inward as a separate inner layer."""
+    pick = body.faces[rng.random(len(body.faces)) < fraction]
+    if len(pick) == 0:
+        return body
+    used = np.unique(pick)
+    remap = np.full(len(body.vertices), -1)
+    remap[used] = np.arange(len(used))
+    inward = -0.01 * np.ptp(body.vertices[:, 1]) * vertex_normals(body.vertices, body.faces)[used]
+    return with_part(body, body.vertices[used] + inward, remap[pick][:, ::-1], body.weights[used])
+
+
+def mittens(body: Body) -> tuple[Body, np.ndarray]:
+    """Fused fingers: every finger's weight moves to its hand, and the (K,) mask drops the finger bones."""
+    s = body.skeleton
+    W = body.weights.copy()
+    for k in np.flatnonzero(s.fingers):
+        hand = k
+        while s.fingers[hand]:
+            hand = s.parents[hand]
+        W[:, hand] += W[:, k]
+        W[:, k] = 0.0
+    return replace(body, weights=W), ~s.fingers
+
+
 def dressed(body: Body, rng: np.random.Generator, chance: float = 0.5) -> Body:
     """A random outfit: each kind of accessory and variation with probability ``chance`` (holes and decimation
     at a quarter of it)."""
@@ -183,4 +228,10 @@ def dressed(body: Body, rng: np.random.Generator, chance: float = 0.5) -> Body:
         body = decimated(body, rng.uniform(0.2, 0.7))
     if rng.random() < chance / 4:
         body = with_holes(body, rng, rng.uniform(0.01, 0.05))
+    if rng.random() < chance / 8 and len(body.faces) < 40_000:
+        body = subdivided(body)
+    if rng.random() < chance / 4:
+        body = with_noise(body, rng, rng.uniform(0.0005, 0.003))
+    if rng.random() < chance / 4:
+        body = with_inner_faces(body, rng, rng.uniform(0.02, 0.1))
     return body

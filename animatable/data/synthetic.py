@@ -12,7 +12,7 @@ from ..geometry.dual_quaternions import dq_from_matrix
 from ..geometry.sampling import face_normals, interpolate, sample_surface
 from ..geometry.skinning import linear_blend
 from ..skeleton import load_skeleton
-from .accessories import chain_tubes, dressed
+from .accessories import chain_tubes, dressed, mittens
 from .bodies import Body, on_the_floor, random_bone_scales, rest_local, stylised
 from .poses import PoseLibrary, random_pose
 
@@ -69,6 +69,9 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
     skeleton = body.skeleton
     scales = random_bone_scales(skeleton, rng, strength=config.stylise * rng.random())
     body = dressed(on_the_floor(stylised(body, scales)), rng, config.accessories)
+    if rng.random() < config.accessories / 8:                               # mitten hands: no finger bones
+        body, hands = mittens(body)
+        mask = hands if mask is None else mask & hands
     if config.extra_bones:
         body = chain_tubes(body, load_skeleton("ears-tail"), radius=0.03)
         mask = None if mask is None else np.concatenate([mask, np.ones(body.skeleton.n_bones - len(mask), bool)])
