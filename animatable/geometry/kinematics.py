@@ -25,8 +25,3 @@ def local_transforms(world: Tensor, parents) -> Tensor:
     roots = torch.as_tensor([int(p) < 0 for p in parents])
     return torch.where(roots[:, None, None], world, rel)
 
-
-@array_api
-def global_rotations(local: Tensor, parents) -> Tensor:
-    """World rotations (..., K, 3, 3) from local rotations (..., K, 3, 3)."""
-    return global_transforms(local, parents)

@@ -18,10 +18,3 @@ def closest_on_segments(points: np.ndarray, heads: np.ndarray, tails: np.ndarray
     closest = heads[None] + t[..., None] * d[None]                          # (N, K, 3)
     return closest, np.linalg.norm(points[:, None, :] - closest, axis=-1)
 
-
-def segment_distances(points: np.ndarray, heads: np.ndarray, tails: np.ndarray, chunk: int = 65536) -> np.ndarray:
-    """Distances (N, K) from points (N, 3) to segments, in chunks so a million points fit in memory."""
-    out = np.empty((len(points), len(heads)))
-    for start in range(0, len(points), chunk):
-        out[start: start + chunk] = closest_on_segments(points[start: start + chunk], heads, tails)[1]
-    return out
