@@ -5,10 +5,11 @@ from __future__ import annotations
 import shutil
 import subprocess
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 from .errors import InputError
-from .files import read_input_bytes
+from .files import read_input_bytes, write_atomic
 
 INSTALL_HINT = "FBX needs Blender on the PATH (Debian/Ubuntu: apt-get install blender)"
 _SHIM = """
@@ -56,7 +57,6 @@ def read_fbx(path: Path):
         glb = Path(tmp) / "converted.glb"
         _run_blender(_IMPORT, path, glb, path)
         mesh = read_gltf(glb, glb.read_bytes())
-    from dataclasses import replace
     return replace(mesh, frame=replace(mesh.frame, path=str(path), format="fbx"))
 
 
@@ -65,5 +65,4 @@ def glb_to_fbx(glb: Path, fbx: Path) -> Path:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out.fbx"
         _run_blender(_EXPORT, glb, out, fbx)
-        from .files import write_atomic
         return write_atomic(fbx, out.read_bytes())

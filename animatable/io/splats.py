@@ -102,13 +102,10 @@ def _sigmoid(x: np.ndarray) -> np.ndarray:
 
 def posed(splats: Splats, rig: Rig, local: np.ndarray, method: str = "dqs") -> Splats:
     """Splats moved by the rig into the pose given by joint-local transforms (K, 4, 4): centres and orientations."""
-    M = rig.skinning_transforms(local)
-    w = rig.weights.astype(np.float64)
     if splats.rotations is None:
-        from ..geometry.skinning import dual_quaternion_blend, linear_blend
-        moved = (dual_quaternion_blend if method == "dqs" else linear_blend)(splats.positions, w, M)
-        return replace(splats, positions=moved)
-    moved, rot = posed_splats(splats.positions, splats.rotations, w, M, method)
+        return replace(splats, positions=rig.deform(splats.positions, local, method))
+    moved, rot = posed_splats(splats.positions, splats.rotations, rig.weights.astype(np.float64),
+                              rig.skinning_transforms(local), method)
     return replace(splats, positions=moved, rotations=rot)
 
 
