@@ -21,6 +21,25 @@ def build_parser() -> argparse.ArgumentParser:
     info.add_argument("file", type=Path)
     info.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
+    rig = sub.add_parser("rig", help="rig a humanoid mesh or splats in any pose: skeleton, weights, T-pose, motion")
+    rig.add_argument("input", help="mesh (GLB/glTF/VRM/OBJ/PLY/STL/FBX), 3DGS .ply or point cloud; or a folder or glob to rig many")
+    rig.add_argument("-o", "--output", required=True, type=Path,
+                     help="rigged .glb (or .fbx with Blender; .ply for splats); a folder when rigging many")
+    rig.add_argument("--skeleton", "-s", default="standard", help="standard (52 Mixamo bones), ears-tail, or a skeleton .json")
+    rig.add_argument("--no-fingers", action="store_true", help="merge finger weights into the hands (Mixamo's 22+ bones)")
+    rig.add_argument("--keep-pose", action="store_true", help="bind in the input pose instead of the T-pose")
+    rig.add_argument("--pose", choices=("input", "rest"), default="input",
+                     help="the pose the file opens in: the input's (default) or the T-pose")
+    rig.add_argument("--weights", choices=("learned", "heat"), default="learned",
+                     help="blend weights from the network, or by bone heat on the predicted skeleton")
+    rig.add_argument("--influences", type=int, choices=(4, 8), default=4, help="joints kept per vertex")
+    rig.add_argument("--motion", "-m", default=None, help="also carry this motion: a BVH file or a built-in name (animatable motions)")
+    rig.add_argument("--report", nargs="?", const="", default=None, metavar="JSON",
+                     help="write a JSON report (bones, confidence, warnings, timings); without a path, next to each output")
+    rig.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+
+    sub.add_parser("motions", help="list the built-in motions")
+
     anim = sub.add_parser("animate", help="play a motion on a rigged character and export it")
     anim.add_argument("rigged", type=Path, help="rigged GLB/VRM/FBX, or a rigged splat PLY with its .skeleton.json")
     anim.add_argument("--motion", "-m", required=True, help="a BVH file or a built-in motion: " + ", ".join(pipeline.MOTIONS))
@@ -64,7 +83,7 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--steps", type=int, default=None, help="override the config's step count")
     train.add_argument("--out", default=None, help="override the config's run folder")
 
-    demo = sub.add_parser("demo", help="animate the bundled sample character with the built-in walk")
+    demo = sub.add_parser("demo", help="rig the bundled sample character (a static mesh) and make it walk")
     demo.add_argument("-o", "--output", type=Path, default=Path("out/demo.glb"))
 
     prev = sub.add_parser("preview", help="PNG of a character and its skeleton (front and side), optionally mid-motion")
@@ -87,6 +106,11 @@ def run(args: argparse.Namespace) -> int:
     if args.command == "info":
         info = pipeline.describe(args.file)
         print(json.dumps(info, indent=1)) if args.json else _print_info(info)
+    elif args.command == "rig":
+        return _rig(args)
+    elif args.command == "motions":
+        for name, text in pipeline.DESCRIPTIONS.items():
+            print(f"{name:<12} {text}")
     elif args.command == "animate":
         start = time.perf_counter()
         out = pipeline.animate_file(args.rigged, args.motion, args.output, in_place=args.in_place, frame=args.frame)
@@ -112,12 +136,34 @@ def run(args: argparse.Namespace) -> int:
         print(f"trained: {out}")
     elif args.command == "demo":
         start = time.perf_counter()
-        out = pipeline.animate_file(pipeline.SAMPLE, "walk", args.output)
-        print(f"wrote {out.resolve()} ({time.perf_counter() - start:.1f} s): the sample character walking; "
-              f"open it in Blender or any glTF viewer")
+        result = pipeline.rig_file(pipeline.SAMPLE, args.output, motion="walk")
+        print(f"wrote {args.output.resolve()} ({time.perf_counter() - start:.1f} s): the sample character rigged "
+              f"({len(result.rig.names)} bones) and walking; open it in Blender or any glTF viewer")
     elif args.command == "preview":
         out = pipeline.preview_file(args.file, args.output, args.motion, args.frames)
         print(f"wrote {out}")
+    return 0
+
+
+def _rig(args: argparse.Namespace) -> int:
+    from .rigging import RigOptions
+
+    options = RigOptions(fingers=not args.no_fingers, keep_pose=args.keep_pose, weights=args.weights, influences=args.influences)
+    many = Path(args.input).is_dir() or any(c in args.input for c in "*?[")
+    if many:
+        inputs = pipeline.rig_inputs(args.input)
+        written, failed = pipeline.rig_batch(inputs, args.output, args.skeleton, options, args.motion, args.pose,
+                                             reports=args.report is not None, progress=not args.quiet)
+        for path, err in failed:
+            print(f"animatable: failed: {err}", file=sys.stderr)
+        print(f"rigged {len(written)} of {len(inputs)} files into {args.output}" + (f"; {len(failed)} failed" if failed else ""))
+        return 1 if failed else 0
+    report = None if args.report is None else Path(args.report or args.output.with_suffix(".report.json"))
+    result = pipeline.rig_file(args.input, args.output, args.skeleton, options, args.motion, args.pose, report)
+    for line in result.report["warnings"]:
+        print(f"animatable: warning: {line}", file=sys.stderr)
+    seconds = sum(result.report["timings"].values())
+    print(f"wrote {args.output} ({len(result.rig.names)} bones, {result.report['vertices']} vertices, {seconds:.2f} s)")
     return 0
 
 

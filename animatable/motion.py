@@ -13,7 +13,7 @@ import numpy as np
 
 from .geometry import kinematics, transforms
 from .geometry.rotations import matrix_to_quat, quat_to_matrix, rotation_between
-from .rig import Clip, Rig
+from .rigs import Clip, Rig
 from .skeleton import chain_child_name, motion_standard_name
 
 @dataclass(frozen=True, eq=False)

@@ -7,14 +7,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .data.motions import MOTIONS
+from .data.motions import DESCRIPTIONS, MOTIONS, builtin_motion
 from .io import InputError, Mesh, Splats, read_character
 from .io.bvh import read_bvh
 from .io.gltf_export import write_glb
 from .io.mesh import Frame, Part
 from .io.splats import posed, write_rigged_splats
 from .motion import Motion, retarget
-from .rig import Rig
+from .rigs import Rig
 
 OUTPUT_SUFFIXES = (".glb", ".fbx", ".ply")
 SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"
@@ -23,7 +23,7 @@ SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"
 def load_motion(spec: str | Path) -> Motion:
     """A built-in motion by name (see `MOTIONS`) or a BVH file."""
     if str(spec) in MOTIONS:
-        return MOTIONS[str(spec)]()
+        return builtin_motion(str(spec))
     path = Path(spec)
     if path.suffix.lower() != ".bvh":
         raise InputError(f"{path}: not a motion (give a .bvh file or one of: {', '.join(MOTIONS)})")
@@ -67,7 +67,7 @@ def _retarget(motion: Motion, rig: Rig, in_place: bool, where) -> "Clip":
         raise InputError(f"{where}: {err}") from None
 
 
-def write_character(output: Path, mesh: Mesh, rig: Rig | None) -> Path:
+def write_character(output: Path, mesh: Mesh, rig: Rig | None, max_influences: int = 4) -> Path:
     """A GLB, or an FBX converted from it by Blender in a separate process."""
     if output.suffix.lower() == ".fbx":
         import tempfile
@@ -75,11 +75,135 @@ def write_character(output: Path, mesh: Mesh, rig: Rig | None) -> Path:
         from .io.fbx import glb_to_fbx
 
         with tempfile.TemporaryDirectory() as tmp:
-            glb = write_glb(Path(tmp) / "out.glb", mesh, rig)
+            glb = write_glb(Path(tmp) / "out.glb", mesh, rig, max_influences=max_influences)
             return glb_to_fbx(glb, output)
     if output.suffix.lower() != ".glb":
         raise InputError(f"{output}: a mesh is written as .glb or .fbx")
-    return write_glb(output, mesh, rig)
+    return write_glb(output, mesh, rig, max_influences=max_influences)
+
+
+def write_rigged(output: Path, character: Mesh | Splats, rig: Rig, max_influences: int = 4) -> Path:
+    """A rigged mesh as GLB/FBX; rigged splats as PLY (+ .skeleton.json) or as a GLB of skinned points."""
+    if isinstance(character, Splats):
+        if output.suffix.lower() == ".ply":
+            return write_rigged_splats(output, replace(character, rig=rig))[0]
+        if output.suffix.lower() != ".glb":
+            raise InputError(f"{output}: splats are written as .ply or .glb")
+        return write_glb(output, splats_as_points(character), rig, max_influences=max_influences)
+    return write_character(output, character, rig, max_influences)
+
+
+def load_predictor(skeleton: str | Path = "standard"):
+    """The shipped network for a skeleton, loaded once per process."""
+    from .predict import Predictor
+    from .skeleton import load_skeleton
+
+    key = str(skeleton)
+    if key not in _PREDICTORS:
+        if key == "ears-tail":
+            raise InputError("ears-tail: no shipped weights for the extra ear and tail bones yet; use --skeleton standard "
+                             "(or `animatable skin --skeleton ears-tail` for heat weights on a template)")
+        try:
+            _PREDICTORS[key] = Predictor(skeleton=load_skeleton(skeleton))
+        except ValueError as err:
+            raise InputError(f"{skeleton}: {err}") from None
+    return _PREDICTORS[key]
+
+
+_PREDICTORS: dict = {}
+
+
+def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "standard", options=None,
+             motion: str | Path | None = None, pose: str = "input", report: str | Path | None = None):
+    """Rig one file end to end and write it (see `rigging.rig_character`); returns the RiggedCharacter."""
+    import json
+    import time
+
+    from .io.files import write_atomic
+    from .rigging import RigOptions, rig_character
+
+    output = check_output(output, [input] + ([motion] if motion else []))
+    start = time.perf_counter()
+    character = read_character(input)
+    read_s = time.perf_counter() - start
+    predictor = load_predictor(skeleton)
+    result = rig_character(character, predictor, options or RigOptions())
+    if motion is not None:
+        try:
+            result = result.animate(load_motion(motion))
+        except ValueError as err:
+            raise InputError(f"{motion}: {err}") from None
+    start = time.perf_counter()
+    result.save(output, pose)
+    result.report["timings"] = {"read": round(read_s, 4), **result.report["timings"], "write": round(time.perf_counter() - start, 4)}
+    result.report["output"] = str(output)
+    if report is not None:
+        write_atomic(report, json.dumps(result.report, indent=1).encode())
+    return result
+
+
+def rig_source(source, skeleton: str | Path = "standard", options=None):
+    """The Python API behind `animatable.rig`: a file path, a Mesh or Splats, (vertices, faces) arrays, or an
+    (N, 3) point array (Y-up, facing +Z) -> RiggedCharacter."""
+    from .rigging import RigOptions, rig_character
+
+    if isinstance(source, (str, Path)):
+        character = read_character(source)
+    elif isinstance(source, (Mesh, Splats)):
+        character = source
+    else:
+        character = _arrays_character(source)
+    return rig_character(character, load_predictor(skeleton), options or RigOptions())
+
+
+def _arrays_character(source) -> Mesh | Splats:
+    if isinstance(source, tuple) and len(source) == 2:
+        vertices, faces = (np.asarray(a) for a in source)
+        if vertices.ndim != 2 or vertices.shape[1] != 3 or faces.ndim != 2 or faces.shape[1] != 3 or faces.size == 0:
+            raise InputError(f"arrays: expected vertices (V, 3) and faces (F, 3), got {vertices.shape} and {faces.shape}")
+        if faces.min() < 0 or faces.max() >= len(vertices):
+            raise InputError(f"arrays: face indices must lie in 0..{len(vertices) - 1}")
+        return Mesh(vertices=vertices.astype(np.float64), faces=faces.astype(np.int64),
+                    parts=(Part("mesh", 0, len(vertices), 0, len(faces)),), frame=Frame("arrays", "glb"))
+    points = np.asarray(source, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3 or len(points) < 16:
+        raise InputError(f"arrays: expected a file path, (vertices, faces) or points (N, 3), got shape {points.shape}")
+    return Splats(positions=points, frame=Frame("arrays", "points-ply"))
+
+
+def rig_inputs(spec: str | Path) -> list[Path]:
+    """The files a batch rigs: a folder's character files, or a glob's matches."""
+    import glob
+
+    suffixes = {".glb", ".gltf", ".vrm", ".obj", ".ply", ".stl", ".fbx"}
+    path = Path(spec)
+    found = sorted(path.iterdir()) if path.is_dir() else sorted(Path(p) for p in glob.glob(str(spec)))
+    files = [p for p in found if p.is_file() and p.suffix.lower() in suffixes]
+    if not files:
+        raise InputError(f"{spec}: no character files (.glb .gltf .vrm .obj .ply .stl .fbx) found")
+    return files
+
+
+def rig_batch(inputs: list[Path], outdir: str | Path, skeleton="standard", options=None, motion=None,
+              pose: str = "input", reports: bool = False, progress: bool = True) -> tuple[list[Path], list[tuple[Path, str]]]:
+    """Rig many files with one loaded model, continuing past failures; returns (written, [(input, error)])."""
+    from tqdm import tqdm
+
+    from .io.splats import is_splat_ply
+
+    outdir = Path(outdir)
+    load_predictor(skeleton)
+    written, failed = [], []
+    for path in tqdm(inputs, desc="rigging", unit="file", disable=not progress):
+        with path.open("rb") as f:
+            splat = path.suffix.lower() == ".ply" and is_splat_ply(f.read(65536))
+        out = outdir / f"{path.stem}{'.ply' if splat else '.glb'}"
+        try:
+            rig_file(path, out, skeleton, options, motion, pose, outdir / f"{path.stem}.report.json" if reports else None)
+            written.append(out)
+        except (InputError, ValueError) as err:
+            failed.append((path, str(err)))
+    return written, failed
 
 
 def splats_as_points(splats: Splats) -> Mesh:
@@ -139,7 +263,7 @@ def preview_file(path: str | Path, output: str | Path, motion: str | None = None
 def load_bones(spec: str | Path) -> Rig:
     """A skeleton to skin with: a rigged file's joints (weights dropped; its unweighted joints stay off) or a
     skeleton spec (shipped name or JSON path) at its template positions. The returned rig has one dummy weight row."""
-    from .rig import rig_from_bones
+    from .rigs import rig_from_bones
     from .skeleton import SHIPPED, load_skeleton
 
     if str(spec) in SHIPPED or str(spec).lower().endswith(".json"):
@@ -220,7 +344,7 @@ def preview_data(folder: str | Path, output: str | Path, n: int = 16, glb_dir: s
     written = [sample_sheet_png(output, samples, load_skeleton("standard").parents)]
     if glb_dir is not None:
         from .data.bodies import AnnyBodies, stylised
-        from .rig import rig_from_bones
+        from .rigs import rig_from_bones
 
         bodies = AnnyBodies()
         for i, s in enumerate(s for s in samples[:4] if s["phenotype"][0] >= 0):

@@ -76,6 +76,14 @@ class Skeleton:
         mirror[self.symmetry[:, 1]] = self.symmetry[:, 0]
         return mirror
 
+    def kept_ancestor(self, keep: np.ndarray) -> np.ndarray:
+        """(K,) index of each bone's nearest ancestor-or-self that ``keep`` (K,) bool marks (-1 if none)."""
+        owner = np.where(keep, np.arange(self.n_bones), -1)
+        for k, p in enumerate(self.parents):                                # parents first, so one pass
+            if owner[k] < 0 and p >= 0:
+                owner[k] = owner[p]
+        return owner
+
     def without_fingers(self) -> "Skeleton":
         """The same skeleton minus finger bones (Mixamo's 22+ bone layout); hands become leaves."""
         keep = np.flatnonzero(~self.fingers)

@@ -7,7 +7,7 @@ from animatable.geometry.rotations import axis_angle_to_matrix, matrix_to_quat
 from animatable.io import InputError
 from animatable.io.bvh import bvh_text, read_bvh, write_bvh
 from animatable.motion import Motion, retarget
-from animatable.rig import rig_from_bones
+from animatable.rigs import rig_from_bones
 
 from conftest import shared_glob
 

@@ -6,13 +6,15 @@ from animatable.geometry.rotations import axis_angle_to_matrix, quat_to_matrix
 from animatable.geometry.transforms import compose
 from animatable.io import InputError, Mesh, Splats, read_character
 from animatable.io.splats import posed, write_rigged_splats
-from animatable.rig import Rig
+from animatable.rigs import Rig
 
 
-def write_splat_ply(path, n=200, seed=0, z_up=False):
-    """A seeded random 3DGS PLY with every standard property; a tall thin cloud (a standing figure)."""
+def write_splat_ply(path, n=200, seed=0, z_up=False, xyz=None):
+    """A seeded random 3DGS PLY with every standard property; a tall thin cloud (a standing figure) unless
+    centres ``xyz`` (n, 3) are given."""
     rng = np.random.default_rng(seed)
-    xyz = rng.normal(size=(n, 3)) * [0.2, 0.8, 0.1]
+    xyz = rng.normal(size=(n, 3)) * [0.2, 0.8, 0.1] if xyz is None else np.asarray(xyz)
+    n = len(xyz)
     if z_up:
         xyz = xyz[:, [0, 2, 1]] * [1, -1, 1]
     fields = ["x", "y", "z", "nx", "ny", "nz", "f_dc_0", "f_dc_1", "f_dc_2"] + [f"f_rest_{i}" for i in range(9)] + \

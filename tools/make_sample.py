@@ -17,7 +17,7 @@ from animatable.geometry.rotations import rotation_between
 from animatable.io.bvh import write_bvh
 from animatable.io.gltf_export import write_glb
 from animatable.io.mesh import Frame, Material, Mesh, Part
-from animatable.rig import rig_from_bones
+from animatable.rigs import rig_from_bones
 from animatable.skeleton import load_skeleton
 
 ROOT = Path(__file__).resolve().parents[1]

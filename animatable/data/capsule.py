@@ -6,7 +6,7 @@ import numpy as np
 import trimesh
 
 from ..io.mesh import Frame, Material, Mesh, Part
-from ..rig import Rig, rig_from_bones
+from ..rigs import Rig, rig_from_bones
 from ..skeleton import Skeleton, load_skeleton
 
 

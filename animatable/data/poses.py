@@ -72,7 +72,7 @@ class PoseLibrary:
 
     def __init__(self, motions, skeleton: Skeleton, every: int = 4):
         from ..motion import retarget
-        from ..rig import rig_from_bones
+        from ..rigs import rig_from_bones
 
         template = rig_from_bones(skeleton, skeleton.heads, skeleton.tails, np.ones((1, skeleton.n_bones)) / skeleton.n_bones)
         frames = [quat_to_matrix(retarget(m, template, in_place=True).rotations[::every]) for m in motions]

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..geometry.rotations import axis_angle_to_matrix
 from ..geometry.skinning import linear_blend
-from ..rig import Rig
+from ..rigs import Rig
 
 
 def weight_error(weights: np.ndarray, truth: np.ndarray) -> float:

@@ -11,7 +11,7 @@ import numpy as np
 
 from ..geometry import kinematics, transforms
 from ..geometry.rotations import matrix_to_quat, quat_slerp, quat_to_matrix
-from ..rig import Clip, Rig, decompose
+from ..rigs import Clip, Rig, decompose
 from ..skeleton import chain_child_name, standard_name, topological_order, vrm_names
 from .errors import InputError
 from .mesh import Frame, Material, Mesh, Part, Texture, checked_vertices, unit_normals

@@ -9,7 +9,7 @@ import numpy as np
 import pygltflib
 
 from ..geometry import transforms
-from ..rig import Rig, decompose
+from ..rigs import Rig, decompose
 from .files import write_atomic
 from .mesh import Material, Mesh
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..rig import Rig
+from ..rigs import Rig
 from .errors import InputError
 
 MAX_EXTENT = 1e5     # file units; a character larger than 100 km (or 100 km in cm) is a broken file

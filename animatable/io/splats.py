@@ -16,7 +16,7 @@ from plyfile import PlyData, PlyElement, PlyParseError
 
 from ..geometry.rotations import matrix_to_quat, quat_multiply
 from ..geometry.skinning import posed_splats
-from ..rig import Rig
+from ..rigs import Rig
 from .errors import InputError
 from .files import write_atomic
 from .mesh import Frame, axis_to_y_up, checked_vertices, guess_unit, unit_normals

@@ -1,0 +1,95 @@
+"""From a posed skeleton to its rest pose, and posed vertices to rest vertices that skin back exactly.
+
+Each bone's pose-to-rest transform is rigid: a rotation (predicted, then swung so the bone lies exactly along its
+rest direction) about the bone's head, with heads placed down the tree so the rest skeleton stays connected.
+Rest vertices invert each vertex's blended (rest -> pose) matrix, so skinning them with the same weights gives back
+the input vertices to float precision — what lets a rigged file open looking exactly like its input.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import transforms
+from .rotations import axis_angle_to_matrix, matrix_to_axis_angle, rotation_between
+
+
+def axis_targets(heads: np.ndarray, parents: np.ndarray, connected: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Where each bone points, from heads alone (K, 3): the mean head of its connected children, else of all its
+    children; and (K,) bool, True for leaves (no children, no target). Predicted tails are less reliable than
+    heads, and the same rule on the rest template makes posed and rest directions comparable."""
+    K = len(parents)
+    child = parents >= 0
+    weight = np.where(connected, 1.0, 1e-6)[child]                          # connected children dominate
+    total = np.zeros((K, 3))
+    count = np.zeros(K)
+    np.add.at(total, parents[child], heads[child] * weight[:, None])
+    np.add.at(count, parents[child], weight)
+    leaf = count == 0
+    return np.where(leaf[:, None], heads, total / np.maximum(count, 1e-12)[:, None]), leaf
+
+
+def tidy_bones(heads: np.ndarray, to_rest: np.ndarray, parents: np.ndarray, connected: np.ndarray,
+               rest_heads: np.ndarray, rest_tails: np.ndarray, always: np.ndarray,
+               tolerance: tuple[float, float] = (10.0, 30.0)) -> tuple[np.ndarray, np.ndarray]:
+    """Posed tails (K, 3) and pose-to-rest rotations (K, 3, 3) made consistent with the posed heads (K, 3) and the
+    rest template (rest_heads, rest_tails (K, 3)): each bone points at its children and, after ``to_rest``, swings
+    onto the template's direction — fully for bones marked ``always`` (K,) (the arms of a T-pose), otherwise by a
+    share that rises smoothly from 0 to 1 between the ``tolerance`` angles (degrees), so a character's own stance
+    (legs a little apart, a curved spine) is kept and only real pose is undone. A leaf turns with its parent and
+    keeps the template's proportion."""
+    tails, leaf = axis_targets(heads, parents, connected)
+    rest_target, _ = axis_targets(rest_heads, parents, connected)
+    d = np.einsum("kij,kj->ki", to_rest, tails - heads)                    # (K, 3) directions after to_rest
+    aa = matrix_to_axis_angle(swung_rotations(d, rest_target - rest_heads))  # (K, 3) the full swings
+    angle = np.degrees(np.linalg.norm(aa, axis=1))
+    t = np.clip((angle - tolerance[0]) / (tolerance[1] - tolerance[0]), 0, 1)
+    share = np.where(always, 1.0, t * t * (3 - 2 * t))                      # smoothstep
+    R = axis_angle_to_matrix(aa * share[:, None]) @ to_rest
+    for k in np.flatnonzero(leaf & (parents >= 0)):                         # leaves follow their parent (K loop)
+        p = parents[k]
+        scale = np.linalg.norm(tails[p] - heads[p]) / max(np.linalg.norm(rest_target[p] - rest_heads[p]), 1e-12)
+        R[k] = R[p]
+        tails[k] = heads[k] + R[p].T @ (rest_tails[k] - rest_heads[k]) * scale
+    return tails, R
+
+
+def swung_rotations(directions: np.ndarray, rest_dirs: np.ndarray) -> np.ndarray:
+    """(K, 3, 3) the smallest turns laying directions (K, 3) onto rest_dirs (K, 3); identity where either is zero."""
+    ok = (np.linalg.norm(directions, axis=1) > 1e-9) & (np.linalg.norm(rest_dirs, axis=1) > 1e-9)
+    turn = rotation_between(np.where(ok[:, None], directions, 1.0), np.where(ok[:, None], rest_dirs, 1.0))
+    return np.where(ok[:, None, None], turn, np.eye(3))
+
+
+def rest_bones(heads: np.ndarray, tails: np.ndarray, rotations: np.ndarray, parents: np.ndarray):
+    """Rest heads and tails (K, 3): roots stay, each child's offset from its parent's head is turned by the parent's
+    rotation, each bone by its own; parents must come before children."""
+    rest = heads.copy()
+    for k, p in enumerate(parents):                                         # K bones, not vertices
+        if p >= 0:
+            rest[k] = rest[p] + rotations[p] @ (heads[k] - heads[p])
+    return rest, rest + np.einsum("kij,kj->ki", rotations, tails - heads)
+
+
+def pose_to_rest(heads: np.ndarray, rest_heads: np.ndarray, rotations: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) rigid transforms x -> R_k (x - head_k) + rest_head_k."""
+    return transforms.compose(rotations, rest_heads - np.einsum("kij,kj->ki", rotations, heads))
+
+
+def blended(weights: np.ndarray, M: np.ndarray, chunk: int = 262_144) -> np.ndarray:
+    """(V, 4, 4) per-vertex linear blends of transforms M (K, 4, 4) with weights (V, K)."""
+    return np.concatenate([np.einsum("vk,kij->vij", w, M) for w in np.array_split(weights, max(1, -(-len(weights) // chunk)))])
+
+
+def unposed_points(points: np.ndarray, weights: np.ndarray, to_rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rest positions (V, 3) whose linear blend skinning with ``weights`` (V, K) and the rest -> pose transforms
+    inv(to_rest) (K, 4, 4) gives back ``points`` (V, 3); and each vertex's inverse blend (V, 3, 3) (its nearest
+    rotation turns splat orientations; normals turn by its inverse transpose). A vertex whose blend is singular (opposite rotations mixed half and half)
+    follows its strongest bone alone."""
+    to_pose = transforms.rigid_inverse(to_rest)                             # (K, 4, 4) rest -> pose
+    forward = blended(weights.astype(np.float64), to_pose)                  # (V, 4, 4)
+    bad = np.abs(np.linalg.det(forward[:, :3, :3])) < 1e-3
+    forward[bad] = to_pose[weights[bad].argmax(1)]
+    inv = np.linalg.inv(forward[:, :3, :3])                                                  # (V, 3, 3)
+    rest = np.einsum("vij,vj->vi", inv, points - forward[:, :3, 3])
+    return rest, inv

@@ -1,0 +1,83 @@
+"""The learned stage: surface samples of one character -> bones, pose-to-rest rotations and blend weights, in the
+input's own frame. The shape is encoded once; its mirror image rides in the same batch, and the two answers are
+averaged (left and right swapped back) — their disagreement per bone is the confidence the report gives."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from .data.batches import latent_indices, unit_frame
+from .geometry.dual_quaternions import dq_to_matrix
+from .geometry.rotations import matrix_to_quat, quat_to_matrix
+from .model.network import Rigger, load_rigger
+from .skeleton import Skeleton, load_skeleton
+
+WEIGHTS = Path(__file__).parent / "weights" / "fine_cpu.pt"
+MIRROR = np.diag([-1.0, 1.0, 1.0])
+MIRRORED_WEIGHT_QUERIES = 65536     # above this many vertices, weights come from the unmirrored pass only
+
+
+@dataclass(frozen=True, eq=False)
+class Prediction:
+    heads: np.ndarray               # (K, 3) bone heads in the input's frame and pose
+    tails: np.ndarray               # (K, 3)
+    to_rest: np.ndarray             # (K, 3, 3) per-bone rotation from the input pose to the rest pose
+    weights: np.ndarray             # (Q, K) float32, rows sum to 1
+    spread: np.ndarray              # (K,) distance between the direct and the mirrored answer, input units
+
+
+class Predictor:
+    """A trained Rigger, loaded once, applied to one character at a time."""
+
+    def __init__(self, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None):
+        self.skeleton = skeleton or load_skeleton("standard")
+        self.model: Rigger = load_rigger(weights, self.skeleton)
+        self.mirror = self.skeleton.mirror_index()                                 # (K,)
+
+    @property
+    def n_points(self) -> int:
+        return self.model.cfg.n_points
+
+    @torch.no_grad()
+    def __call__(self, points: np.ndarray, normals: np.ndarray, queries: np.ndarray) -> Prediction:
+        """Surface samples (N, 3) with normals (N, 3) (zeros when unknown) and query points (Q, 3), input frame."""
+        centre, scale = unit_frame(points)
+        unit = (points - centre) / scale
+        both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
+        idx = latent_indices(unit, self.model.cfg.n_latents)
+        batch_normals = np.stack([normals, normals @ MIRROR])
+        q_unit = (queries - centre) / scale
+        pair = len(queries) <= MIRRORED_WEIGHT_QUERIES
+        m = self.model
+        with torch.autocast("cpu", dtype=torch.bfloat16):
+            latents = m.encoder(torch.as_tensor(both, dtype=torch.float32), torch.as_tensor(batch_normals, dtype=torch.float32),
+                                torch.as_tensor(np.stack([idx, idx])))                  # (2, M, C)
+            joints, dq = m.structure.decode(m.bones(latents))                          # (2, K, 6), (2, K, 8)
+            qs = torch.as_tensor(np.stack([q_unit, q_unit @ MIRROR]) if pair else q_unit[None], dtype=torch.float32)
+            logits = m.weights(qs, latents[: len(qs)])                                 # (1 or 2, Q, K)
+        joints = joints.float().numpy()
+        R = dq_to_matrix(dq.float().double()).numpy()[..., :3, :3]                 # (2, K, 3, 3), unit frame
+        back = joints[1][self.mirror].reshape(-1, 2, 3) @ MIRROR                   # mirrored answer, sides swapped back
+        direct = joints[0].reshape(-1, 2, 3)
+        R_back = MIRROR @ R[1][self.mirror] @ MIRROR
+        weights = logits.float().softmax(-1).numpy()
+        if pair:
+            weights = 0.5 * (weights[0] + weights[1][:, self.mirror])
+        else:
+            weights = weights[0]
+        bones = 0.5 * (direct + back) * scale + centre                             # (K, 2, 3)
+        return Prediction(heads=bones[:, 0], tails=bones[:, 1], to_rest=mean_rotation(R[0], R_back),
+                          weights=weights.astype(np.float32),
+                          spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
+
+
+def mean_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(K, 3, 3) rotation halfway between rotations a and b (K, 3, 3) (normalised quaternion mean)."""
+    qa, qb = matrix_to_quat(a), matrix_to_quat(b)
+    qb = np.where((qa * qb).sum(-1, keepdims=True) < 0, -qb, qb)
+    q = qa + qb
+    return quat_to_matrix(q / np.linalg.norm(q, axis=-1, keepdims=True))

@@ -1,0 +1,249 @@
+"""Rigging one character: surface samples -> learned bones, pose and weights -> rest (T-pose) character whose file
+opens in the input's pose -> a rigged character with a report that says where the tool is unsure.
+
+The result stays in the input's frame (units, position, up axis); the bind pose is the standard T-pose and the
+default pose is the input's, so skinned vertices equal the input's (see `geometry.unposing`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .geometry import kinematics, transforms
+from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
+from .geometry.sampling import face_normals, sample_surface
+from .geometry.unposing import pose_to_rest, rest_bones, tidy_bones, unposed_points
+from .io import InputError, Mesh, Splats
+from .predict import Prediction, Predictor
+from .rigs import Rig, rig_from_bones
+from .skeleton import Skeleton
+from .skinning.heat import pruned
+
+CONFIDENT = 0.5         # a body region whose mean bone confidence falls below this gets a warning
+SPREAD_SCALE = 0.03     # confidence = exp(-spread / (SPREAD_SCALE * height))
+
+
+@dataclass(frozen=True)
+class RigOptions:
+    fingers: bool = True            # False: finger weights merge into the hands (Mixamo's 22+ bone layout)
+    keep_pose: bool = False         # True: bind in the input pose instead of the T-pose
+    weights: str = "learned"        # "learned" (the network) or "heat" (bone heat on the predicted skeleton)
+    influences: int = 4             # joints per vertex, 4 or 8
+    seed: int = 0                   # surface sampling
+
+
+@dataclass(frozen=True, eq=False)
+class RiggedCharacter:
+    """A character with its rig: geometry at the bind pose, the rig (bind = rest, default pose = the input's pose)
+    and the report (bones in the input's frame and pose, confidence, warnings, timings)."""
+    character: Mesh | Splats
+    rig: Rig
+    report: dict = field(default_factory=dict)
+    influences: int = 4
+
+    @property
+    def heads(self) -> np.ndarray:
+        """(K, 3) bone heads at the bind pose."""
+        return self.rig.heads
+
+    @property
+    def tails(self) -> np.ndarray:
+        return self.rig.tails
+
+    @property
+    def weights(self) -> np.ndarray:
+        """(V, K) blend weights, at most ``influences`` non-zero per row."""
+        return self.rig.weights
+
+    @property
+    def pose(self) -> np.ndarray:
+        """(K, 4, 4) joint-local transforms that pose the bind skeleton into the input's pose."""
+        return self.rig.default_local()
+
+    def posed_points(self) -> np.ndarray:
+        """(V, 3) the geometry skinned into the default pose: the input's vertices."""
+        return self.rig.deform(points_of(self.character), self.pose)
+
+    def animate(self, motion, in_place: bool = False) -> "RiggedCharacter":
+        """The same character carrying a motion (a `Motion`, a built-in name or a BVH path) as its clip."""
+        from .motion import Motion, retarget
+        from .pipeline import load_motion
+
+        motion = motion if isinstance(motion, Motion) else load_motion(motion)
+        return replace(self, rig=self.rig.with_clips([retarget(motion, self.rig, in_place=in_place)]))
+
+    def save(self, path: str | Path, pose: str = "input") -> Path:
+        """Write GLB (FBX via Blender; for splats also a rigged PLY). ``pose="rest"`` opens in the T-pose."""
+        from .pipeline import write_rigged
+
+        if pose not in ("input", "rest"):
+            raise ValueError(f"pose must be 'input' or 'rest', not {pose!r}")
+        return write_rigged(Path(path), self.character, self.rig if pose == "input" else replace(self.rig, pose=None),
+                            self.influences)
+
+
+def points_of(character: Mesh | Splats) -> np.ndarray:
+    return character.positions if isinstance(character, Splats) else character.vertices
+
+
+def surface_samples(character: Mesh | Splats, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) points and normals the network sees: area-uniform on a mesh with face normals; a random subset of
+    splats or points with zero normals (the network is trained to do without; PCA normals have no reliable sign)."""
+    if isinstance(character, Mesh) and len(character.faces):
+        normals, areas = face_normals(character.vertices, character.faces)
+        points, face, _ = sample_surface(character.vertices, character.faces, n, rng, areas=areas)
+        return points, normals[face]
+    points = points_of(character)
+    pick = rng.choice(len(points), n, replace=len(points) < n)
+    return points[pick], np.zeros((n, 3))
+
+
+def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions()) -> RiggedCharacter:
+    """The whole rig of one character read from a file (see `io.read_character`)."""
+    timings = {}
+    clock = time.perf_counter()
+
+    def lap(name):
+        nonlocal clock
+        now = time.perf_counter()
+        timings[name] = round(now - clock, 4)
+        clock = now
+
+    points = points_of(character)
+    rng = np.random.default_rng(options.seed)
+    samples, normals = surface_samples(character, predictor.n_points, rng)
+    lap("sample")
+    pred = predictor(samples, normals, points)
+    lap("network")
+    skeleton = predictor.skeleton
+    weights = pred.weights if options.weights == "learned" else _heat(character, pred, skeleton, options.influences)
+    lap("weights")
+    # Rest rotations come from the predicted joints alone: the network's pose-to-rest head is not yet accurate
+    # enough to trust its twist (MODEL_CARD.md), so the rotation before the swing is the identity.
+    tails, to_rest = tidy_bones(pred.heads, np.tile(np.eye(3), (skeleton.n_bones, 1, 1)), skeleton.parents,
+                                skeleton.connected, skeleton.heads, skeleton.tails, always=t_pose_bones(skeleton))
+    heads, spread = pred.heads, pred.spread
+    if not options.fingers:
+        skeleton, weights, (heads, tails, to_rest, spread) = _without_fingers(skeleton, weights, heads, tails, to_rest, spread)
+    weights = pruned(weights, options.influences)
+    if options.keep_pose:
+        rig, rest_character = rig_from_bones(skeleton, heads, tails, weights), character
+    else:
+        rig, rest_character = _rest_rig(character, skeleton, heads, tails, to_rest, weights)
+    lap("unpose")
+    report = build_report(character, skeleton, heads, tails, spread, samples)
+    report.update(weights=options.weights, keep_pose=options.keep_pose, timings=timings)
+    return RiggedCharacter(rest_character, rig, report, options.influences)
+
+
+def t_pose_bones(skeleton: Skeleton) -> np.ndarray:
+    """(K,) bool, the bones a T-pose fixes whatever the input's stance: upper arms, forearms and hands."""
+    return np.array([n.split(":")[-1] in ARM_BONES for n in skeleton.names])
+
+
+ARM_BONES = {f"{side}{b}" for side in ("Left", "Right") for b in ("Arm", "ForeArm", "Hand")}
+
+
+def _heat(character, pred: Prediction, skeleton: Skeleton, influences: int) -> np.ndarray:
+    from .skinning.heat import HeatOptions, heat_weights
+
+    faces = character.faces if isinstance(character, Mesh) and len(character.faces) else None
+    result = heat_weights(points_of(character), faces, pred.heads, pred.tails, mirror=skeleton.mirror_index(),
+                          options=HeatOptions(influences=influences))
+    return result.weights
+
+
+def _without_fingers(skeleton: Skeleton, weights, *per_bone):
+    """The skeleton without finger bones, finger weights merged into their hands, per-bone arrays cut to match."""
+    keep = ~skeleton.fingers
+    remap = np.cumsum(keep) - 1
+    owner = remap[skeleton.kept_ancestor(keep)]                            # (K,) column each bone's weight joins
+    merged = np.zeros((len(weights), int(keep.sum())), np.float32)
+    np.add.at(merged.T, owner, weights.T)
+    return skeleton.without_fingers(), merged, tuple(a[keep] for a in per_bone)
+
+
+def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights) -> tuple[Rig, Mesh | Splats]:
+    """T-pose rig and rest geometry from the posed bones and their pose-to-rest rotations R (K, 3, 3); the rig's
+    default pose is the input's pose."""
+    rest_heads, rest_tails = rest_bones(heads, tails, R, skeleton.parents)
+    points = points_of(character)
+    rest, inv = unposed_points(points, weights, pose_to_rest(heads, rest_heads, R))
+    lift = np.array([0.0, points[:, 1].min() - rest[:, 1].min(), 0.0])     # feet stay on the input's floor
+    rest_heads, rest_tails, rest = rest_heads + lift, rest_tails + lift, rest + lift
+    M = pose_to_rest(heads, rest_heads, R)                                  # (K, 4, 4) input pose -> rest
+    posed_joints = transforms.rigid_inverse(M) @ transforms.compose(t=rest_heads)  # (K, 4, 4) world, input pose
+    rig = rig_from_bones(skeleton, rest_heads, rest_tails, weights, pose=kinematics.local_transforms(posed_joints, skeleton.parents))
+    if isinstance(character, Splats):
+        turned = character.rotations
+        if turned is not None:
+            turned = quat_multiply(matrix_to_quat(nearest_rotation(inv)), character.rotations)
+        return rig, replace(character, positions=rest, rotations=turned, normals=None, rig=None)
+    normals = None
+    if character.normals is not None:                                       # normals turn by the inverse transpose
+        n = np.einsum("vji,vj->vi", np.linalg.inv(inv), character.normals)
+        normals = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+    return rig, replace(character, vertices=rest, normals=normals, rig=None)
+
+
+REGIONS = {"left arm": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"),
+           "right arm": ("RightShoulder", "RightArm", "RightForeArm", "RightHand"),
+           "left leg": ("LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"),
+           "right leg": ("RightUpLeg", "RightLeg", "RightFoot", "RightToeBase"),
+           "spine and head": ("Hips", "Spine", "Spine1", "Spine2", "Neck", "Head")}
+
+
+def build_report(character, skeleton: Skeleton, heads, tails, spread, samples) -> dict:
+    """Bones in the input file's axes, per-bone confidence and the warnings a user should read."""
+    height = float(np.ptp(samples[:, 1])) or 1.0
+    confidence = np.exp(-spread / (SPREAD_SCALE * height))
+    to_file = character.frame.to_file
+    h, t = transforms.apply(to_file, heads), transforms.apply(to_file, tails)
+    bones = [{"name": n, "parent": skeleton.names[p] if p >= 0 else None, "head": h[k].round(5).tolist(),
+              "tail": t[k].round(5).tolist(), "confidence": round(float(confidence[k]), 3)}
+             for k, (n, p) in enumerate(zip(skeleton.names, skeleton.parents))]
+    short = [n.split(":")[-1] for n in skeleton.names]
+    regions = {r: float(np.mean([confidence[short.index(b)] for b in members if b in short])) for r, members in REGIONS.items()}
+    for side in ("Left", "Right"):
+        fingers = [k for k, n in enumerate(short) if skeleton.fingers[k] and n.startswith(side)]
+        if fingers:
+            regions[f"{side.lower()} fingers"] = float(confidence[fingers].mean())
+    warnings = [f"{r} uncertain (confidence {c:.2f})" for r, c in regions.items() if c < CONFIDENT]
+    warnings += shape_warnings(samples, heads, short)
+    return {"input": character.frame.path, "kind": "splats" if isinstance(character, Splats) else "mesh",
+            "vertices": int(len(points_of(character))), "unit": character.frame.unit, "up_axis": character.frame.up,
+            "skeleton": skeleton.name, "bones": bones, "regions": {r: round(c, 3) for r, c in regions.items()},
+            "warnings": warnings}
+
+
+def shape_warnings(samples: np.ndarray, heads: np.ndarray, short: list[str]) -> list[str]:
+    """Warnings about the input as a whole: not upright, upside down, several figures, not a biped."""
+    out = []
+    extent = np.ptp(samples, axis=0)
+    if extent[1] < 0.5 * max(extent[0], extent[2]):
+        out.append("input is not upright: expected a standing character, Y (or the file's up axis) up; it may be lying down or not a biped")
+    y = {n: heads[short.index(n), 1] for n in ("Head", "Hips", "LeftFoot", "RightFoot") if n in short}
+    if len(y) == 4 and not (y["Head"] > y["Hips"] > max(y["LeftFoot"], y["RightFoot"])):
+        out.append("input does not look like an upright biped (head, hips and feet are not stacked); it may be upside down")
+    n_figures = figures(samples)
+    if n_figures > 1:
+        out.append(f"input looks like {n_figures} separate figures; rig one character per file")
+    return out
+
+
+def figures(samples: np.ndarray, cells: int = 24, share: float = 0.15) -> int:
+    """How many separate large clusters the surface samples form (voxel components holding >= ``share`` each)."""
+    from scipy import ndimage
+
+    lo, size = samples.min(0), max(float(np.ptp(samples, axis=0).max()), 1e-12)
+    idx = np.minimum(((samples - lo) / size * cells).astype(int), cells - 1)
+    grid = np.zeros((cells,) * 3, bool)
+    grid[tuple(idx.T)] = True
+    grid = ndimage.binary_dilation(grid)                                    # bridge one empty cell
+    labels, _ = ndimage.label(grid, structure=np.ones((3, 3, 3)))
+    counts = np.bincount(labels[tuple(idx.T)])[1:]
+    return int((counts >= share * len(samples)).sum())

@@ -1,0 +1,236 @@
+"""`animatable rig` end to end: files that open looking exactly like the input, a T-pose bind pose, posed inputs
+brought back to the T-pose, options, reports, splats, batches and bad input."""
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import animatable
+from animatable.cli import main
+from animatable.geometry import transforms
+from animatable.geometry.rotations import axis_angle_to_matrix
+from animatable.geometry.unposing import rest_bones, tidy_bones, unposed_points
+from animatable.io import read_character
+from animatable.io.gltf_export import write_glb
+from animatable.rigging import _without_fingers
+from animatable.skeleton import load_skeleton
+from conftest import assert_valid_gltf, shared_file
+
+ROOT = Path(__file__).resolve().parent.parent
+SAMPLE = ROOT / "samples" / "mannequin.glb"
+
+
+def heads_of(rig, *names):
+    std = rig.standard_names()
+    return np.stack([rig.heads[std.index(f"mixamorig:{n}")] for n in names])
+
+
+def posed_copy(path: Path, out: Path, arms_down: float = 0.9, knee: float = 0.0) -> Path:
+    """A static (unrigged) GLB of a rigged character with its arms lowered by ``arms_down`` radians."""
+    character = read_character(path)
+    rig = character.rig
+    local = rig.rest_local().copy()
+    std = rig.standard_names()
+    for name, aa in ((f"LeftArm", [0, 0, -arms_down]), ("RightArm", [0, 0, arms_down]), ("LeftLeg", [knee, 0, 0])):
+        k = std.index(f"mixamorig:{name}")
+        local[k] = local[k] @ transforms.compose(axis_angle_to_matrix(np.array(aa, float)))
+    moved = rig.deform(character.vertices, local)
+    return write_glb(out, replace(character, vertices=moved, normals=None, rig=None), None)
+
+
+@pytest.fixture(scope="module")
+def sample_rig(tmp_path_factory):
+    out = tmp_path_factory.mktemp("rig") / "sample.glb"
+    report = out.with_suffix(".json")
+    assert main(["rig", str(SAMPLE), "-o", str(out), "--report", str(report)]) == 0
+    return out, json.loads(report.read_text())
+
+
+def test_rigged_file_opens_exactly_like_the_input(sample_rig):
+    out, _ = sample_rig
+    assert_valid_gltf(out)
+    src, got = read_character(SAMPLE), read_character(out)
+    assert got.n_verts == src.n_verts and len(got.parts) == len(src.parts)
+    assert np.array_equal(got.faces, src.faces)                                # vertex count and order kept
+    assert len(got.materials) == len(src.materials)
+    rig = got.rig
+    assert rig.n_joints == 52 and rig.names[0] == "mixamorig:Hips"
+    opened = rig.deform(got.vertices, rig.default_local())                     # what a viewer shows
+    height = np.ptp(src.vertices[:, 1])
+    assert np.abs(opened - src.vertices).max() < 1e-5 * height
+    assert np.allclose(rig.weights.sum(1), 1, atol=1e-5) and ((rig.weights > 0).sum(1) <= 4).all()
+
+
+def test_bind_pose_is_a_t_pose_in_the_input_frame(sample_rig):
+    out, _ = sample_rig
+    src, got = read_character(SAMPLE), read_character(out)
+    arm, fore, hand = heads_of(got.rig, "LeftArm", "LeftForeArm", "LeftHand")
+    height = np.ptp(src.vertices[:, 1])
+    assert hand[0] > fore[0] > arm[0] > 0                                      # left arm out along +X
+    assert abs(hand[1] - arm[1]) < 0.02 * height                               # and level
+    assert np.abs(got.vertices.min(0)[1] - src.vertices.min(0)[1]) < 1e-6      # feet on the input's floor
+    assert np.abs(got.vertices.mean(0) - src.vertices.mean(0)).max() < 0.05 * height  # not moved or rescaled
+
+
+def test_posed_input_comes_back_in_t_pose(tmp_path):
+    posed = posed_copy(SAMPLE, tmp_path / "posed.glb", arms_down=1.1)
+    out = tmp_path / "rigged.glb"
+    assert main(["rig", str(posed), "-o", str(out), "--pose", "rest"]) == 0
+    assert_valid_gltf(out)
+    src, got = read_character(posed), read_character(out)
+    height = np.ptp(src.vertices[:, 1])
+    rest_hand_y = got.vertices[:, 1][got.vertices[:, 0] > 0.8 * got.vertices[:, 0].max()].mean()
+    posed_hand_y = src.vertices[:, 1][src.vertices[:, 0] > 0.8 * src.vertices[:, 0].max()].mean()
+    arm = heads_of(got.rig, "LeftArm")[0]
+    assert posed_hand_y < arm[1] - 0.12 * height                               # the input's hands hang low
+    assert abs(rest_hand_y - arm[1]) < 0.05 * height                           # the rest pose's are at shoulder height
+    assert np.allclose(got.rig.deform(got.vertices, got.rig.default_local()), got.vertices, atol=1e-6)  # opens at rest
+
+
+def test_keep_pose_binds_the_input_as_it_is(tmp_path):
+    posed = posed_copy(SAMPLE, tmp_path / "posed.glb")
+    out = tmp_path / "kept.glb"
+    assert main(["rig", str(posed), "-o", str(out), "--keep-pose"]) == 0
+    src, got = read_character(posed), read_character(out)
+    assert np.abs(got.vertices - src.vertices).max() < 1e-6
+
+
+def test_no_fingers_merges_finger_weights_into_the_hands():
+    full = animatable.rig(SAMPLE)
+    cut = animatable.rig(SAMPLE, fingers=False)
+    s = load_skeleton("standard")
+    assert cut.rig.n_joints == 22 and not any("Index" in n for n in cut.rig.names)
+    hand = cut.rig.names.index("mixamorig:LeftHand")
+    left_hand_family = [k for k, n in enumerate(s.names) if n.startswith("mixamorig:LeftHand")]
+    # vertices the full rig gives mostly to the left hand and fingers go to the hand
+    mostly = full.weights[:, left_hand_family].sum(1) > 0.99
+    assert mostly.sum() > 50 and cut.weights[mostly, hand].mean() > 0.9
+    W = np.random.default_rng(0).random((10, s.n_bones))                    # before pruning the merge is exact
+    _, merged, (names,) = _without_fingers(s, W, np.array(s.names))
+    assert np.allclose(merged[:, list(names).index("mixamorig:LeftHand")], W[:, left_hand_family].sum(1))
+    assert np.allclose(merged.sum(1), W.sum(1))
+
+
+def test_motion_report_and_api(tmp_path, sample_rig):
+    _, report = sample_rig
+    assert len(report["bones"]) == 52
+    bone = report["bones"][7]
+    assert bone["name"] == "mixamorig:LeftArm" and bone["parent"] == "mixamorig:LeftShoulder"
+    assert len(bone["head"]) == 3 and 0 <= bone["confidence"] <= 1
+    assert {"read", "sample", "network", "weights", "unpose", "write"} <= set(report["timings"])
+    assert isinstance(report["warnings"], list)
+    out = tmp_path / "walk.glb"
+    assert main(["rig", str(SAMPLE), "-o", str(out), "--motion", "walk"]) == 0
+    assert_valid_gltf(out)
+    clip = read_character(out).rig.clips[0]
+    assert clip.n_frames > 10
+    hips = clip.translations[:, 0]
+    assert np.ptp(hips[:, 2]) > 0.3                                            # it walks forward
+
+
+def test_python_api_takes_arrays():
+    src = read_character(SAMPLE)
+    mesh = animatable.rig((src.vertices, src.faces))
+    assert mesh.weights.shape == (src.n_verts, 52)
+    assert np.abs(mesh.posed_points() - src.vertices).max() < 1e-6
+    cloud = animatable.rig(src.vertices[::3])
+    assert cloud.report["kind"] == "splats" and cloud.weights.shape == (len(src.vertices[::3]), 52)
+
+
+def test_splats_rig_to_ply_and_glb(tmp_path):
+    from test_splats import write_splat_ply
+
+    src = read_character(SAMPLE)
+    pick = np.random.default_rng(0).choice(src.n_verts, 3000, replace=False)
+    ply = write_splat_ply(tmp_path / "s.ply", xyz=src.vertices[pick])
+    out = tmp_path / "rigged.ply"
+    assert main(["rig", str(ply), "-o", str(out)]) == 0
+    back = read_character(out)
+    assert back.rig is not None and back.rig.n_joints == 52 and back.n_splats == 3000
+    assert main(["rig", str(ply), "-o", str(tmp_path / "points.glb"), "--motion", "idle"]) == 0
+    assert_valid_gltf(tmp_path / "points.glb")
+
+
+def test_batch_continues_past_failures(tmp_path, capsys):
+    folder = tmp_path / "in"
+    folder.mkdir()
+    (folder / "a.glb").write_bytes(SAMPLE.read_bytes())
+    posed_copy(SAMPLE, folder / "b.glb")
+    (folder / "broken.obj").write_text("this is not an obj\n")
+    code = main(["rig", str(folder), "-o", str(tmp_path / "out"), "--report", "-q"])
+    err = capsys.readouterr()
+    assert code == 1 and "broken.obj" in err.err and "rigged 2 of 3" in err.out
+    assert (tmp_path / "out" / "a.glb").exists() and (tmp_path / "out" / "b.report.json").exists()
+
+
+def test_warnings_for_lying_down_and_two_figures(tmp_path):
+    src = read_character(SAMPLE)
+    lying = src.vertices @ axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])).T
+    rigged = animatable.rig((lying, src.faces))
+    assert any("not upright" in w for w in rigged.report["warnings"])
+    two = np.concatenate([src.vertices, src.vertices + [3.0, 0, 0]])
+    rigged = animatable.rig((two, np.concatenate([src.faces, src.faces + src.n_verts])))
+    assert any("2 separate figures" in w for w in rigged.report["warnings"])
+    alone = animatable.rig(SAMPLE)
+    assert not any("figures" in w or "upright" in w for w in alone.report["warnings"])
+
+
+def test_bad_rig_inputs(tmp_path):
+    assert main(["rig", str(SAMPLE), "-o", str(SAMPLE)]) == 2                   # never overwrite the input
+    assert main(["rig", str(SAMPLE), "-o", str(tmp_path / "x.glb"), "--skeleton", "ears-tail"]) == 2
+    assert main(["rig", str(tmp_path / "nope.glb"), "-o", str(tmp_path / "x.glb")]) == 2
+    assert main(["rig", str(tmp_path / "*.glb"), "-o", str(tmp_path / "out")]) == 2  # a glob matching nothing
+    with pytest.raises(animatable.io.InputError):
+        animatable.rig(np.zeros((5, 2)))
+
+
+def test_unposed_points_skin_back_exactly():
+    rng = np.random.default_rng(0)
+    K, V = 6, 500
+    M = transforms.compose(axis_angle_to_matrix(rng.normal(size=(K, 3)) * 0.5), rng.normal(size=(K, 3)))
+    W = rng.random((V, K)) ** 4
+    W /= W.sum(1, keepdims=True)
+    points = rng.normal(size=(V, 3))
+    rest, _ = unposed_points(points, W, M)
+    back = np.einsum("vk,kij->vij", W, transforms.rigid_inverse(M))
+    assert np.abs(transforms.apply(back, rest[:, None])[:, 0] - points).max() < 1e-9
+
+
+def test_tidy_bones_undo_a_lowered_arm_and_keep_a_stance():
+    s = load_skeleton("standard")
+    arm = s.index("mixamorig:LeftArm")
+    down = axis_angle_to_matrix(np.array([0, 0, -0.8]))
+    heads = s.heads.copy()
+    below = [k for k in range(s.n_bones) if arm in (k, *ancestors(s, k))]   # the arm and everything under it
+    heads[below] = (heads[below] - s.heads[arm]) @ down.T + s.heads[arm]
+    leg = s.index("mixamorig:LeftLeg")                                      # a knee a little out: 5 degrees
+    heads[leg:leg + 3] = (heads[leg:leg + 3] - s.heads[leg - 1]) @ axis_angle_to_matrix(np.array([0, 0, 0.09])).T + s.heads[leg - 1]
+    eye = np.tile(np.eye(3), (s.n_bones, 1, 1))
+    always = np.array([n.split(":")[1] in ("LeftArm", "LeftForeArm", "LeftHand") for n in s.names])
+    tails, R = tidy_bones(heads, eye, s.parents, s.connected, s.heads, s.tails, always)
+    fore, hand = arm + 1, arm + 2
+    assert np.allclose(R[arm] @ (heads[fore] - heads[arm]), s.heads[fore] - s.heads[arm], atol=1e-9)  # lowering undone
+    assert np.allclose(R[leg - 1], np.eye(3)) and np.allclose(R[s.index("mixamorig:Spine")], np.eye(3))  # stance kept
+    rest_heads, _ = rest_bones(heads, tails, R, s.parents)
+    assert np.allclose(rest_heads[[arm, fore, hand]], s.heads[[arm, fore, hand]], atol=1e-9)
+    assert np.allclose(rest_heads[leg], heads[leg])
+
+
+def ancestors(s, k):
+    out = []
+    while s.parents[k] >= 0:
+        k = s.parents[k]
+        out.append(k)
+    return out
+
+
+def test_dev_character_rigs_and_validates(tmp_path):
+    src = shared_file("characters", "humanoid", "m2m_human_male.glb")
+    out = tmp_path / "male.glb"
+    assert main(["rig", str(src), "-o", str(out), "--motion", "dance"]) == 0
+    assert_valid_gltf(out)
+    a, b = read_character(src), read_character(out)
+    assert b.n_verts == a.n_verts and len(b.materials) == len(a.materials)
