@@ -76,20 +76,30 @@ def pose_to_rest(heads: np.ndarray, rest_heads: np.ndarray, rotations: np.ndarra
     return transforms.compose(rotations, rest_heads - np.einsum("kij,kj->ki", rotations, heads))
 
 
-def blended(weights: np.ndarray, M: np.ndarray, chunk: int = 262_144) -> np.ndarray:
-    """(V, 4, 4) per-vertex linear blends of transforms M (K, 4, 4) with weights (V, K)."""
-    return np.concatenate([np.einsum("vk,kij->vij", w, M) for w in np.array_split(weights, max(1, -(-len(weights) // chunk)))])
+def blended(weights: np.ndarray, M: np.ndarray) -> np.ndarray:
+    """(V, 3, 4) per-vertex linear blends of the affine rows of transforms M (K, 4, 4) with weights (V, K)."""
+    return (weights @ M[:, :3].reshape(len(M), 12)).reshape(-1, 3, 4)     # one BLAS matmul
 
 
 def unposed_points(points: np.ndarray, weights: np.ndarray, to_rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rest positions (V, 3) whose linear blend skinning with ``weights`` (V, K) and the rest -> pose transforms
     inv(to_rest) (K, 4, 4) gives back ``points`` (V, 3); and each vertex's inverse blend (V, 3, 3) (its nearest
-    rotation turns splat orientations; normals turn by its inverse transpose). A vertex whose blend is singular (opposite rotations mixed half and half)
-    follows its strongest bone alone."""
+    rotation turns splat orientations; normals turn by its inverse transpose). A vertex whose blend is singular
+    (opposite rotations mixed half and half) follows its strongest bone alone."""
     to_pose = transforms.rigid_inverse(to_rest)                             # (K, 4, 4) rest -> pose
-    forward = blended(weights.astype(np.float64), to_pose)                  # (V, 4, 4)
-    bad = np.abs(np.linalg.det(forward[:, :3, :3])) < 1e-3
-    forward[bad] = to_pose[weights[bad].argmax(1)]
-    inv = np.linalg.inv(forward[:, :3, :3])                                                  # (V, 3, 3)
-    rest = np.einsum("vij,vj->vi", inv, points - forward[:, :3, 3])
+    forward = blended(weights.astype(np.float64), to_pose)                  # (V, 3, 4)
+    inv, det = inverse_3x3(forward[:, :, :3])
+    bad = np.abs(det) < 1e-3
+    if bad.any():
+        forward[bad] = to_pose[weights[bad].argmax(1), :3]
+        inv[bad] = forward[bad, :, :3].transpose(0, 2, 1)                   # rigid: the inverse is the transpose
+    rest = np.einsum("vij,vj->vi", inv, points - forward[:, :, 3])
     return rest, inv
+
+
+def inverse_3x3(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Inverses (V, 3, 3) and determinants (V,) of matrices (V, 3, 3) by cofactors (singular rows give zeros)."""
+    a0, a1, a2 = A[:, 0], A[:, 1], A[:, 2]
+    cof = np.stack([np.cross(a1, a2), np.cross(a2, a0), np.cross(a0, a1)], axis=2)  # columns: inverse * det
+    det = np.einsum("vi,vi->v", a0, cof[:, :, 0])
+    return cof / np.where(np.abs(det) > 1e-12, det, np.inf)[:, None, None], det
