@@ -104,7 +104,7 @@ def load_predictor(skeleton: str | Path = "standard"):
             raise InputError("ears-tail: no shipped weights for the extra ear and tail bones yet; use --skeleton standard "
                              "(or `animatable skin --skeleton ears-tail` for heat weights on a template)")
         try:
-            _PREDICTORS[key] = Predictor(skeleton=load_skeleton(skeleton))
+            _PREDICTORS[key] = Predictor.load(skeleton=load_skeleton(skeleton))
         except ValueError as err:
             raise InputError(f"{skeleton}: {err}") from None
     return _PREDICTORS[key]

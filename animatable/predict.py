@@ -33,10 +33,13 @@ class Prediction:
 class Predictor:
     """A trained Rigger, loaded once, applied to one character at a time."""
 
-    def __init__(self, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None):
-        self.skeleton = skeleton or load_skeleton("standard")
-        self.model: Rigger = load_rigger(weights, self.skeleton)
+    def __init__(self, model: Rigger):
+        self.model, self.skeleton = model, model.skeleton
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
+
+    @classmethod
+    def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None) -> "Predictor":
+        return cls(load_rigger(weights, skeleton or load_skeleton("standard")))
 
     @property
     def n_points(self) -> int:

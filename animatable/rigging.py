@@ -23,8 +23,12 @@ from .rigs import Rig, rig_from_bones
 from .skeleton import Skeleton
 from .skinning.heat import pruned
 
-CONFIDENT = 0.5         # a body region whose mean bone confidence falls below this gets a warning
-SPREAD_SCALE = 0.03     # confidence = exp(-spread / (SPREAD_SCALE * height))
+SPREAD_SCALE = 0.03     # bone confidence = exp(-spread / (SPREAD_SCALE * height))
+# Thresholds on region / whole-body confidence, set on the dev set (12 humanoids, 7 animals; docs/rigging.md):
+REGION_UNSURE = 0.25    # a body region below this gets "uncertain"
+BODY_UNSURE = 0.4       # the whole body below this: "check the result"
+NOT_BIPED = 0.22        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
+NOT_BIPED_INSIDE = 0.3
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,10 @@ class RiggedCharacter:
         """(K, 4, 4) joint-local transforms that pose the bind skeleton into the input's pose."""
         return self.rig.default_local()
 
+    def posed_heads(self) -> np.ndarray:
+        """(K, 3) bone heads in the input's pose (the default pose)."""
+        return kinematics.global_transforms(self.pose, self.rig.parents)[:, :3, 3]
+
     def posed_points(self) -> np.ndarray:
         """(V, 3) the geometry skinned into the default pose: the input's vertices."""
         return self.rig.deform(points_of(self.character), self.pose)
@@ -92,14 +100,33 @@ def points_of(character: Mesh | Splats) -> np.ndarray:
 
 def surface_samples(character: Mesh | Splats, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """(n, 3) points and normals the network sees: area-uniform on a mesh with face normals; a random subset of
-    splats or points with zero normals (the network is trained to do without; PCA normals have no reliable sign)."""
+    splats or points with zero normals (the network is trained to do without; PCA normals have no reliable sign),
+    drawn from the opaque splats and without floaters."""
     if isinstance(character, Mesh) and len(character.faces):
         normals, areas = face_normals(character.vertices, character.faces)
         points, face, _ = sample_surface(character.vertices, character.faces, n, rng, areas=areas)
         return points, normals[face]
     points = points_of(character)
-    pick = rng.choice(len(points), n, replace=len(points) < n)
-    return points[pick], np.zeros((n, 3))
+    opacities = getattr(character, "opacities", None)
+    if opacities is not None and (opacities >= MIN_OPACITY).sum() >= n // 4:
+        points = points[opacities >= MIN_OPACITY]
+    pool = points[rng.choice(len(points), min(len(points), 2 * n), replace=False)]
+    pool = pool[~floaters(pool)]
+    return pool[rng.choice(len(pool), n, replace=len(pool) < n)], np.zeros((n, 3))
+
+
+MIN_OPACITY = 0.1       # splats fainter than this are not shown to the network (they still get weights)
+
+
+def floaters(points: np.ndarray, k: int = 8) -> np.ndarray:
+    """(N,) bool, points far from the figure: isolated (mean distance to k neighbours beyond the median by 8 robust
+    deviations) or beyond twice the 90th-percentile distance from the median point."""
+    from scipy.spatial import cKDTree
+
+    d = cKDTree(points).query(points, k + 1)[0][:, 1:].mean(1)
+    mad = np.median(np.abs(d - np.median(d))) + 1e-12
+    r = np.linalg.norm(points - np.median(points, axis=0), axis=1)
+    return (d > np.median(d) + 8 * mad) | (r > 2 * np.quantile(r, 0.9))
 
 
 def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions()) -> RiggedCharacter:
@@ -212,12 +239,27 @@ def build_report(character, skeleton: Skeleton, heads, tails, spread, samples) -
         fingers = [k for k, n in enumerate(short) if skeleton.fingers[k] and n.startswith(side)]
         if fingers:
             regions[f"{side.lower()} fingers"] = float(confidence[fingers].mean())
-    warnings = [f"{r} uncertain (confidence {c:.2f})" for r, c in regions.items() if c < CONFIDENT]
-    warnings += shape_warnings(samples, heads, short)
+    body = float(np.mean([c for r, c in regions.items() if "fingers" not in r]))
+    warnings = shape_warnings(samples, heads, short)
+    if body < NOT_BIPED or (body < NOT_BIPED_INSIDE and inside_share(character, heads, skeleton) < 0.3):
+        warnings.append(f"input does not look like a humanoid biped (confidence {body:.2f}); the rig is likely wrong")
+    else:
+        if body < BODY_UNSURE:
+            warnings.append(f"the rig is uncertain overall (confidence {body:.2f}); check it before use")
+        warnings += [f"{r} uncertain (confidence {c:.2f})" for r, c in regions.items() if c < REGION_UNSURE]
     return {"input": character.frame.path, "kind": "splats" if isinstance(character, Splats) else "mesh",
             "vertices": int(len(points_of(character))), "unit": character.frame.unit, "up_axis": character.frame.up,
-            "skeleton": skeleton.name, "bones": bones, "regions": {r: round(c, 3) for r, c in regions.items()},
+            "skeleton": skeleton.name, "confidence": round(body, 3), "bones": bones, "regions": {r: round(c, 3) for r, c in regions.items()},
             "warnings": warnings}
+
+
+def inside_share(character, heads: np.ndarray, skeleton: Skeleton) -> float:
+    """Share of the body (non-finger) joints inside a mesh by ray parity; 1 for splats and point clouds."""
+    if not isinstance(character, Mesh) or not len(character.faces):
+        return 1.0
+    from .geometry.inside import inside_mesh
+
+    return float(inside_mesh(character.vertices, character.faces, heads[~skeleton.fingers]).mean())
 
 
 def shape_warnings(samples: np.ndarray, heads: np.ndarray, short: list[str]) -> list[str]:

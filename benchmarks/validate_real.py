@@ -12,8 +12,7 @@ import numpy as np
 import torch
 
 from animatable.eval.real import evaluate_real
-from animatable.model.network import load_rigger
-from animatable.skeleton import load_skeleton
+from animatable.predict import Predictor
 
 HERE = Path(__file__).resolve().parent
 
@@ -24,15 +23,17 @@ def main():
     parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
     args = parser.parse_args()
     torch.set_num_threads(2)
-    model = load_rigger(args.weights, load_skeleton("standard"))
-    rows = evaluate_real(model, args.data)
+    rows = evaluate_real(Predictor.load(args.weights), args.data)
     print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/validate_real.py --weights {args.weights}\n")
-    print("| character | input | bones present | bone error (% height) | weight error |\n|---|---|---|---|---|")
+    print("Predictions as `animatable rig` makes them (mirror-averaged). Weight errors on the character's vertices, bones it "
+          "lacks rolled up to their nearest present ancestor; heat = bone heat on the *predicted* skeleton.\n")
+    print("| character | input | bones present | bone error (% height) | weight error, learned | weight error, heat |\n|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['character']} | {r['input']} | {r['bones']} | {r['joint_err_pct']:.1f} | {r['weight_err']:.3f} |")
+        print(f"| {r['character']} | {r['input']} | {r['bones']} | {r['joint_err_pct']:.1f} | {r['weight_err']:.3f} | {r['heat_weight_err']:.3f} |")
     for kind in ("rest", "posed"):
         sel = [r for r in rows if r["input"] == kind]
-        print(f"| **mean** | {kind} | | {np.mean([r['joint_err_pct'] for r in sel]):.1f} | {np.mean([r['weight_err'] for r in sel]):.3f} |")
+        mean = lambda key: np.mean([r[key] for r in sel])
+        print(f"| **mean** | {kind} | | {mean('joint_err_pct'):.1f} | {mean('weight_err'):.3f} | {mean('heat_weight_err'):.3f} |")
 
 
 if __name__ == "__main__":

@@ -234,3 +234,26 @@ def test_dev_character_rigs_and_validates(tmp_path):
     assert_valid_gltf(out)
     a, b = read_character(src), read_character(out)
     assert b.n_verts == a.n_verts and len(b.materials) == len(a.materials)
+
+
+def test_animals_are_told_apart_from_humanoids():
+    from conftest import shared_glob
+
+    others, humans = shared_glob("characters/other/*.glb"), shared_glob("characters/humanoid/*.glb")
+    biped = lambda path: not any("not look like a humanoid" in w for w in animatable.rig(path).report["warnings"])
+    assert not any(biped(p) for p in others)
+    assert all(biped(p) for p in humans)
+
+
+def test_units_and_floaters_do_not_change_the_rig():
+    src = read_character(SAMPLE)
+    base = animatable.rig(src.vertices[::2])
+    height = np.ptp(src.vertices[:, 1])
+    for scale in (0.01, 100.0):                                                # centimetres or kilometres: same rig
+        scaled = animatable.rig(src.vertices[::2] * scale)
+        assert np.abs(scaled.posed_heads() / scale - base.posed_heads()).max() < 0.01 * height
+    rng = np.random.default_rng(1)
+    junk = rng.uniform(-6, 6, size=(300, 3)) + [0, 1, 0]                       # floaters all around, 5 % of points
+    noisy = animatable.rig(np.concatenate([src.vertices[::2], junk]))
+    err = np.linalg.norm(noisy.posed_heads() - base.posed_heads(), axis=1).mean()
+    assert err < 0.03 * height

@@ -38,6 +38,7 @@ def test_real_character_validation_runs_on_a_rigged_folder(tmp_path, capsule):
     write_glb(tmp_path / "capsule.glb", mesh, rig)
     torch.manual_seed(0)
     model = Rigger(replace(PRESETS["tiny"], n_points=512, n_latents=32), load_skeleton("standard")).eval()
-    rows = evaluate_real(model, tmp_path)
+    from animatable.predict import Predictor
+    rows = evaluate_real(Predictor(model), tmp_path)
     assert [r["input"] for r in rows] == ["rest", "posed"] and rows[0]["bones"] == 52
-    assert all(np.isfinite(r["joint_err_pct"]) and 0 <= r["weight_err"] <= 1 for r in rows)
+    assert all(np.isfinite(r["joint_err_pct"]) and 0 <= r["weight_err"] <= 1 and 0 <= r["heat_weight_err"] <= 1 for r in rows)

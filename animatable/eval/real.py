@@ -1,46 +1,49 @@
 """Validation of trained weights on real rigged characters: rest and posed inputs made from each character's own
-rig, scored against it (bone error in % of height on the bones the rig has, weight error on its vertices)."""
+rig, scored against it (bone error in % of height on the bones the rig has; weight error on its vertices, learned
+and by bone heat on the predicted skeleton). Predictions go through `predict.Predictor`, exactly as `animatable rig`."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
-import torch
 
-from ..data.batches import latent_indices, unit_frame
 from ..data.poses import random_pose
 from ..data.real import real_bodies
 from ..data.synthetic import SampleConfig, posed_sample
-from ..model.network import Rigger
+from ..predict import Predictor
+from ..skinning.heat import HeatOptions, heat_weights
+from .metrics import weight_error
 
 
-@torch.no_grad()
-def predict(model: Rigger, points: np.ndarray, normals: np.ndarray, queries: np.ndarray) -> dict:
-    """Joints (K, 6), pose-to-rest (K, 8) in the input's frame and weights (Q, K) for one shape."""
-    centre, scale = unit_frame(points)
-    unit = lambda a: torch.as_tensor(((a - centre) / scale)[None], dtype=torch.float32)
-    batch = {"points": unit(points), "normals": torch.as_tensor(normals[None], dtype=torch.float32),
-             "latent_idx": torch.as_tensor(latent_indices((points - centre) / scale, model.cfg.n_latents)[None]),
-             "queries": unit(queries)}
-    with torch.autocast("cpu", dtype=torch.bfloat16):
-        out, _ = model(batch)
-    joints = out["joints"][0].float().numpy() * scale + np.tile(centre, 2)
-    return {"joints": joints, "weights": out["weight_logits"][0].float().softmax(-1).numpy()}
+def rolled_up(weights: np.ndarray, skeleton, mask: np.ndarray) -> np.ndarray:
+    """(V, K) weights with each bone the character lacks (mask False) handed to its nearest present ancestor."""
+    owner = skeleton.kept_ancestor(mask)
+    out = np.zeros_like(weights)
+    np.add.at(out.T, np.where(owner >= 0, owner, 0), weights.T)
+    return out
 
 
-def evaluate_real(model: Rigger, folder: str | Path, seed: int = 0) -> list[dict]:
-    """Per character and input kind (rest, posed): mean bone-head error (% of height) and weight error."""
+def evaluate_real(predictor: Predictor, folder: str | Path, seed: int = 0, heat: bool = True) -> list[dict]:
+    """Per character and input kind (rest, posed): mean bone-head error (% of height), learned weight error and
+    (with ``heat``) bone-heat weight error on the predicted skeleton, both on the character's vertices."""
     rng = np.random.default_rng(seed)
+    skeleton = predictor.skeleton
     rows = []
     for body, mask in real_bodies(folder):
         height = np.ptp(body.vertices[:, 1])
         for kind in ("rest", "posed"):
             R = random_pose(body.skeleton, rng, intensity=0.0 if kind == "rest" else 0.5)
-            s = posed_sample(body, R, rng, SampleConfig(n_points=model.cfg.n_points, n_queries=2048), mask)
-            p = predict(model, s["points"], s["normals"], s["query_points"])
-            err = np.linalg.norm(p["joints"][:, :3] - s["heads"], axis=1)[mask].mean()
-            rows.append({"character": Path(body.info["source"]).stem, "input": kind, "bones": int(mask.sum()),
-                         "joint_err_pct": float(100 * err / height),
-                         "weight_err": float(0.5 * np.abs(p["weights"] - s["query_weights"]).sum(1).mean())})
+            s = posed_sample(body, R, rng, SampleConfig(n_points=predictor.n_points, n_queries=len(body.vertices)), mask)
+            order = np.argsort(s["query_index"])                            # every vertex, back in mesh order
+            vertices, truth = s["query_points"][order].astype(np.float64), s["query_weights"][order]
+            p = predictor(s["points"], s["normals"], vertices)
+            err = np.linalg.norm(p.heads - s["heads"], axis=1)[mask].mean()
+            row = {"character": Path(body.info["source"]).stem, "input": kind, "bones": int(mask.sum()),
+                   "joint_err_pct": float(100 * err / height),
+                   "weight_err": weight_error(rolled_up(p.weights, skeleton, mask), truth)}
+            if heat:
+                W = heat_weights(vertices, body.faces, p.heads, p.tails, options=HeatOptions()).weights
+                row["heat_weight_err"] = weight_error(rolled_up(W, skeleton, mask), truth)
+            rows.append(row)
     return rows

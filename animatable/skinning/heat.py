@@ -266,17 +266,22 @@ def _symmetrised(points, W, heads, mirror):
     return out
 
 
-def pruned(W: np.ndarray, k: int) -> np.ndarray:
-    """(V, K) float32 weights keeping each row's k largest, renormalised to sum to 1."""
-    W = np.asarray(W, np.float64)
-    if W.shape[1] > k:
-        cut = np.partition(W, -k, axis=1)[:, -k][:, None]
-        keep = W >= cut
-        # ties at the cut could keep more than k: keep the first k by index among them
-        keep &= np.cumsum(keep, axis=1) <= k
-        W = np.where(keep, W, 0.0)
-    total = W.sum(1, keepdims=True)
-    return (W / np.where(total > 0, total, 1)).astype(np.float32)
+def pruned(W: np.ndarray, k: int, chunk: int = 131_072) -> np.ndarray:
+    """(V, K) float32 weights keeping each row's k largest (exactly k), renormalised to sum to 1;
+    in row chunks, so a few million vertices stay within memory."""
+    V, K = W.shape
+    out = np.zeros((V, K), np.float32)
+    for start in range(0, V, chunk):
+        w = np.asarray(W[start: start + chunk], np.float64)
+        if K > k:
+            keep = np.argpartition(-w, k - 1, axis=1)[:, :k]                  # (v, k) column ids of the k largest
+            rows = np.arange(len(w))[:, None]
+            top = np.zeros_like(w)
+            top[rows, keep] = w[rows, keep]
+            w = top
+        total = w.sum(1, keepdims=True)
+        out[start: start + chunk] = w / np.where(total > 0, total, 1)
+    return out
 
 
 def _skeleton_warnings(heads, tails, active) -> list[str]:
