@@ -76,3 +76,19 @@ def test_fbx_export_reimports_in_blender(tmp_path):
     std = [s for s in back.rig.standard_names() if s]
     assert len(set(std)) == 52
     assert np.allclose(back.vertices.max(0), read_character(ROOT / "samples/mannequin.glb").vertices.max(0), atol=1e-3)
+
+
+@needs_blender
+def test_rig_writes_fbx_that_reimports_in_blender(tmp_path):
+    from conftest import ROOT
+    out = tmp_path / "rigged.fbx"
+    src = ROOT / "samples/mannequin.glb"
+    assert main(["rig", str(src), "-o", str(out), "--motion", "idle", "--pose", "rest"]) == 0
+    back = read_character(out)                                                  # FBX -> GLB by Blender, then our reader
+    glb = tmp_path / "rigged.glb"
+    assert main(["rig", str(src), "-o", str(glb), "--pose", "rest"]) == 0
+    rest = read_character(glb)
+    assert isinstance(back, Mesh) and back.n_verts == rest.n_verts
+    assert len({s for s in back.rig.standard_names() if s}) == 52 and len(back.rig.clips) == 1
+    assert np.allclose(back.vertices.min(0), rest.vertices.min(0), atol=1e-3)  # the T-pose rest, same place and size
+    assert np.allclose(back.vertices.max(0), rest.vertices.max(0), atol=1e-3)

@@ -131,3 +131,20 @@ def test_every_dev_set_motion_retargets_onto_the_sample(capsule):
         assert clip.n_frames == motion.n_frames and np.isfinite(clip.rotations).all(), path.name
         hips = kinematics.global_transforms(clip.local_matrices(), rig.parents)[:, 0, :3, 3]
         assert hips[:, 1].min() > 0.2 * rig.heads[0, 1] or "backflip" in path.name or "sitting" in path.name, path.name
+
+
+def test_builtin_library_lists_and_plays_on_the_sample(capsys):
+    from animatable.cli import main
+    from animatable.data.motions import DESCRIPTIONS, builtin_motion
+    from animatable.io import read_character
+    from conftest import ROOT
+
+    assert main(["motions"]) == 0
+    listed = [line.split()[0] for line in capsys.readouterr().out.splitlines()]
+    assert listed == list(DESCRIPTIONS) and {"walk", "run", "idle", "jump", "wave", "dance"} <= set(listed)
+    rig = read_character(ROOT / "samples/mannequin.glb").rig
+    for name in listed:
+        clip = retarget(builtin_motion(name), rig)
+        assert clip.n_frames > 5 and np.isfinite(clip.rotations).all(), name
+        world = rig.skinning_transforms(clip.local_matrices())                # (T, K, 4, 4)
+        assert np.ptp(world[:, :, :3, :3], axis=0).max() > 0.1, name          # something moves
