@@ -40,6 +40,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("motions", help="list the built-in motions")
 
+    ev = sub.add_parser("eval", help="score the rigger on rigged characters against their own rigs and the baselines")
+    ev.add_argument("--data", required=True, type=Path, help="folder of rigged GLB/VRM characters")
+    ev.add_argument("-o", "--output", type=Path, default=Path("docs/evaluation.md"),
+                    help="Markdown page (a .json of every row and PNG figures in images/ beside it)")
+    ev.add_argument("--synthetic", type=int, default=0, metavar="N", help="also N held-out synthetic samples (needs anny)")
+    ev.add_argument("--blender", action="store_true", help="add Blender's automatic weights as a baseline (needs Blender)")
+    ev.add_argument("--weights", type=Path, default=None, help="network weights to score (default: the shipped ones)")
+
     anim = sub.add_parser("animate", help="play a motion on a rigged character and export it")
     anim.add_argument("rigged", type=Path, help="rigged GLB/VRM/FBX, or a rigged splat PLY with its .skeleton.json")
     anim.add_argument("--motion", "-m", required=True, help="a BVH file or a built-in motion: " + ", ".join(pipeline.MOTIONS))
@@ -108,6 +116,10 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(info, indent=1)) if args.json else _print_info(info)
     elif args.command == "rig":
         return _rig(args)
+    elif args.command == "eval":
+        command = "animatable " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("animatable") else "animatable eval"
+        result = pipeline.evaluate(args.data, args.output, args.synthetic, args.blender, args.weights, command)
+        print(f"wrote {result['page']} ({len(result['rows'])} rows)")
     elif args.command == "motions":
         for name, text in pipeline.DESCRIPTIONS.items():
             print(f"{name:<12} {text}")

@@ -206,6 +206,45 @@ def rig_batch(inputs: list[Path], outdir: str | Path, skeleton="standard", optio
     return written, failed
 
 
+def evaluate(data: str | Path, output: str | Path, synthetic: int = 0, blender: bool = False,
+             weights: str | Path | None = None, command: str = "animatable eval") -> dict:
+    """Score the rigger on a folder of rigged characters (and held-out synthetic samples) against their own rigs and
+    the baselines; writes a Markdown page, a JSON of every row and PNG figures beside it (see `eval.evaluate`)."""
+    import json
+    import platform
+
+    from .eval.blender import have_blender
+    from .eval.evaluate import evaluate_folder, evaluate_synthetic
+    from .eval.report import bars_png, markdown, sheet_png
+    from .io.files import write_atomic
+    from .predict import WEIGHTS, Predictor
+
+    data, output = Path(data), Path(output)
+    if not data.is_dir():
+        raise InputError(f"{data}: not a folder of rigged characters")
+    if output.suffix.lower() != ".md":
+        raise InputError(f"{output}: the evaluation is written as a .md page")
+    if blender and not have_blender():
+        raise InputError("--blender: Blender is not installed (apt-get install blender python3-numpy)")
+    predictor = Predictor.load(weights or WEIGHTS)
+    rows = evaluate_folder(data, predictor, blender=blender)
+    if not rows:
+        raise InputError(f"{data}: no rigged GLB/VRM character with a hips joint found")
+    synth = evaluate_synthetic(predictor, synthetic) if synthetic else []
+    figures_dir = output.parent / "images"
+    figures_dir.mkdir(parents=True, exist_ok=True)
+    stem = output.stem
+    figures = {"Per character: joint and weight errors": bars_png(figures_dir / f"{stem}_bars.png", rows),
+               "Predicted vs true skeletons and weights": sheet_png(figures_dir / f"{stem}_sheet.png", rows)}
+    meta = {"command": command, "machine": f"{platform.machine()}, 2 CPU cores, no GPU", "data": str(data),
+            "weights": str(Path(weights or WEIGHTS).name)}
+    page = markdown(rows, synth, meta, {t: str(p.relative_to(output.parent)) for t, p in figures.items()})
+    write_atomic(output, page.encode())
+    plain = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows + synth]
+    write_atomic(output.with_suffix(".json"), json.dumps({"meta": meta, "rows": plain}, indent=1).encode())
+    return {"rows": plain, "page": output}
+
+
 def splats_as_points(splats: Splats) -> Mesh:
     """A point-primitive Mesh of splat centres (with colours) for GLB export and viewing."""
     colors = None if splats.colors is None else np.c_[splats.colors, np.ones(splats.n_splats)]

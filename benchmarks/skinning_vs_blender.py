@@ -12,47 +12,17 @@ import argparse
 import json
 import platform
 import shutil
-import subprocess
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-from scipy.spatial import cKDTree
-
+from animatable.eval.blender import blender_weights
 from animatable.eval.metrics import deformation_error, test_poses, weight_error
 from animatable.io import read_character
 from animatable.skeleton import mirror_names
 from animatable.skinning.heat import HeatOptions, heat_weights
 
 HERE = Path(__file__).resolve().parent
-
-
-def blender_weights(path: Path, mesh, rig, deform: list[str]):
-    """Blender's automatic weights mapped onto our vertex order, Blender's weighting seconds and its wall time."""
-    with tempfile.TemporaryDirectory() as tmp:
-        bones, out = Path(tmp) / "bones.json", Path(tmp) / "w.npz"
-        bones.write_text(json.dumps(deform))
-        start = time.perf_counter()
-        subprocess.run(["blender", "-b", "--factory-startup", "--python", str(HERE / "blender_auto_weights.py"), "--",
-                        str(path), str(out), str(bones)], capture_output=True, check=True, timeout=1800)
-        wall = time.perf_counter() - start
-        data = dict(np.load(out))
-        pos = data["positions"]
-    # Blender may place a skinned mesh by its node transform where we (and trimesh) use the skin's frame: when the
-    # extents agree, undo the shift before matching vertices by position.
-    lo, hi = mesh.vertices.min(0), mesh.vertices.max(0)
-    if np.allclose(np.ptp(pos, axis=0), hi - lo, rtol=1e-3):
-        pos = pos + (lo + hi) / 2 - (pos.min(0) + pos.max(0)) / 2
-    dist, idx = cKDTree(pos).query(mesh.vertices)
-    col = [rig.names.index(n) for n in deform]
-    W = np.zeros((mesh.n_verts, rig.n_joints))
-    W[:, col] = data["weights"][idx]
-    unmatched = float((dist > 1e-4 * np.ptp(mesh.vertices[:, 1])).mean())
-    total = W.sum(1, keepdims=True)
-    failed = float((total[:, 0] < 1e-9).mean())
-    W = np.where(total > 0, W / np.where(total > 0, total, 1), 0)
-    return W, float(data["seconds"]), wall, failed, unmatched
 
 
 def main():

@@ -1,6 +1,6 @@
 """Runs inside Blender: import a rigged GLB, replace its weights by Blender's "With Automatic Weights", save them.
 
-    blender -b --factory-startup --python benchmarks/blender_auto_weights.py -- IN.glb OUT.npz BONES.json
+    blender -b --factory-startup --python animatable/eval/blender_auto_weights.py -- IN.glb OUT.npz BONES.json
 
 BONES.json lists the joint names that may deform (the others get use_deform = False). OUT.npz holds `positions`
 (N, 3, glTF Y-up frame, world space), `weights` (N, J) over the BONES.json order, and `seconds` (the weighting only).

@@ -1,0 +1,177 @@
+"""`animatable eval`: strip each rigged character's rig, make a rest and a posed input, rig them, and score the result
+against the original rig (skeleton, weights, deformation, pose-to-rest, speed), beside the baselines a user has:
+bone heat and Blender's automatic weights on the true skeleton (weights only), and a template skeleton scaled
+into the bounding box (the floor). Everything is compared on the standard skeleton: the character's joints are
+matched to standard bones by name, bones it lacks are left out, and weights of unmatched joints roll up to their
+nearest matched ancestor (`data.real.standard_body`)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from ..data.poses import random_pose
+from ..data.real import standard_body
+from ..data.synthetic import pose_transforms
+from ..geometry import transforms
+from ..geometry.skinning import linear_blend
+from ..io import Mesh, read_character
+from ..predict import Predictor
+from ..rigging import RigOptions, rig_character
+from ..rigs import rig_from_bones
+from ..skinning.heat import HeatOptions, heat_weights
+from .metrics import test_poses, weight_error
+from .real import rolled_up
+from .skeleton_metrics import skeleton_scores
+
+POSE_INTENSITY = 0.5        # posed inputs: seeded random poses at half the joint limits
+VISUAL_BONES = ("mixamorig:LeftArm", "mixamorig:RightUpLeg")  # weight heat maps in the visual sheet
+
+
+def evaluate_folder(folder: str | Path, predictor: Predictor, blender: bool = False, seed: int = 0,
+                    progress: bool = True) -> list[dict]:
+    """One row per character and input kind ("rest", "posed") for every rigged GLB/VRM in ``folder``."""
+    from tqdm import tqdm
+
+    paths = sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in (".glb", ".gltf", ".vrm"))
+    rows = []
+    for path in tqdm(paths, desc="evaluating", unit="character", disable=not progress):
+        mesh = read_character(path)
+        if mesh.rig is None:
+            continue
+        try:
+            rows += evaluate_character(mesh, predictor, np.random.default_rng(seed), blender)
+        except ValueError as err:                                           # no hips, no skin: not comparable
+            print(f"skipping {path.name}: {err}")
+    return rows
+
+
+def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generator, blender: bool = False) -> list[dict]:
+    body, mask = standard_body(mesh, predictor.skeleton)
+    s = body.skeleton
+    height = float(np.ptp(body.vertices[:, 1]))
+    scale = float(np.ptp(body.vertices, axis=0).max())                      # the paper's unit: longest bbox side
+    truth_rig = rig_from_bones(s, body.heads, body.tails, body.weights)
+    poses = _test_poses(truth_rig, mask)
+    name = Path(mesh.frame.path).stem
+    bare = replace(mesh, rig=None)
+    M = pose_transforms(body, random_pose(s, rng, intensity=POSE_INTENSITY))
+    posed = replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
+    inputs = {"rest": (bare, body.heads, body.tails),
+              "posed": (posed, transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0])}
+    rows, rest_result = [], None
+    for kind, (character, heads, tails) in inputs.items():
+        start = time.perf_counter()
+        result = rig_character(character, predictor, RigOptions())
+        seconds = time.perf_counter() - start
+        ph, pt = _posed_bones(result)
+        W = rolled_up(result.weights, s, mask)
+        row = {"character": name, "input": kind, "vertices": mesh.n_verts, "bones": int(mask.sum()), "seconds": seconds,
+               **scores(ph, pt, heads, tails, mask, s.fingers, height, scale, "ours"),
+               "ours_weight_err": weight_error(W, body.weights)}
+        if kind == "rest":
+            rest_result = result
+            cols = [s.index(b) for b in VISUAL_BONES]
+            row["ours_deform_pct"] = deformation(truth_rig, ph, pt, W, body, poses, height)
+            row["_visual"] = {"vertices": body.vertices, "truth_heads": body.heads, "heads": ph, "mask": mask,
+                              "weights": W[:, cols], "truth_weights": body.weights[:, cols]}
+            row.update(_baselines(mesh, body, mask, truth_rig, poses, height, scale, blender))
+        else:                                                               # pose-to-rest: rest from posed vs from rest
+            row["rest_recovery_pct"] = float(100 * np.linalg.norm(result.character.vertices - rest_result.character.vertices,
+                                                                  axis=1).mean() / height)
+        rows.append(row)
+    return rows
+
+
+def scores(heads, tails, truth_heads, truth_tails, mask, fingers, height, scale, prefix: str) -> dict:
+    """Skeleton metrics on the bones the character has (% of the longest bbox side) and mean per-bone head error
+    (% of height), body and fingers apart."""
+    sk = skeleton_scores(heads[mask], tails[mask], truth_heads[mask], truth_tails[mask], scale)
+    err = 100 * np.linalg.norm(heads - truth_heads, axis=1) / height
+    out = {f"{prefix}_{k}": v for k, v in sk.items()}
+    out[f"{prefix}_joint_err_pct"] = float(err[mask & ~fingers].mean())
+    out[f"{prefix}_finger_err_pct"] = float(err[mask & fingers].mean()) if (mask & fingers).any() else float("nan")
+    return out
+
+
+def deformation(truth_rig, heads, tails, weights, body, poses, height) -> float:
+    """Mean vertex distance (% of height) between the truth rig and a rig of (heads, tails, weights) on the same rest
+    vertices, both posed by the same joint-local rotations (P, K, 3, 3)."""
+    rig = rig_from_bones(body.skeleton, heads, tails, weights)
+    a, b = (_posed(r, body.vertices, poses) for r in (rig, truth_rig))
+    return float(100 * np.linalg.norm(a - b, axis=-1).mean() / height)
+
+
+def _posed(rig, vertices, R) -> np.ndarray:
+    local = np.tile(rig.rest_local(), (len(R), 1, 1, 1))
+    local[..., :3, :3] = R
+    return rig.deform(vertices, local)
+
+
+def _test_poses(rig, mask) -> np.ndarray:
+    """(3, K, 3, 3) seeded random joint rotations up to 35°, identity on bones the character lacks."""
+    R = test_poses(rig, n=3, seed=0)[..., :3, :3]
+    return np.where(mask[None, :, None, None], R, np.eye(3))
+
+
+def _posed_bones(result) -> tuple[np.ndarray, np.ndarray]:
+    """Bone heads and tails (K, 3) of a RiggedCharacter in its default (the input's) pose."""
+    rig = result.rig
+    M = rig.skinning_transforms(rig.default_local())                        # (K, 4, 4) bind -> default pose
+    return transforms.apply(M, rig.heads[:, None])[:, 0], transforms.apply(M, rig.tails[:, None])[:, 0]
+
+
+def template_bones(skeleton, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The template skeleton scaled uniformly to the character's height, centred on its bounding box, feet on its floor."""
+    lo, hi = vertices.min(0), vertices.max(0)
+    t_lo, t_hi = np.minimum(skeleton.heads.min(0), skeleton.tails.min(0)), np.maximum(skeleton.heads.max(0), skeleton.tails.max(0))
+    k = (hi[1] - lo[1]) / (t_hi[1] - t_lo[1]) * 0.95                        # the template's bones stop short of the skin
+    shift = np.array([(lo[0] + hi[0]) / 2, lo[1], (lo[2] + hi[2]) / 2]) - k * np.array([(t_lo[0] + t_hi[0]) / 2, t_lo[1], (t_lo[2] + t_hi[2]) / 2])
+    return skeleton.heads * k + shift, skeleton.tails * k + shift
+
+
+def _baselines(mesh, body, mask, truth_rig, poses, height, scale, blender: bool) -> dict:
+    s = body.skeleton
+    out = {}
+    W = heat_weights(body.vertices, body.faces, body.heads, body.tails, active=mask, options=HeatOptions()).weights
+    out["heat_weight_err"] = weight_error(W, body.weights)
+    out["heat_deform_pct"] = deformation(truth_rig, body.heads, body.tails, W, body, poses, height)
+    th, tt = template_bones(s, body.vertices)
+    out.update(scores(th, tt, body.heads, body.tails, mask, s.fingers, height, scale, "template"))
+    W = rolled_up(heat_weights(body.vertices, body.faces, th, tt, options=HeatOptions()).weights, s, mask)
+    out["template_weight_err"] = weight_error(W, body.weights)
+    out["template_deform_pct"] = deformation(truth_rig, th, tt, W, body, poses, height)
+    if blender:
+        from .blender import blender_weights
+
+        rig = mesh.rig
+        active = rig.weights.sum(0) > 0
+        W, *_ = blender_weights(Path(mesh.frame.path), mesh, rig, [n for n, a in zip(rig.names, active) if a])
+        blended, _ = standard_body(replace(mesh, rig=replace(rig, weights=W.astype(np.float32))), s)
+        out["blender_weight_err"] = weight_error(blended.weights, body.weights)
+        out["blender_deform_pct"] = deformation(truth_rig, body.heads, body.tails, blended.weights, body, poses, height)
+    return out
+
+
+def evaluate_synthetic(predictor: Predictor, n: int, seed: int = 10_000) -> list[dict]:
+    """Held-out synthetic samples (a seed no training run uses): skeleton metrics and weight error on the sample's
+    query vertices. Needs the `anny` package (the train extra)."""
+    from ..data.shards import AnnySource, sample_at
+    from ..data.synthetic import SampleConfig
+
+    source, rows = AnnySource(), []
+    config = SampleConfig(n_points=predictor.n_points, n_queries=2048)
+    for i in range(n):
+        smp = sample_at(source, seed, i, config)
+        mask = smp["bone_mask"]
+        heads, tails = smp["heads"].astype(np.float64), smp["tails"].astype(np.float64)
+        height = float(smp["posed_height"])
+        scale = float(np.ptp(smp["points"], axis=0).max())
+        p = predictor(smp["points"].astype(np.float64), smp["normals"].astype(np.float64), smp["query_points"].astype(np.float64))
+        rows.append({"character": f"synthetic_{i:03d}", "input": "synthetic",
+                     **scores(p.heads, p.tails, heads, tails, mask, predictor.skeleton.fingers, height, scale, "ours"),
+                     "ours_weight_err": weight_error(rolled_up(p.weights, predictor.skeleton, mask), smp["query_weights"])})
+    return rows

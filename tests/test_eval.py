@@ -1,0 +1,84 @@
+"""Evaluation metrics against known answers, and `animatable eval` end to end on a folder holding the sample."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from animatable.cli import main
+from animatable.eval.evaluate import deformation, template_bones, _test_poses
+from animatable.eval.metrics import weight_error
+from animatable.eval.skeleton_metrics import bone_matching, cd_b2b, cd_j2b, cd_j2j, chamfer, skeleton_scores
+from animatable.data.real import standard_body
+from animatable.io import read_character
+from animatable.rigs import rig_from_bones
+from animatable.skeleton import load_skeleton
+
+ROOT = Path(__file__).resolve().parent.parent
+SAMPLE = ROOT / "samples" / "mannequin.glb"
+
+
+@pytest.fixture(scope="module")
+def template():
+    s = load_skeleton("standard")
+    return s, s.heads, s.tails
+
+
+def test_identical_skeletons_score_zero_and_match_fully(template):
+    s, h, t = template
+    got = skeleton_scores(h, t, h, t, scale=1.0)
+    assert got["cd_j2j"] == got["cd_j2b"] == got["cd_b2b"] == 0
+    assert got["precision"] == got["recall"] == got["f1"] == got["iou"] == 1
+
+
+def test_a_shifted_skeleton_scores_the_shift():
+    grid = np.stack(np.meshgrid(*[np.arange(4.0)] * 3), -1).reshape(-1, 3)  # joints 1 apart
+    shift = np.array([0.03, -0.04, 0.0])                                       # |shift| = 0.05
+    assert np.isclose(cd_j2j(grid + shift, grid), 0.05)
+    assert np.isclose(chamfer(grid, grid + shift), 0.05)
+    heads, tails = np.zeros((1, 3)), np.array([[0.0, 1.0, 0.0]])               # one bone along y, moved along x
+    assert np.isclose(cd_b2b((heads + [0.2, 0, 0], tails + [0.2, 0, 0]), (heads, tails)), 0.2)
+    assert np.isclose(cd_j2b(heads + [0.2, 0, 0], (heads + [0.2, 0, 0], tails + [0.2, 0, 0]), heads, (heads, tails)), 0.2)
+    inside, outside = bone_matching(grid + shift, grid, 0.06), bone_matching(grid + shift, grid, 0.04)
+    assert inside["f1"] == 1 and outside["f1"] == 0 and outside["iou"] == 0
+    half = bone_matching(np.r_[grid, grid + 10], grid, 0.01)                   # twice as many predictions
+    assert half["precision"] == 0.5 and half["recall"] == 1 and np.isclose(half["iou"], 0.5)
+
+
+def test_weight_and_deformation_errors_are_zero_for_the_truth():
+    body, mask = standard_body(read_character(SAMPLE))
+    truth = rig_from_bones(body.skeleton, body.heads, body.tails, body.weights)
+    poses = _test_poses(truth, mask)
+    height = np.ptp(body.vertices[:, 1])
+    assert weight_error(body.weights, body.weights) == 0
+    assert deformation(truth, body.heads, body.tails, body.weights, body, poses, height) < 1e-9
+    assert deformation(truth, body.heads + [0, 0.05 * height, 0], body.tails + [0, 0.05 * height, 0], body.weights, body, poses, height) > 0.1
+    K = body.weights.shape[1]
+    a, b = np.eye(K)[body.weights.argmax(1)], np.eye(K)[(body.weights.argmax(1) + 1) % K]
+    assert np.isclose(weight_error(a, b), 1)                                  # disjoint weights: 1
+
+
+def test_template_baseline_fills_the_character_height(template):
+    s, _, _ = template
+    body, _ = standard_body(read_character(SAMPLE))
+    th, tt = template_bones(s, body.vertices)
+    top = max(th[:, 1].max(), tt[:, 1].max())
+    assert body.vertices[:, 1].min() < th[:, 1].min() < top < body.vertices[:, 1].max()
+
+
+def test_eval_command_writes_page_json_and_figures(tmp_path):
+    data = tmp_path / "data"
+    data.mkdir()
+    (data / "mannequin.glb").write_bytes(SAMPLE.read_bytes())
+    out = tmp_path / "docs" / "evaluation.md"
+    assert main(["eval", "--data", str(data), "-o", str(out)]) == 0
+    page = out.read_text()
+    assert "| animatable | rest |" in page and "paper" in page and "mannequin" in page
+    rows = json.loads(out.with_suffix(".json").read_text())["rows"]
+    rest = next(r for r in rows if r["input"] == "rest")
+    assert 0 <= rest["ours_f1"] <= 1 and rest["ours_joint_err_pct"] > 0
+    assert rest["heat_weight_err"] < rest["template_weight_err"]               # the true skeleton beats the template
+    for png in ("evaluation_bars.png", "evaluation_sheet.png"):
+        assert (out.parent / "images" / png).stat().st_size > 10_000
+    assert main(["eval", "--data", str(tmp_path / "none"), "-o", str(out)]) == 2
