@@ -92,6 +92,7 @@ def scores(heads, tails, truth_heads, truth_tails, mask, fingers, height, scale,
     sk = skeleton_scores(heads[mask], tails[mask], truth_heads[mask], truth_tails[mask], scale)
     err = 100 * np.linalg.norm(heads - truth_heads, axis=1) / height
     out = {f"{prefix}_{k}": v for k, v in sk.items()}
+    out[f"{prefix}_bone_err_pct"] = {int(k): float(err[k]) for k in np.flatnonzero(mask)}  # per standard bone
     out[f"{prefix}_joint_err_pct"] = float(err[mask & ~fingers].mean())
     out[f"{prefix}_finger_err_pct"] = float(err[mask & fingers].mean()) if (mask & fingers).any() else float("nan")
     return out

@@ -80,6 +80,14 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
             line += f"{f(r['blender_weight_err'], 3)} | "
         line += f"{f(r['ours_deform_pct'])} | {f(q.get('rest_recovery_pct'))} | {f(r['seconds'])} |"
         L.append(line)
+    L += ["", "## Per bone (rest inputs, mean over the characters that have the bone)", "",
+          "| bone | characters | animatable % of height | template % of height |", "|---|---|---|---|"]
+    names = load_skeleton("standard").names
+    for k, name in enumerate(names):
+        have = [r for r in rest if k in r["ours_bone_err_pct"]]
+        if have:
+            ours, floor = (np.mean([r[f"{p}_bone_err_pct"][k] for r in have]) for p in ("ours", "template"))
+            L.append(f"| {name.split(':')[-1]} | {len(have)} | {f(ours, 1)} | {f(floor, 1)} |")
     L.append("")
     for title, path in figures.items():
         L += [f"![{title}]({path})", ""]
