@@ -40,6 +40,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("motions", help="list the built-in motions")
 
+    srv = sub.add_parser("serve", help="the local web app: drop a character, see its bones and weights, play motions")
+    srv.add_argument("--host", default="127.0.0.1", help="interface to listen on (default: this machine only)")
+    srv.add_argument("--port", type=int, default=7860)
+    srv.add_argument("--workdir", type=Path, default=None, help="job folder (default: a new temporary folder)")
+    srv.add_argument("--max-upload-mb", type=float, default=200.0)
+    srv.add_argument("--ttl", type=float, default=3600.0, metavar="SECONDS", help="delete finished jobs after this long")
+    srv.add_argument("--queue", type=int, default=8, help="uploads that may wait; more are refused until one finishes")
+
     ev = sub.add_parser("eval", help="score the rigger on rigged characters against their own rigs and the baselines")
     ev.add_argument("--data", required=True, type=Path, help="folder of rigged GLB/VRM characters")
     ev.add_argument("-o", "--output", type=Path, default=Path("docs/evaluation.md"),
@@ -116,6 +124,19 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(info, indent=1)) if args.json else _print_info(info)
     elif args.command == "rig":
         return _rig(args)
+    elif args.command == "serve":
+        import uvicorn
+
+        from .app.assets import have_assets
+        from .app.server import create_app
+
+        if not have_assets():
+            raise InputError("the viewer's three.js is missing: run `make serve` once (it copies it from npm)")
+        if args.host not in ("127.0.0.1", "localhost", "::1"):
+            print(f"animatable: warning: listening on {args.host}: anyone who can reach it can upload files", file=sys.stderr)
+        app = create_app(args.workdir, args.max_upload_mb, args.ttl, args.queue)
+        print(f"animatable: open http://{args.host}:{args.port}/ (Ctrl-C to stop)")
+        uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     elif args.command == "eval":
         command = "animatable " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("animatable") else "animatable eval"
         result = pipeline.evaluate(args.data, args.output, args.synthetic, args.blender, args.weights, command)

@@ -1,0 +1,47 @@
+// Drives the web app in Debian's headless Chromium: upload, wait for the rig, pick bones, play a motion, download.
+// node viewer.mjs URL SAMPLE OUTDIR  -> prints one JSON line of what it saw; writes OUTDIR/screenshot.png, download.glb
+import { createRequire } from 'node:module';
+
+const { chromium } = createRequire(`${process.env.NODE_PATH}/`)('playwright-core');  // ESM ignores NODE_PATH
+
+const [url, sample, outdir] = process.argv.slice(2);
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+  args: ['--no-sandbox', '--disable-gpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+});
+const page = await browser.newPage({ viewport: { width: 1280, height: 800 }, acceptDownloads: true });
+const errors = [];
+page.on('pageerror', (e) => errors.push(String(e)));
+const seen = {};
+try {
+  await page.goto(url);
+  await page.waitForFunction(() => window.appState && window.appState.ready, null, { timeout: 30000 });
+  await page.setInputFiles('#file', sample);
+  await page.click('#rig');
+  await page.waitForFunction(() => ['done', 'failed'].includes(window.appState.status) && (window.appState.bones > 0 || window.appState.status === 'failed'),
+                             null, { timeout: 180000 });
+  seen.status = await page.evaluate(() => window.appState.status);
+  seen.bones = await page.evaluate(() => window.appState.bones);
+  seen.stages = await page.$$eval('#stages li', (li) => li.map((x) => x.textContent));
+  await page.selectOption('#bone', { label: 'LeftArm' });
+  seen.heatLeftArm = await page.evaluate(() => window.appState.heatSum);
+  await page.selectOption('#bone', { label: 'RightUpLeg' });
+  seen.heatRightUpLeg = await page.evaluate(() => window.appState.heatSum);
+  await page.screenshot({ path: `${outdir}/screenshot.png` });
+  await page.selectOption('#motion', 'walk');
+  await page.waitForFunction(() => window.appState.clip !== null, null, { timeout: 60000 });
+  seen.clip = await page.evaluate(() => window.appState.clip);
+  await page.click('#play');
+  const t0 = await page.evaluate(() => window.appState.time);
+  await page.waitForTimeout(1500);
+  seen.timeAdvanced = (await page.evaluate(() => window.appState.time)) - t0;
+  seen.frames = await page.evaluate(() => window.appState.frames);
+  await page.screenshot({ path: `${outdir}/screenshot_walk.png` });
+  const [download] = await Promise.all([page.waitForEvent('download'), page.click('#downloads a')]);
+  await download.saveAs(`${outdir}/download.glb`);
+  seen.downloaded = download.suggestedFilename();
+} finally {
+  seen.errors = errors;
+  console.log(JSON.stringify(seen));
+  await browser.close();
+}

@@ -1,0 +1,110 @@
+"""The web app's server: rig an upload through the job queue, serve its variants, refuse what it should."""
+
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from starlette.testclient import TestClient
+
+from animatable.app.jobs import Busy, JobQueue
+from animatable.app.server import create_app
+from animatable.io import read_character
+from conftest import assert_valid_gltf
+
+ROOT = Path(__file__).resolve().parent.parent
+SAMPLE = ROOT / "samples" / "mannequin.glb"
+
+
+def wait_done(client, job_id, timeout=180):
+    end = time.time() + timeout
+    while time.time() < end:
+        job = client.get(f"/api/jobs/{job_id}").json()
+        if job["status"] in ("done", "failed"):
+            return job
+        time.sleep(0.2)
+    raise AssertionError("job did not finish")
+
+
+@pytest.fixture(scope="module")
+def rigged(tmp_path_factory):
+    client = TestClient(create_app(tmp_path_factory.mktemp("jobs")))
+    res = client.post("/api/jobs", files={"file": ("hero.glb", SAMPLE.read_bytes())}, data={"fingers": "1"})
+    assert res.status_code == 202
+    job = wait_done(client, res.json()["id"])
+    assert job["status"] == "done", job["error"]
+    return client, job
+
+
+def test_upload_is_rigged_and_served(rigged, tmp_path):
+    client, job = rigged
+    assert [name for name, _ in job["stages"]] == ["read", "sample", "network", "weights", "unpose", "write"]
+    assert len(job["report"]["bones"]) == 52 and isinstance(job["report"]["warnings"], list)
+    for query, clips in (("", 0), ("?motion=walk", 1), ("?motion=walk&pose=rest", 1), ("?pose=rest", 0)):
+        res = client.get(f"/api/jobs/{job['id']}/character.glb{query}")
+        assert res.status_code == 200, query
+        path = tmp_path / f"out{len(query)}.glb"
+        path.write_bytes(res.content)
+        assert_valid_gltf(path)
+        assert len(read_character(path).rig.clips) == clips
+    info = client.get("/api/info").json()
+    assert {"walk", "idle", "wave"} <= {m["name"] for m in info["motions"]}
+
+
+def test_uploaded_bvh_plays(rigged, tmp_path):
+    client, job = rigged
+    bvh = (ROOT / "animatable" / "motions" / "jump.bvh").read_bytes()
+    res = client.post(f"/api/jobs/{job['id']}/motions", files={"file": ("my.bvh", bvh)})
+    name = res.json()["name"]
+    assert name == "upload-1"
+    res = client.get(f"/api/jobs/{job['id']}/character.glb?motion={name}")
+    assert res.status_code == 200
+    (tmp_path / "m.glb").write_bytes(res.content)
+    assert read_character(tmp_path / "m.glb").rig.clips[0].n_frames > 10
+
+
+def test_refusals(rigged, tmp_path):
+    client, job = rigged
+    assert client.get("/api/jobs/0123/character.glb").status_code == 404
+    assert client.get("/api/jobs/..%2F..%2Fetc%2Fpasswd").status_code == 404
+    assert client.get(f"/api/jobs/{job['id']}/character.glb?motion=../../x").status_code == 400
+    assert client.get(f"/api/jobs/{job['id']}/character.exe").status_code == 400
+    assert client.get(f"/api/jobs/{job['id']}/character.ply").status_code == 400      # not a splat job
+    assert client.post("/api/jobs", files={"file": ("x.exe", b"MZ")}).status_code == 400
+    small = TestClient(create_app(tmp_path / "jobs", max_upload_mb=0.01))
+    assert small.post("/api/jobs", files={"file": ("hero.glb", SAMPLE.read_bytes())}).status_code == 413
+    res = client.post("/api/jobs", files={"file": ("broken.obj", b"not an obj")})
+    assert wait_done(client, res.json()["id"])["status"] == "failed"
+
+
+def test_splat_upload_gets_a_viewable_mesh_and_a_rigged_ply(tmp_path):
+    from test_splats import write_splat_ply
+
+    src = read_character(SAMPLE)
+    pick = np.random.default_rng(0).choice(src.n_verts, 2000, replace=False)
+    ply = write_splat_ply(tmp_path / "s.ply", xyz=src.vertices[pick])
+    client = TestClient(create_app(tmp_path / "jobs"))
+    job = wait_done(client, client.post("/api/jobs", files={"file": ("s.ply", ply.read_bytes())}).json()["id"])
+    assert job["status"] == "done" and job["splats"]
+    view = client.get(f"/api/jobs/{job['id']}/character.glb?view=1&motion=idle")
+    (tmp_path / "view.glb").write_bytes(view.content)
+    mesh = read_character(tmp_path / "view.glb")
+    assert mesh.n_verts == 6 * 2000 and len(mesh.rig.clips) == 1
+    assert client.get(f"/api/jobs/{job['id']}/character.ply").status_code == 200
+
+
+def test_queue_is_bounded_and_old_jobs_are_deleted(tmp_path):
+    gate = threading.Event()
+    jobs = JobQueue(tmp_path, lambda job: gate.wait(10), max_pending=1, ttl_s=0.0)
+    first = jobs.submit(b"x", ".glb", {})
+    while first.status != "running":
+        time.sleep(0.01)
+    jobs.submit(b"x", ".glb", {})                                                # waits in the queue
+    with pytest.raises(Busy):
+        jobs.submit(b"x", ".glb", {})
+    gate.set()
+    while first.status != "done":
+        time.sleep(0.01)
+    jobs.clean()
+    assert not first.folder.exists() and jobs.get(first.id) is None
