@@ -42,7 +42,7 @@ def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: Sa
     """Ground truth arrays for ``body`` in pose R (K, 3, 3); ``mask`` (K,) marks the bones it really has (real rigs
     may lack some); float32 unless noted."""
     M = pose_transforms(body, R)                                            # (K, 4, 4)
-    verts = linear_blend(body.vertices, body.weights.astype(np.float64), M)  # (V, 3)
+    verts = linear_blend(body.vertices.astype(np.float32), body.weights, M.astype(np.float32))  # (V, 3), float32 is plenty here
     unit, areas = face_normals(verts, body.faces)
     points, face, bary = sample_surface(verts, body.faces, config.n_points, rng, areas)
     normals = unit[face]

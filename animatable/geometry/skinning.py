@@ -10,10 +10,18 @@ from .rotations import array_api, matrix_to_quat, nearest_rotation, quat_multipl
 
 
 @array_api
+def blended_affine(weights: Tensor, transforms: Tensor) -> Tensor:
+    """(..., N, 3, 4) per-point blends of the affine rows of bone transforms (..., K, 4, 4) with weights (N, K):
+    one matrix product over the 12 entries."""
+    rows = transforms[..., :3, :].reshape(*transforms.shape[:-2], 12)      # (..., K, 12)
+    return (weights.to(transforms.dtype) @ rows).reshape(*rows.shape[:-2], weights.shape[0], 3, 4)
+
+
+@array_api
 def linear_blend(points: Tensor, weights: Tensor, transforms: Tensor) -> Tensor:
     """Posed points (..., N, 3) from rest points (N, 3), weights (N, K) and bone transforms (..., K, 4, 4)."""
-    blended = torch.einsum("nk,...kij->...nij", weights.to(transforms.dtype), transforms)  # (..., N, 4, 4)
-    return (blended[..., :3, :3] @ points[..., None].to(transforms.dtype))[..., 0] + blended[..., :3, 3]
+    blended = blended_affine(weights, transforms)                           # (..., N, 3, 4)
+    return (blended[..., :3] @ points[..., None].to(transforms.dtype))[..., 0] + blended[..., 3]
 
 
 @array_api

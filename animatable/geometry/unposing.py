@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import transforms
+from .skinning import blended_affine
 from .rotations import axis_angle_to_matrix, matrix_to_axis_angle, rotation_between
 
 
@@ -76,18 +77,13 @@ def pose_to_rest(heads: np.ndarray, rest_heads: np.ndarray, rotations: np.ndarra
     return transforms.compose(rotations, rest_heads - np.einsum("kij,kj->ki", rotations, heads))
 
 
-def blended(weights: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """(V, 3, 4) per-vertex linear blends of the affine rows of transforms M (K, 4, 4) with weights (V, K)."""
-    return (weights @ M[:, :3].reshape(len(M), 12)).reshape(-1, 3, 4)     # one BLAS matmul
-
-
 def unposed_points(points: np.ndarray, weights: np.ndarray, to_rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Rest positions (V, 3) whose linear blend skinning with ``weights`` (V, K) and the rest -> pose transforms
     inv(to_rest) (K, 4, 4) gives back ``points`` (V, 3); and each vertex's inverse blend (V, 3, 3) (its nearest
     rotation turns splat orientations; normals turn by its inverse transpose). A vertex whose blend is singular
     (opposite rotations mixed half and half) follows its strongest bone alone."""
     to_pose = transforms.rigid_inverse(to_rest)                             # (K, 4, 4) rest -> pose
-    forward = blended(weights.astype(np.float64), to_pose)                  # (V, 3, 4)
+    forward = blended_affine(weights.astype(np.float64), to_pose)           # (V, 3, 4) rest -> pose, per vertex
     inv, det = inverse_3x3(forward[:, :, :3])
     bad = np.abs(det) < 1e-3
     if bad.any():
