@@ -14,7 +14,10 @@ from .encoder import ShapeEncoder
 from .losses import joint_loss, pose_loss, prior_loss, weight_loss
 from .structure import StructureAwareTransformer
 
-LOSS_WEIGHTS = {"weights": 1.0, "joints": 1.0, "pose": 1.0, "prior": 0.1}
+# The priors average over a few bones and normalise short directions, so per entry their gradient on a joint was
+# measured ~100x the joint L1's at weight 0.1 — enough to pin the thighs' heads to their tails (17 % error). At
+# 0.001 the two are comparable and the L1 on bones leads.
+LOSS_WEIGHTS = {"weights": 1.0, "joints": 1.0, "pose": 1.0, "prior": 0.001}
 
 
 class Rigger(nn.Module):
