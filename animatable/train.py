@@ -100,7 +100,8 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig) -> dict:
 
     model.eval()
     rng = np.random.default_rng(0)
-    out = {"joint_err_pct": [], "weight_err": [], "pose_err_pct": [], "joint_err_teacher_pct": []}
+    out = {"joint_err_pct": [], "weight_err": [], "pose_err_pct": [], "joint_err_teacher_pct": [], "body_joint_err_pct": []}
+    body = torch.as_tensor(~model.skeleton.fingers)                                # (K,) the bones that are not fingers
     for start in range(0, len(samples), cfg.batch_size):
         chunk = samples[start: start + cfg.batch_size]
         batch = collate(chunk, model.cfg.n_points, model.cfg.n_latents, rng, train=False)
@@ -114,6 +115,8 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig) -> dict:
             j = pred["joints"].float()
             d = (j[..., :3] - batch["heads"]).norm(dim=-1)                          # (B, K) heads, unit frame
             out[name] += (d.mean(1, keepdim=True) * to_pct).ravel().tolist()
+            if pred is free:
+                out["body_joint_err_pct"] += (d[:, body].mean(1, keepdim=True) * to_pct).ravel().tolist()
         w = free["weight_logits"].float().softmax(-1)
         out["weight_err"] += (0.5 * (w - batch["query_weights"]).abs().sum(-1).mean(1)).tolist()
         rest = dq_apply(free["pose"], batch["heads"])
