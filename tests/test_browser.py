@@ -55,7 +55,7 @@ def test_viewer_rigs_shows_heat_maps_plays_and_downloads(server, tmp_path):
     seen = json.loads(out.stdout.strip().splitlines()[-1]) if out.stdout.strip() else {}
     assert out.returncode == 0, out.stderr[-2000:]
     assert seen["errors"] == [] and seen["status"] == "done"
-    assert seen["bones"] == 52
+    assert seen["bones"] == 52 and seen["pose"] == "rest" and seen["poseToggled"] == "input"   # opens in the T-pose
     assert any(s.startswith("network") for s in seen["stages"])
     assert seen["heatLeftArm"] > 10 and seen["heatRightUpLeg"] > 10 and seen["heatLeftArm"] != seen["heatRightUpLeg"]
     assert seen["clip"] == "walk" and seen["timeAdvanced"] > 0.2 and seen["frames"] > 5

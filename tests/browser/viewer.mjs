@@ -23,6 +23,10 @@ try {
   seen.status = await page.evaluate(() => window.appState.status);
   seen.bones = await page.evaluate(() => window.appState.bones);
   seen.stages = await page.$$eval('#stages li', (li) => li.map((x) => x.textContent));
+  seen.pose = await page.evaluate(() => window.appState.pose);
+  await page.selectOption('#pose', 'input');
+  seen.poseToggled = await page.evaluate(() => window.appState.pose);
+  await page.selectOption('#pose', 'rest');
   await page.selectOption('#bone', { label: 'LeftArm' });
   seen.heatLeftArm = await page.evaluate(() => window.appState.heatSum);
   await page.selectOption('#bone', { label: 'RightUpLeg' });

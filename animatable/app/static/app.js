@@ -173,6 +173,7 @@ function frame(root) {
 
 function setPose(which) {
   state.pose = which;
+  $('pose').value = which;
   const { skeleton, saved } = current;
   if (which === 'rest') skeleton.pose();
   else skeleton.bones.forEach((b, i) => { b.position.copy(saved[i][0]); b.quaternion.copy(saved[i][1]); b.scale.copy(saved[i][2]); });
