@@ -93,28 +93,16 @@ def write_rigged(output: Path, character: Mesh | Splats, rig: Rig, max_influence
     return write_character(output, character, rig, max_influences)
 
 
-def load_predictor(skeleton: str | Path = "standard"):
-    """The shipped network for a skeleton, loaded once per process."""
-    from .predict import Predictor
-    from .skeleton import load_skeleton
+def load_predictor(skeleton: str | Path = "standard", models=None):
+    """The shipped network for a skeleton, from ``models`` (a `predict.Predictors`, which keeps what it loads) or
+    loaded afresh."""
+    from .predict import Predictors
 
-    key = str(skeleton)
-    if key not in _PREDICTORS:
-        if key == "ears-tail":
-            raise InputError("ears-tail: no shipped weights for the extra ear and tail bones yet; use --skeleton standard "
-                             "(or `animatable skin --skeleton ears-tail` for heat weights on a template)")
-        try:
-            _PREDICTORS[key] = Predictor.load(skeleton=load_skeleton(skeleton))
-        except ValueError as err:
-            raise InputError(f"{skeleton}: {err}") from None
-    return _PREDICTORS[key]
-
-
-_PREDICTORS: dict = {}
+    return (models or Predictors())(skeleton)
 
 
 def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "standard", options=None,
-             motion: str | Path | None = None, pose: str = "input", report: str | Path | None = None):
+             motion: str | Path | None = None, pose: str = "input", report: str | Path | None = None, models=None):
     """Rig one file end to end and write it (see `rigging.rig_character`); returns the RiggedCharacter."""
     import json
     import time
@@ -126,8 +114,7 @@ def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "stan
     start = time.perf_counter()
     character = read_character(input)
     read_s = time.perf_counter() - start
-    predictor = load_predictor(skeleton)
-    result = rig_character(character, predictor, options or RigOptions())
+    result = rig_character(character, load_predictor(skeleton, models), options or RigOptions())
     if motion is not None:
         try:
             result = result.animate(load_motion(motion))
@@ -142,7 +129,7 @@ def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "stan
     return result
 
 
-def rig_source(source, skeleton: str | Path = "standard", options=None):
+def rig_source(source, skeleton: str | Path = "standard", options=None, models=None):
     """The Python API behind `animatable.rig`: a file path, a Mesh or Splats, (vertices, faces) arrays, or an
     (N, 3) point array (Y-up, facing +Z) -> RiggedCharacter."""
     from .rigging import RigOptions, rig_character
@@ -153,7 +140,7 @@ def rig_source(source, skeleton: str | Path = "standard", options=None):
         character = source
     else:
         character = _arrays_character(source)
-    return rig_character(character, load_predictor(skeleton), options or RigOptions())
+    return rig_character(character, load_predictor(skeleton, models), options or RigOptions())
 
 
 def _arrays_character(source) -> Mesh | Splats:
@@ -190,16 +177,18 @@ def rig_batch(inputs: list[Path], outdir: str | Path, skeleton="standard", optio
     from tqdm import tqdm
 
     from .io.splats import is_splat_ply
+    from .predict import Predictors
 
     outdir = Path(outdir)
-    load_predictor(skeleton)
+    models = Predictors()
+    load_predictor(skeleton, models)                                        # once, before the first file
     written, failed = [], []
     for path in tqdm(inputs, desc="rigging", unit="file", disable=not progress):
         with path.open("rb") as f:
             splat = path.suffix.lower() == ".ply" and is_splat_ply(f.read(65536))
         out = outdir / f"{path.stem}{'.ply' if splat else '.glb'}"
         try:
-            rig_file(path, out, skeleton, options, motion, pose, outdir / f"{path.stem}.report.json" if reports else None)
+            rig_file(path, out, skeleton, options, motion, pose, outdir / f"{path.stem}.report.json" if reports else None, models)
             written.append(out)
         except (InputError, ValueError) as err:
             failed.append((path, str(err)))

@@ -78,6 +78,27 @@ class Predictor:
                           spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
 
 
+class Predictors:
+    """Shipped networks by skeleton, each loaded on first use and kept: hold one where many characters are rigged."""
+
+    def __init__(self):
+        self.loaded: dict[str, Predictor] = {}
+
+    def __call__(self, skeleton: str | Path = "standard") -> Predictor:
+        from .io import InputError
+
+        key = str(skeleton)
+        if key not in self.loaded:
+            if key == "ears-tail":
+                raise InputError("ears-tail: no shipped weights for the extra ear and tail bones yet; use --skeleton standard "
+                                 "(or `animatable skin --skeleton ears-tail` for heat weights on a template)")
+            try:
+                self.loaded[key] = Predictor.load(skeleton=load_skeleton(skeleton))
+            except ValueError as err:
+                raise InputError(f"{skeleton}: {err}") from None
+        return self.loaded[key]
+
+
 def mean_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """(K, 3, 3) rotation halfway between rotations a and b (K, 3, 3) (normalised quaternion mean)."""
     qa, qb = matrix_to_quat(a), matrix_to_quat(b)

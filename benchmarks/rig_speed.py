@@ -59,11 +59,11 @@ def resized(target: int):
 def one(target: int) -> dict:
     """Run inside a fresh process: time the rig stages on one size."""
     from animatable.io.gltf_export import write_glb
-    from animatable.pipeline import load_predictor
+    from animatable.predict import Predictor
     from animatable.rigging import rig_character
 
     mesh = resized(target)
-    predictor = load_predictor()
+    predictor = Predictor.load()
     rig_character(mesh, predictor)                                          # warm-up
     runs = []
     for _ in range(3):

@@ -25,19 +25,18 @@ JOB_ID = re.compile(r"^[0-9a-f]{32}$")
 UPLOAD_NAME = re.compile(r"^upload-\d{1,3}$")
 
 
-def run_job(job: Job) -> None:
+def run_job(job: Job, models) -> None:
     """Rig one uploaded file into its job folder: character.glb (opens in the input pose), and for splats
     character.ply and view.glb (each splat as a small skinned cross, so a browser can skin it)."""
     from ..io import Splats, read_character
     from ..io.gltf_export import write_glb
-    from ..pipeline import load_predictor
     from ..rigging import RigOptions, rig_character
 
     start = time.perf_counter()
     character = read_character(job.input)
     job.stages.append(["read", round(time.perf_counter() - start, 3)])
     options = RigOptions(fingers=job.options["fingers"], keep_pose=job.options["keep_pose"], weights=job.options["weights"])
-    result = rig_character(character, load_predictor(job.options["skeleton"]), options)
+    result = rig_character(character, models(job.options["skeleton"]), options)
     job.stages += [[k, v] for k, v in result.report["timings"].items()]
     start = time.perf_counter()
     result.save(job.folder / "character.glb")
@@ -67,8 +66,11 @@ def splat_crosses(splats, weights: np.ndarray):
 
 def create_app(workdir: str | Path | None = None, max_upload_mb: float = 200.0, ttl_s: float = 3600.0,
                max_pending: int = 8) -> Starlette:
+    from ..predict import Predictors
+
     workdir = Path(workdir or tempfile.mkdtemp(prefix="animatable-jobs-"))
-    jobs = JobQueue(workdir, run_job, max_pending=max_pending, ttl_s=ttl_s)
+    models = Predictors()                                                   # the worker loads each network once
+    jobs = JobQueue(workdir, lambda job: run_job(job, models), max_pending=max_pending, ttl_s=ttl_s)
     limit = int(max_upload_mb * 2**20)
 
     def job_or_404(request: Request) -> Job | JSONResponse:

@@ -7,6 +7,7 @@ nearest matched ancestor (`data.real.standard_body`)."""
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -45,7 +46,7 @@ def evaluate_folder(folder: str | Path, predictor: Predictor, blender: bool = Fa
         try:
             rows += evaluate_character(mesh, predictor, np.random.default_rng(seed), blender)
         except ValueError as err:                                           # no hips, no skin: not comparable
-            print(f"skipping {path.name}: {err}")
+            logging.getLogger(__name__).warning("skipping %s: %s", path.name, err)
     return rows
 
 
