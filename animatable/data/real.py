@@ -8,6 +8,8 @@ Standard bones the rig lacks are masked (paper S3.1) and placed on their parent 
 
 from __future__ import annotations
 
+import logging
+
 from pathlib import Path
 
 import numpy as np
@@ -78,5 +80,5 @@ def real_bodies(folder: str | Path, skeleton: Skeleton | None = None) -> list[tu
         try:
             out.append(standard_body(read_character(path), skeleton))
         except ValueError as err:
-            print(f"skipping {err}")
+            logging.getLogger(__name__).warning("skipping %s", err)
     return out
