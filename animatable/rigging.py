@@ -27,8 +27,9 @@ SPREAD_SCALE = 0.03     # bone confidence = exp(-spread / (SPREAD_SCALE * height
 # Thresholds on region / whole-body confidence, set on the dev set (12 humanoids, 7 animals; docs/rigging.md):
 REGION_UNSURE = 0.25    # a body region below this gets "uncertain"
 BODY_UNSURE = 0.4       # the whole body below this: "check the result"
-NOT_BIPED = 0.22        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
+NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
 NOT_BIPED_INSIDE = 0.3
+MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height
 
 
 @dataclass(frozen=True)
@@ -241,8 +242,11 @@ def build_report(character, skeleton: Skeleton, heads, tails, spread, samples) -
             regions[f"{side.lower()} fingers"] = float(confidence[fingers].mean())
     body = float(np.mean([c for r, c in regions.items() if "fingers" not in r]))
     warnings = shape_warnings(samples, heads, short)
-    if body < NOT_BIPED or (body < NOT_BIPED_INSIDE and inside_share(character, heads, skeleton) < 0.3):
-        warnings.append(f"input does not look like a humanoid biped (confidence {body:.2f}); the rig is likely wrong")
+    extent = np.ptp(samples, axis=0)
+    if (extent[2] > MAX_DEPTH * extent[1] or body < NOT_BIPED
+            or (body < NOT_BIPED_INSIDE and inside_share(character, heads, skeleton) < 0.3)):
+        warnings.append(f"input does not look like a humanoid biped standing up and facing +Z (confidence {body:.2f}, "
+                        f"depth {extent[2] / max(extent[1], 1e-12):.2f} of its height); the rig is likely wrong")
     else:
         if body < BODY_UNSURE:
             warnings.append(f"the rig is uncertain overall (confidence {body:.2f}); check it before use")
