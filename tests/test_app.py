@@ -1,5 +1,6 @@
 """The web app's server: rig an upload through the job queue, serve its variants, refuse what it should."""
 
+import shutil
 import threading
 import time
 from pathlib import Path
@@ -108,3 +109,11 @@ def test_queue_is_bounded_and_old_jobs_are_deleted(tmp_path):
         time.sleep(0.01)
     jobs.clean()
     assert not first.folder.exists() and jobs.get(first.id) is None
+
+
+@pytest.mark.skipif(shutil.which("blender") is None, reason="needs Blender for FBX")
+def test_fbx_download_when_blender_is_installed(rigged):
+    client, job = rigged
+    assert client.get("/api/info").json()["fbx"] is True
+    res = client.get(f"/api/jobs/{job['id']}/character.fbx?motion=wave")
+    assert res.status_code == 200 and res.content.startswith(b"Kaydara FBX Binary")
