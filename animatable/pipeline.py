@@ -49,18 +49,17 @@ def animate_file(rigged: str | Path, motion: str | Path, output: str | Path, in_
     character = read_character(rigged)
     if character.rig is None:
         raise InputError(f"{rigged}: has no skin to animate (rig it first: animatable rig)")
-    clip = _retarget(load_motion(motion), character.rig, in_place, rigged)
+    clip = retargeted(load_motion(motion), character.rig, in_place, rigged)
     rig = character.rig.with_clips([clip])
     if isinstance(character, Splats):
         if frame is not None or output.suffix.lower() == ".ply":
             t = min(frame or 0, clip.n_frames - 1)
             moved = replace(posed(character, rig, clip.local_matrices()[t]), rig=character.rig)
             return write_rigged_splats(output.with_suffix(".ply"), moved)[0]
-        return write_glb(output, splats_as_points(character), rig)
-    return write_character(output, character, rig)
+    return write_rigged(output, character, rig)
 
 
-def _retarget(motion: Motion, rig: Rig, in_place: bool, where) -> "Clip":
+def retargeted(motion: Motion, rig: Rig, in_place: bool, where) -> "Clip":
     try:
         return retarget(motion, rig, in_place=in_place)
     except ValueError as err:
@@ -108,13 +107,12 @@ def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "stan
     import time
 
     from .io.files import write_atomic
-    from .rigging import RigOptions, rig_character
 
     output = check_output(output, [input] + ([motion] if motion else []))
     start = time.perf_counter()
     character = read_character(input)
     read_s = time.perf_counter() - start
-    result = rig_character(character, load_predictor(skeleton, models), options or RigOptions())
+    result = rig_source(character, skeleton, options, models)
     if motion is not None:
         try:
             result = result.animate(load_motion(motion))
@@ -162,12 +160,13 @@ def rig_inputs(spec: str | Path) -> list[Path]:
     """The files a batch rigs: a folder's character files, or a glob's matches."""
     import glob
 
-    suffixes = {".glb", ".gltf", ".vrm", ".obj", ".ply", ".stl", ".fbx"}
+    from .io.read import INPUT_SUFFIXES
+
     path = Path(spec)
     found = sorted(path.iterdir()) if path.is_dir() else sorted(Path(p) for p in glob.glob(str(spec)))
-    files = [p for p in found if p.is_file() and p.suffix.lower() in suffixes]
+    files = [p for p in found if p.is_file() and p.suffix.lower() in INPUT_SUFFIXES]
     if not files:
-        raise InputError(f"{spec}: no character files (.glb .gltf .vrm .obj .ply .stl .fbx) found")
+        raise InputError(f"{spec}: no character files ({' '.join(INPUT_SUFFIXES)}) found")
     return files
 
 
@@ -279,7 +278,7 @@ def preview_file(path: str | Path, output: str | Path, motion: str | None = None
     elif motion is None:
         frames, parents, titles = [(points, rig.heads)], rig.parents, ["bind pose"]
     else:
-        clip = _retarget(load_motion(motion), rig, True, path)
+        clip = retargeted(load_motion(motion), rig, True, path)
         local = clip.local_matrices()
         picks = np.linspace(0, clip.n_frames - 1, n_frames).round().astype(int)
         frames = [(rig.deform(points, local[t]), kinematics.global_transforms(local[t], rig.parents)[:, :3, 3]) for t in picks]
@@ -327,14 +326,7 @@ def skin_file(input: str | Path, skeleton: str | Path, output: str | Path, off: 
                               options=HeatOptions(influences=influences, symmetric=symmetric, smooth=smooth))
     except ValueError as err:
         raise InputError(f"{skeleton}: {err}") from None
-    rig = replace(bones, weights=result.weights)
-    if isinstance(character, Splats):
-        if output.suffix.lower() == ".ply":
-            return write_rigged_splats(output, replace(character, rig=rig))[0], result.warnings
-        return write_glb(output, splats_as_points(character), rig, max_influences=influences), result.warnings
-    if output.suffix.lower() == ".fbx":
-        return write_character(output, character, rig), result.warnings
-    return write_glb(output, character, rig, max_influences=influences), result.warnings
+    return write_rigged(output, character, replace(bones, weights=result.weights), influences), result.warnings
 
 
 def generate_data(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, global_rotation: bool = False,

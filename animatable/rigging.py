@@ -69,9 +69,14 @@ class RiggedCharacter:
         """(K, 4, 4) joint-local transforms that pose the bind skeleton into the input's pose."""
         return self.rig.default_local()
 
+    def posed_bones(self) -> tuple[np.ndarray, np.ndarray]:
+        """Bone heads and tails (K, 3) in the input's pose (the default pose)."""
+        M = self.rig.skinning_transforms(self.pose)                         # (K, 4, 4) bind -> default pose
+        return transforms.apply(M, self.rig.heads[:, None])[:, 0], transforms.apply(M, self.rig.tails[:, None])[:, 0]
+
     def posed_heads(self) -> np.ndarray:
-        """(K, 3) bone heads in the input's pose (the default pose)."""
-        return kinematics.global_transforms(self.pose, self.rig.parents)[:, :3, 3]
+        """(K, 3) bone heads in the input's pose."""
+        return self.posed_bones()[0]
 
     def posed_points(self) -> np.ndarray:
         """(V, 3) the geometry skinned into the default pose: the input's vertices."""

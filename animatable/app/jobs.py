@@ -11,7 +11,8 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-INPUT_SUFFIXES = (".glb", ".gltf", ".vrm", ".obj", ".ply", ".stl", ".fbx")
+from ..io.read import INPUT_SUFFIXES
+
 
 
 class Busy(Exception):

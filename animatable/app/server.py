@@ -166,20 +166,17 @@ def create_app(workdir: str | Path | None = None, max_upload_mb: float = 200.0, 
 
 
 def _variant(job: Job, source: str, motion: str, pose: str, fmt: str) -> Path:
-    """The rigged file with a motion and/or at rest, made once per job and cached in its folder."""
+    """The rigged file with a motion and/or at rest, made once per job (one read, one write) and cached."""
     from ..io import read_character
-    from ..pipeline import animate_file, write_character
+    from ..pipeline import load_motion, retargeted, write_character
 
     path = job.folder / f"{Path(source).stem}_{motion or 'still'}_{pose}.{fmt}"
     if path.exists():
         return path
     base = job.folder / source
+    mesh = read_character(base)
+    rig = mesh.rig if pose == "input" else replace(mesh.rig, pose=None)
     if motion:
         spec = job.folder / f"{motion}.bvh" if motion.startswith("upload-") else motion
-        animate_file(base, spec, path)
-        if pose == "rest":
-            mesh = read_character(path)
-            write_character(path, mesh, replace(mesh.rig, pose=None))
-        return path
-    mesh = read_character(base)
-    return write_character(path, mesh, mesh.rig if pose == "input" else replace(mesh.rig, pose=None))
+        rig = rig.with_clips([retargeted(load_motion(spec), rig, False, spec)])
+    return write_character(path, mesh, rig)

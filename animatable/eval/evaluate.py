@@ -68,7 +68,7 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
         start = time.perf_counter()
         result = rig_character(character, predictor, RigOptions())
         seconds = time.perf_counter() - start
-        ph, pt = _posed_bones(result)
+        ph, pt = result.posed_bones()
         W = rolled_up(result.weights, s, mask)
         row = {"character": name, "input": kind, "vertices": mesh.n_verts, "bones": int(mask.sum()), "seconds": seconds,
                **scores(ph, pt, heads, tails, mask, s.fingers, height, scale, "ours"),
@@ -117,13 +117,6 @@ def _test_poses(rig, mask) -> np.ndarray:
     """(3, K, 3, 3) seeded random joint rotations up to 35°, identity on bones the character lacks."""
     R = test_poses(rig, n=3, seed=0)[..., :3, :3]
     return np.where(mask[None, :, None, None], R, np.eye(3))
-
-
-def _posed_bones(result) -> tuple[np.ndarray, np.ndarray]:
-    """Bone heads and tails (K, 3) of a RiggedCharacter in its default (the input's) pose."""
-    rig = result.rig
-    M = rig.skinning_transforms(rig.default_local())                        # (K, 4, 4) bind -> default pose
-    return transforms.apply(M, rig.heads[:, None])[:, 0], transforms.apply(M, rig.tails[:, None])[:, 0]
 
 
 def template_bones(skeleton, vertices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -13,6 +13,7 @@ from .splats import Splats, is_splat_ply, read_points, rig_from_sidecar
 
 MESH_SUFFIXES = {".glb", ".gltf", ".vrm", ".obj", ".ply", ".stl", ".fbx"}
 POINT_SUFFIXES = {".ply", ".xyz", ".pts"}
+INPUT_SUFFIXES = tuple(sorted(MESH_SUFFIXES | POINT_SUFFIXES))  # everything read_character reads
 
 
 def read_character(path: str | Path, min_opacity: float = 0.0) -> Mesh | Splats:
