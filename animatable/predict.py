@@ -17,6 +17,7 @@ from .model.network import Rigger, load_rigger
 from .skeleton import Skeleton, load_skeleton
 
 WEIGHTS = Path(__file__).parent / "weights" / "fine_cpu.pt"
+COARSE_WEIGHTS = Path(__file__).parent / "weights" / "coarse_cpu.pt"
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 MIRRORED_WEIGHT_QUERIES = 65536     # above this many vertices, weights come from the unmirrored pass only
 
@@ -26,56 +27,61 @@ class Prediction:
     heads: np.ndarray               # (K, 3) bone heads in the input's frame and pose
     tails: np.ndarray               # (K, 3)
     to_rest: np.ndarray             # (K, 3, 3) per-bone rotation from the input pose to the rest pose
-    weights: np.ndarray             # (Q, K) float32, rows sum to 1
+    weights: np.ndarray | None      # (Q, K) float32, rows sum to 1; None without queries (the coarse stage)
     spread: np.ndarray              # (K,) distance between the direct and the mirrored answer, input units
 
 
 class Predictor:
-    """A trained Rigger, loaded once, applied to one character at a time."""
+    """A trained Rigger, loaded once, applied to one character at a time; ``coarse`` is the coarse stage (bones
+    only, trained on characters turned every way) whose bones say how to stand the input upright first."""
 
-    def __init__(self, model: Rigger):
-        self.model, self.skeleton = model, model.skeleton
+    def __init__(self, model: Rigger, coarse: "Predictor | None" = None):
+        self.model, self.skeleton, self.coarse = model, model.skeleton, coarse
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
 
     @classmethod
-    def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None) -> "Predictor":
-        return cls(load_rigger(weights, skeleton or load_skeleton("standard")))
+    def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None,
+             coarse: str | Path | None = COARSE_WEIGHTS) -> "Predictor":
+        stage = cls(load_rigger(coarse, load_skeleton("standard"))) if coarse is not None and Path(coarse).exists() else None
+        return cls(load_rigger(weights, skeleton or load_skeleton("standard")), stage)
 
     @property
     def n_points(self) -> int:
         return self.model.cfg.n_points
 
     @torch.no_grad()
-    def __call__(self, points: np.ndarray, normals: np.ndarray, queries: np.ndarray) -> Prediction:
-        """Surface samples (N, 3) with normals (N, 3) (zeros when unknown) and query points (Q, 3), input frame."""
+    def __call__(self, points: np.ndarray, normals: np.ndarray, queries: np.ndarray | None = None) -> Prediction:
+        """Surface samples (N, 3) with normals (N, 3) (zeros when unknown) and query points (Q, 3), input frame;
+        without queries (or for a bones-only model) no weights."""
+        m = self.model
+        if m.weights is None:
+            queries = None
         centre, scale = unit_frame(points)
         unit = (points - centre) / scale
         both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
         idx = latent_indices(unit, self.model.cfg.n_latents)
         batch_normals = np.stack([normals, normals @ MIRROR])
-        q_unit = (queries - centre) / scale
-        pair = len(queries) <= MIRRORED_WEIGHT_QUERIES
-        m = self.model
         with torch.autocast("cpu", dtype=torch.bfloat16):
             latents = m.encoder(torch.as_tensor(both, dtype=torch.float32), torch.as_tensor(batch_normals, dtype=torch.float32),
                                 torch.as_tensor(np.stack([idx, idx])))                  # (2, M, C)
             joints, dq = m.structure.decode(m.bones(latents))                          # (2, K, 6), (2, K, 8)
-            qs = torch.as_tensor(np.stack([q_unit, q_unit @ MIRROR]) if pair else q_unit[None], dtype=torch.float32)
-            logits = m.weights(qs, latents[: len(qs)])                                 # (1 or 2, Q, K)
+            weights = None if queries is None else self._weights((queries - centre) / scale, latents)
         joints = joints.float().numpy()
         R = dq_to_matrix(dq.float().double()).numpy()[..., :3, :3]                 # (2, K, 3, 3), unit frame
         back = joints[1][self.mirror].reshape(-1, 2, 3) @ MIRROR                   # mirrored answer, sides swapped back
         direct = joints[0].reshape(-1, 2, 3)
         R_back = MIRROR @ R[1][self.mirror] @ MIRROR
-        weights = logits.float().softmax(-1).numpy()
-        if pair:
-            weights = 0.5 * (weights[0] + weights[1][:, self.mirror])
-        else:
-            weights = weights[0]
         bones = 0.5 * (direct + back) * scale + centre                             # (K, 2, 3)
         return Prediction(heads=bones[:, 0], tails=bones[:, 1], to_rest=mean_rotation(R[0], R_back),
-                          weights=weights.astype(np.float32),
-                          spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
+                          weights=weights, spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
+
+    def _weights(self, q_unit: np.ndarray, latents: torch.Tensor) -> np.ndarray:
+        """(Q, K) weights at unit-frame queries (Q, 3), averaged with the mirror image's up to
+        MIRRORED_WEIGHT_QUERIES (beyond it the direct pass alone keeps memory bounded)."""
+        pair = len(q_unit) <= MIRRORED_WEIGHT_QUERIES
+        qs = torch.as_tensor(np.stack([q_unit, q_unit @ MIRROR]) if pair else q_unit[None], dtype=torch.float32)
+        w = self.model.weights(qs, latents[: len(qs)]).float().softmax(-1).numpy()  # (1 or 2, Q, K)
+        return (0.5 * (w[0] + w[1][:, self.mirror]) if pair else w[0]).astype(np.float32)
 
 
 class Predictors:

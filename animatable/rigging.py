@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .geometry import kinematics, transforms
-from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
+from .geometry.rotations import aligning_rotation, matrix_to_quat, nearest_rotation, quat_multiply
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, tidy_bones, unposed_points
 from .io import InputError, Mesh, Splats
@@ -30,6 +30,9 @@ BODY_UNSURE = 0.4       # the whole body below this: "check the result"
 NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
 NOT_BIPED_INSIDE = 0.3
 MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height
+MIN_TURN = 30.0         # degrees: a coarse-stage turn smaller than this is not applied (the fine stage was trained on
+                        # roots turned up to 15 degrees and spines bent further; the coarse estimate is noisier)
+TORSO = ("Hips", "Spine", "Spine1", "Spine2", "Neck", "LeftShoulder", "RightShoulder", "LeftUpLeg", "RightUpLeg")
 
 
 @dataclass(frozen=True)
@@ -146,10 +149,19 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         timings[name] = round(now - clock, 4)
         clock = now
 
-    points = points_of(character)
     rng = np.random.default_rng(options.seed)
     samples, normals = surface_samples(character, predictor.n_points, rng)
     lap("sample")
+    given, turn, angle = character, np.eye(4), 0.0
+    if predictor.coarse is not None:
+        R, angle = standing_turn(predictor.coarse, samples, normals)
+        if angle >= MIN_TURN:                                               # stand it up, rig it, turn the pose back
+            turn = transforms.compose(t=samples.mean(0)) @ transforms.compose(R) @ transforms.compose(t=-samples.mean(0))
+            character = turned(character, turn)
+            samples, normals = transforms.apply(turn, samples), normals @ R.T
+        lap("coarse")
+    back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
+    points = points_of(character)
     pred = predictor(samples, normals, points)
     lap("network")
     skeleton = predictor.skeleton
@@ -164,13 +176,36 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         skeleton, weights, (heads, tails, to_rest, spread) = _without_fingers(skeleton, weights, heads, tails, to_rest, spread)
     weights = pruned(weights, options.influences)
     if options.keep_pose:
-        rig, rest_character = rig_from_bones(skeleton, heads, tails, weights), character
+        rig, rest_character = rig_from_bones(skeleton, transforms.apply(back, heads), transforms.apply(back, tails), weights), given
     else:
-        rig, rest_character = _rest_rig(character, skeleton, heads, tails, to_rest, weights)
+        rig, rest_character = _rest_rig(character, skeleton, heads, tails, to_rest, weights, back)
     lap("unpose")
-    report = build_report(character, skeleton, heads, tails, spread, samples)
-    report.update(weights=options.weights, keep_pose=options.keep_pose, timings=timings)
+    report = build_report(character, skeleton, heads, tails, spread, samples, back)
+    report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(angle, 1) if angle >= MIN_TURN else 0.0,
+                  timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
+
+
+def standing_turn(coarse: Predictor, samples: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, float]:
+    """The rotation R (3, 3) that stands a character upright and facing +Z, and its angle in degrees: the coarse
+    stage's torso joints fitted to the T-pose template's (least squares over hips, spine, neck, shoulders and thighs;
+    a fit over nine joints is steadier than the paper's hip plane, whose three joints are close together)."""
+    pred = coarse(samples, normals)
+    short = [n.split(":")[-1] for n in coarse.skeleton.names]
+    idx = [short.index(n) for n in TORSO]
+    R = aligning_rotation(pred.heads[idx], coarse.skeleton.heads[idx])
+    return R, float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))))
+
+
+def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:
+    """A copy of the character moved by the rigid transform M (4, 4): points, normals and splat orientations."""
+    R = M[:3, :3]
+    turn = lambda n: None if n is None else n @ R.T
+    if isinstance(character, Splats):
+        rotations = None if character.rotations is None else quat_multiply(matrix_to_quat(R)[None], character.rotations)
+        return replace(character, positions=transforms.apply(M, character.positions), rotations=rotations,
+                       normals=turn(character.normals))
+    return replace(character, vertices=transforms.apply(M, character.vertices), normals=turn(character.normals))
 
 
 def t_pose_bones(skeleton: Skeleton) -> np.ndarray:
@@ -200,16 +235,17 @@ def _without_fingers(skeleton: Skeleton, weights, *per_bone):
     return skeleton.without_fingers(), merged, tuple(a[keep] for a in per_bone)
 
 
-def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights) -> tuple[Rig, Mesh | Splats]:
+def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.ndarray) -> tuple[Rig, Mesh | Splats]:
     """T-pose rig and rest geometry from the posed bones and their pose-to-rest rotations R (K, 3, 3); the rig's
-    default pose is the input's pose."""
+    default pose is the input's pose, moved by ``back`` (4, 4) from the frame the character was rigged in to the
+    input's (the coarse stage may have stood it up)."""
     rest_heads, rest_tails = rest_bones(heads, tails, R, skeleton.parents)
     points = points_of(character)
     rest, inv = unposed_points(points, weights, pose_to_rest(heads, rest_heads, R))
     lift = np.array([0.0, points[:, 1].min() - rest[:, 1].min(), 0.0])     # feet stay on the input's floor
     rest_heads, rest_tails, rest = rest_heads + lift, rest_tails + lift, rest + lift
     M = pose_to_rest(heads, rest_heads, R)                                  # (K, 4, 4) input pose -> rest
-    posed_joints = transforms.rigid_inverse(M) @ transforms.compose(t=rest_heads)  # (K, 4, 4) world, input pose
+    posed_joints = back @ transforms.rigid_inverse(M) @ transforms.compose(t=rest_heads)  # (K, 4, 4) world, input pose
     rig = rig_from_bones(skeleton, rest_heads, rest_tails, weights, pose=kinematics.local_transforms(posed_joints, skeleton.parents))
     if isinstance(character, Splats):
         turned = character.rotations
@@ -230,11 +266,12 @@ REGIONS = {"left arm": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"),
            "spine and head": ("Hips", "Spine", "Spine1", "Spine2", "Neck", "Head")}
 
 
-def build_report(character, skeleton: Skeleton, heads, tails, spread, samples) -> dict:
-    """Bones in the input file's axes, per-bone confidence and the warnings a user should read."""
+def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, back: np.ndarray = np.eye(4)) -> dict:
+    """Bones in the input file's axes, per-bone confidence and the warnings a user should read; ``back`` (4, 4)
+    takes the frame the character was rigged in to the input's."""
     height = float(np.ptp(samples[:, 1])) or 1.0
     confidence = np.exp(-spread / (SPREAD_SCALE * height))
-    to_file = character.frame.to_file
+    to_file = character.frame.to_file @ back
     h, t = transforms.apply(to_file, heads), transforms.apply(to_file, tails)
     bones = [{"name": n, "parent": skeleton.names[p] if p >= 0 else None, "head": h[k].round(5).tolist(),
               "tail": t[k].round(5).tolist(), "confidence": round(float(confidence[k]), 3)}

@@ -1,14 +1,19 @@
 """Training the rigger: reads top to bottom. Config from a JSON file (unknown keys rejected), data generated on the fly
-in a worker process (or read from shards), AdamW with linear warm-up then cosine decay, bf16 autocast on CPU,
-resumable checkpoints, a JSON-lines log of every loss term and validation metric.
+in a worker process (or read from shards), AdamW with linear warm-up then cosine decay, bf16 autocast (AMX on
+these CPUs, tensor cores on GPUs), resumable checkpoints, a JSON-lines log of every loss term and validation metric.
 
     animatable train --config animatable/configs/fine_cpu.json [--steps N] [--out runs/fine_cpu]
+    torchrun --nproc_per_node 8 -m animatable train --config animatable/configs/paper.json   # DDP, one GPU per rank
+
+Under torchrun each rank draws its own samples and DistributedDataParallel averages the gradients (NCCL on GPUs,
+gloo on CPUs); ``batch_size`` is per rank; rank 0 validates, logs and writes checkpoints.
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
 import time
 from dataclasses import asdict, dataclass, fields, replace
 from pathlib import Path
@@ -18,7 +23,8 @@ import torch
 
 from .data.batches import collate
 from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
-from .data.synthetic import SampleConfig
+from .data.synthetic import SampleConfig, rotated_sample
+from .geometry.rotations import random_rotation
 from .model.config import PRESETS, ModelConfig
 from .model.network import Rigger
 from .skeleton import load_skeleton
@@ -46,7 +52,12 @@ class TrainConfig:
     ckpt_every: int = 250
     workers: int = 1
     seed: int = 0
-    global_rotation: bool = False   # coarse-stage data
+    global_rotation: bool = False   # coarse-stage data: the whole character turned at random
+    init: str = ""                  # start from these weights (a shipped fp16 file or a checkpoint)
+    extra_bones: bool = False       # fine-tune the ears-tail skeleton onto ``init`` (paper §3.5): only the extra bones'
+                                    # queries and the final weight layer learn, on characters grown ears and a tail
+    views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
+                                    # each under its own rotation (rotating is ~100x cheaper than generating)
 
     @classmethod
     def load(cls, path: str | Path, **overrides) -> "TrainConfig":
@@ -67,20 +78,40 @@ def learning_rate(step: int, cfg: TrainConfig) -> float:
     return cfg.min_lr + 0.5 * (cfg.lr - cfg.min_lr) * (1 + math.cos(math.pi * t))
 
 
-def batches(cfg: TrainConfig, model_cfg: ModelConfig):
-    """An endless iterator of training batches (torch), generated in ``workers`` background processes."""
-    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, global_rotation=cfg.global_rotation)
-    dataset = OnTheFlyDataset(cfg.seed, sample_cfg) if cfg.data == "onthefly" else ShardDataset(cfg.data)
-    rng = np.random.default_rng(cfg.seed + 1)
+def distributed() -> tuple[int, int, torch.device]:
+    """(rank, world size, device): under torchrun the process group is set up and each rank takes its GPU;
+    otherwise (0, 1, cpu)."""
+    cuda = torch.cuda.is_available()
+    if "WORLD_SIZE" not in os.environ:
+        return 0, 1, torch.device("cuda" if cuda else "cpu")
+    torch.distributed.init_process_group("nccl" if cuda else "gloo")
+    device = torch.device("cpu")
+    if cuda:
+        device = torch.device("cuda", int(os.environ.get("LOCAL_RANK", 0)))
+        torch.cuda.set_device(device)
+    return torch.distributed.get_rank(), torch.distributed.get_world_size(), device
+
+
+def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int = 1):
+    """An endless iterator of training batches (torch), generated in ``workers`` background processes; ranks draw
+    disjoint samples."""
+    if cfg.batch_size % cfg.views or (cfg.views > 1 and not cfg.global_rotation):
+        raise ValueError(f"views={cfg.views} needs global_rotation and must divide batch_size={cfg.batch_size}")
+    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones)
+    dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world) if cfg.data == "onthefly" else ShardDataset(cfg.data))
+    rng = np.random.default_rng([cfg.seed + 1, rank])
 
     def collate_fn(samples):
+        if cfg.global_rotation:
+            samples = [rotated_sample(s, random_rotation(rng)) for s in samples for _ in range(cfg.views)]
         for s in samples:  # shards hold more queries than a step uses
             pick = rng.choice(len(s["query_points"]), cfg.n_queries, replace=False) if len(s["query_points"]) > cfg.n_queries else slice(None)
             s["query_points"], s["query_weights"] = s["query_points"][pick], s["query_weights"][pick]
         return collate(samples, model_cfg.n_points, model_cfg.n_latents, rng)
 
-    loader = torch.utils.data.DataLoader(dataset, batch_size=cfg.batch_size, collate_fn=collate_fn, num_workers=cfg.workers,
-                                         shuffle=cfg.data != "onthefly", persistent_workers=cfg.workers > 0)
+    loader = torch.utils.data.DataLoader(dataset, batch_size=cfg.batch_size // cfg.views, collate_fn=collate_fn, num_workers=cfg.workers,
+                                         shuffle=cfg.data != "onthefly", persistent_workers=cfg.workers > 0,
+                                         generator=torch.Generator().manual_seed(cfg.seed + rank))
     while True:
         yield from loader
 
@@ -88,12 +119,13 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig):
 def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:
     """Held-out synthetic samples (a seed no training run uses), fixed for the whole run."""
     source = AnnySource()
-    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, global_rotation=cfg.global_rotation)
+    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, global_rotation=cfg.global_rotation,
+                              extra_bones=cfg.extra_bones)
     return [sample_at(source, 10_000 + cfg.seed, i, sample_cfg) for i in range(cfg.val_samples)]
 
 
 @torch.no_grad()
-def validate(model: Rigger, samples: list[dict], cfg: TrainConfig) -> dict:
+def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.device("cpu")) -> dict:
     """Bone, weight and pose errors on held-out samples, decoding level by level as at inference; distances in %
     of the character's height (as the paper's Table 3)."""
     from .geometry.dual_quaternions import dq_apply
@@ -101,14 +133,14 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig) -> dict:
     model.eval()
     rng = np.random.default_rng(0)
     out = {"joint_err_pct": [], "weight_err": [], "pose_err_pct": [], "joint_err_teacher_pct": [], "body_joint_err_pct": []}
-    body = torch.as_tensor(~model.skeleton.fingers)                                # (K,) the bones that are not fingers
+    body = torch.as_tensor(~model.skeleton.fingers, device=device)                 # (K,) the bones that are not fingers
     for start in range(0, len(samples), cfg.batch_size):
         chunk = samples[start: start + cfg.batch_size]
-        batch = collate(chunk, model.cfg.n_points, model.cfg.n_latents, rng, train=False)
+        batch = {k: v.to(device) for k, v in collate(chunk, model.cfg.n_points, model.cfg.n_latents, rng, train=False).items()}
         scale = batch["scale"][:, None]
-        height = torch.tensor([float(s["posed_height"]) for s in chunk])[:, None]
+        height = torch.tensor([float(s["posed_height"]) for s in chunk], device=device)[:, None]
         to_pct = 100 * scale / height
-        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
+        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=cfg.bf16):
             free, _ = model({k: v for k, v in batch.items() if k in ("points", "normals", "latent_idx", "queries")})
             teacher, _ = model(batch)
         for name, pred in (("joint_err_pct", free), ("joint_err_teacher_pct", teacher)):
@@ -117,12 +149,13 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig) -> dict:
             out[name] += (d.mean(1, keepdim=True) * to_pct).ravel().tolist()
             if pred is free:
                 out["body_joint_err_pct"] += (d[:, body].mean(1, keepdim=True) * to_pct).ravel().tolist()
-        w = free["weight_logits"].float().softmax(-1)
-        out["weight_err"] += (0.5 * (w - batch["query_weights"]).abs().sum(-1).mean(1)).tolist()
+        if "weight_logits" in free:
+            w = free["weight_logits"].float().softmax(-1)
+            out["weight_err"] += (0.5 * (w - batch["query_weights"]).abs().sum(-1).mean(1)).tolist()
         rest = dq_apply(free["pose"], batch["heads"])
         out["pose_err_pct"] += ((rest - batch["rest_heads"]).norm(dim=-1).mean(1, keepdim=True) * to_pct).ravel().tolist()
     model.train()
-    return {k: float(np.mean(v)) for k, v in out.items()}
+    return {k: float(np.mean(v)) for k, v in out.items() if v}
 
 
 def save(path: Path, model: Rigger, opt, step: int, cfg: TrainConfig, best: float):
@@ -139,15 +172,47 @@ def export_weights(model: Rigger, path: Path, meta: dict) -> Path:
     return path
 
 
+FINE_TUNED = ("bones.queries", "weights.head.net.2.weight", "weights.head.net.2.bias")  # what an extra-bone fine-tune trains
+
+
+def initialised(model: Rigger, path: str | Path) -> Rigger:
+    """``model`` with the weights in ``path``; for a model with more bones (ears-tail) the standard bones' rows of
+    the bone queries and the weight layer are copied and the extra rows keep their fresh initialisation."""
+    state = torch.load(path, map_location="cpu", weights_only=False)["model"]
+    own = model.state_dict()
+    for key, value in state.items():
+        if key not in own:
+            raise ValueError(f"{path}: {key} is not in the model")
+        if value.shape != own[key].shape and not (key in FINE_TUNED and value.shape[1:] == own[key].shape[1:]):
+            raise ValueError(f"{path}: {key} has shape {tuple(value.shape)}, the model wants {tuple(own[key].shape)}")
+        own[key][: len(value)] = value.float()
+    model.load_state_dict(own)
+    return model
+
+
+def fine_tuned_parameters(model: Rigger, n_standard: int) -> list[torch.nn.Parameter]:
+    """Freezes all but the final weight layer and the extra bones' queries (the standard bones' query rows get a
+    zero gradient); returns the parameters that learn."""
+    for name, p in model.named_parameters():
+        p.requires_grad_(name in FINE_TUNED)
+    keep = torch.arange(model.cfg.n_bones, device=model.bones.queries.device) < n_standard
+    model.bones.queries.register_hook(lambda g: g.masked_fill(keep[:, None], 0))
+    return [p for p in model.parameters() if p.requires_grad]
+
+
 def main(cfg: TrainConfig) -> Path:
+    rank, world, device = distributed()
     torch.manual_seed(cfg.seed)
-    skeleton = load_skeleton("standard")
+    skeleton = load_skeleton("ears-tail" if cfg.extra_bones else "standard")
     model_cfg = replace(PRESETS[cfg.model], n_bones=skeleton.n_bones)
     model = Rigger(model_cfg, skeleton)
-    opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
     out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
     ckpt, log_path = out / "ckpt.pt", out / "log.jsonl"
+    if cfg.init and not ckpt.exists():
+        initialised(model, cfg.init)
+    model.to(device)
+    params = fine_tuned_parameters(model, load_skeleton("standard").n_bones) if cfg.extra_bones else model.parameters()
+    opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=0.0 if cfg.extra_bones else cfg.weight_decay)
     step, best = 0, float("inf")
     if ckpt.exists():                                                           # resume
         state = torch.load(ckpt, map_location="cpu", weights_only=False)
@@ -155,27 +220,33 @@ def main(cfg: TrainConfig) -> Path:
         opt.load_state_dict(state["opt"])
         step, best = state["step"], state.get("best", float("inf"))
         print(f"resumed {ckpt} at step {step}")
-    print(f"model {model.extra_repr()}, config {cfg}")
-    val = validation_set(cfg, model_cfg)
-    data = batches(cfg, model_cfg)
+    net = torch.nn.parallel.DistributedDataParallel(model) if world > 1 else model
+    lead = rank == 0                                                            # validates, logs, saves
+    if lead:
+        out.mkdir(parents=True, exist_ok=True)
+        print(f"model {model.extra_repr()}, ranks {world} on {device}, config {cfg}")
+    val = validation_set(cfg, model_cfg) if lead else []
+    data = batches(cfg, model_cfg, rank, world)
     rng = np.random.default_rng(cfg.seed + step)
     start, first_step = time.perf_counter(), step
-    with log_path.open("a") as log:
+    with (log_path.open("a") if lead else open(os.devnull, "w")) as log:
         while step < cfg.steps:
-            batch = next(data)
+            batch = {k: v.to(device) for k, v in next(data).items()}
             for group in opt.param_groups:
                 group["lr"] = learning_rate(step, cfg)
-            with torch.autocast("cpu", dtype=torch.bfloat16, enabled=cfg.bf16):
-                _, losses = model(batch, parent_noise=cfg.parent_noise, self_feed=rng.random() < cfg.self_feed)
+            with torch.autocast(device.type, dtype=torch.bfloat16, enabled=cfg.bf16):
+                _, losses = net(batch, parent_noise=cfg.parent_noise, self_feed=rng.random() < cfg.self_feed)
             opt.zero_grad(set_to_none=True)
             losses["total"].backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
             opt.step()
             step += 1
+            if not lead:
+                continue
             record = {"step": step, "lr": opt.param_groups[0]["lr"], **{k: float(v.detach()) for k, v in losses.items()},
-                      "samples_per_s": (step - first_step) * cfg.batch_size / (time.perf_counter() - start)}
+                      "samples_per_s": (step - first_step) * cfg.batch_size * world / (time.perf_counter() - start)}
             if step % cfg.val_every == 0 or step == cfg.steps:
-                record.update({f"val_{k}": v for k, v in validate(model, val, cfg).items()})
+                record.update({f"val_{k}": v for k, v in validate(model, val, cfg, device).items()})
                 if record["val_joint_err_pct"] < best:
                     best = record["val_joint_err_pct"]
                     export_weights(model, out / "best_fp16.pt", {"step": step, "config": asdict(cfg),
@@ -186,4 +257,6 @@ def main(cfg: TrainConfig) -> Path:
                 print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in record.items()), flush=True)
             if step % cfg.ckpt_every == 0 or step == cfg.steps:
                 save(ckpt, model, opt, step, cfg, best)
+    if world > 1:
+        torch.distributed.destroy_process_group()
     return out

@@ -30,6 +30,23 @@ def test_output_shapes():
     assert out["weight_logits"].shape == (2, 64, 52) and out["joints"].shape == (2, 52, 6) and out["pose"].shape == (2, 52, 8)
 
 
+def test_coarse_model_decodes_bones_only():
+    torch.manual_seed(0)
+    coarse = Rigger(replace(CFG, weights=False), SKELETON)
+    assert coarse.weights is None
+    assert sum(p.numel() for p in coarse.parameters()) < sum(p.numel() for p in Rigger(CFG, SKELETON).parameters())
+    batch = fake_batch()
+    out, _ = coarse(batch)
+    assert "weight_logits" not in out and out["joints"].shape == (2, 52, 6)
+    K = SKELETON.n_bones
+    targets = {"heads": torch.rand(2, K, 3), "tails": torch.rand(2, K, 3), "rest_heads": torch.rand(2, K, 3),
+               "rest_tails": torch.rand(2, K, 3), "pose_to_rest": unit_dual_quaternion(torch.randn(2, K, 8)),
+               "bone_mask": torch.ones(2, K, dtype=torch.bool)}
+    _, losses = coarse({**batch, **targets})
+    assert set(losses) == {"joints", "pose", "prior", "total"} and torch.isfinite(losses["total"])
+    losses["total"].backward()
+
+
 def test_dual_quaternion_head_is_unit_rigid():
     dq = unit_dual_quaternion(torch.randn(100, 8) * 3)
     assert torch.allclose(dq[:, :4].norm(dim=-1), torch.ones(100), atol=1e-6)

@@ -166,11 +166,55 @@ def test_batch_continues_past_failures(tmp_path, capsys):
     assert (tmp_path / "out" / "a.glb").exists() and (tmp_path / "out" / "b.report.json").exists()
 
 
-def test_warnings_for_lying_down_and_two_figures(tmp_path):
+def test_standing_turn_fits_the_torso_to_the_template():
+    from animatable.predict import Prediction
+    from animatable.rigging import standing_turn
+    s = load_skeleton("standard")
+    tipped = axis_angle_to_matrix(np.array([0.3, 2.0, -1.2]))                  # the character as it lies in the file
+
+    class Coarse:
+        skeleton = s
+
+        def __call__(self, points, normals):
+            heads = (s.heads - 1.0) @ tipped.T + 5.0
+            return Prediction(heads=heads, tails=heads, to_rest=None, weights=None, spread=np.zeros(s.n_bones))
+
+    R, angle = standing_turn(Coarse(), None, None)
+    assert np.allclose(R @ tipped, np.eye(3), atol=1e-9)
+    assert angle == pytest.approx(np.degrees(np.linalg.norm([0.3, 2.0, -1.2])))
+
+
+def test_lying_character_is_stood_up_and_opens_as_it_lies(tmp_path):
+    src = read_character(SAMPLE)
+    lying = src.vertices @ axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])).T  # face up, feet towards -Z
+    rigged = animatable.rig((lying, src.faces))
+    assert 70 < rigged.report["turned_deg"] < 110
+    assert not any("upright" in w for w in rigged.report["warnings"])
+    height = np.ptp(src.vertices[:, 1])
+    assert np.abs(rigged.posed_points() - lying).max() < 1e-5 * height         # opens exactly as the input lies
+    rest = dict(zip(rigged.rig.names, rigged.heads))
+    head, hips, foot = (rest[f"mixamorig:{n}"] for n in ("Head", "Hips", "LeftFoot"))
+    assert head[1] > hips[1] + 0.2 * height and hips[1] > foot[1] + 0.3 * height  # the bind pose stands up
+    assert abs(rest["mixamorig:LeftHand"][1] - rest["mixamorig:LeftArm"][1]) < 0.03 * height  # in a T-pose
+    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
+    assert posed["mixamorig:Head"][2] > posed["mixamorig:LeftFoot"][2] + 0.6 * height  # posed bones lie like the mesh
+    out = rigged.save(tmp_path / "lying.glb")
+    assert_valid_gltf(out)
+
+
+def test_without_the_coarse_stage_a_lying_character_is_flagged():
+    from animatable.predict import Predictor
+    from animatable.rigging import rig_character
     src = read_character(SAMPLE)
     lying = src.vertices @ axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])).T
-    rigged = animatable.rig((lying, src.faces))
-    assert any("not upright" in w for w in rigged.report["warnings"])
+    fine = Predictor.load()
+    alone = Predictor(fine.model)                                             # fine stage only
+    rigged = rig_character(replace(src, vertices=lying, normals=None), alone)
+    assert any("not upright" in w for w in rigged.report["warnings"]) and rigged.report["turned_deg"] == 0
+
+
+def test_warnings_for_two_figures(tmp_path):
+    src = read_character(SAMPLE)
     two = np.concatenate([src.vertices, src.vertices + [3.0, 0, 0]])
     rigged = animatable.rig((two, np.concatenate([src.faces, src.faces + src.n_verts])))
     assert any("2 separate figures" in w for w in rigged.report["warnings"])

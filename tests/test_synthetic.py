@@ -207,3 +207,29 @@ def test_mesh_variety_and_mittens_keep_ground_truth_exact(body):
     assert np.allclose(mitt.weights.sum(1), 1, atol=1e-5)
     for b in (fine, with_noise(body, rng, 0.002), with_inner_faces(body, rng, 0.1), mitt):
         check_ground_truth(b, random_pose(b.skeleton, rng), rng)
+
+
+def test_turning_a_sample_equals_generating_it_turned(body):
+    """The coarse stage's cheap augmentation: turning a posed sample is generating it with that root rotation."""
+    from animatable.data.synthetic import rotated_sample
+    from animatable.geometry.rotations import random_rotation
+    rng = np.random.default_rng(4)
+    R = random_pose(body.skeleton, rng)
+    turn = random_rotation(rng)
+    cfg = SampleConfig(n_points=64, n_queries=64)
+    plain = posed_sample(body, R, np.random.default_rng(1), cfg)
+    R_root = R.copy()
+    R_root[0] = turn @ R[0]
+    generated = posed_sample(body, R_root, np.random.default_rng(1), cfg)
+    # the root turns about its head: move the turned sample so that head stays put, then compare
+    shift = body.heads[0] - body.heads[0] @ turn.T
+    turned = rotated_sample(plain, turn)
+    height = np.ptp(body.vertices[:, 1])
+    for key in ("heads", "tails", "query_points", "points"):
+        assert np.abs(turned[key] + shift - generated[key]).max() < 1e-5 * height, key
+    assert np.abs(turned["normals"] - generated["normals"]).max() < 1e-4
+    M_turned = dq_to_matrix(turned["pose_to_rest"].astype(np.float64))
+    M_gen = dq_to_matrix(generated["pose_to_rest"].astype(np.float64))
+    assert np.abs(M_turned[:, :3, :3] - M_gen[:, :3, :3]).max() < 1e-5
+    back = transforms.apply(M_turned, turned["heads"][:, None].astype(np.float64))[:, 0]
+    assert np.abs(back - body.heads).max() < 1e-5 * height

@@ -42,3 +42,56 @@ def test_real_character_validation_runs_on_a_rigged_folder(tmp_path, capsule):
     rows = evaluate_real(Predictor(model), tmp_path)
     assert [r["input"] for r in rows] == ["rest", "posed"] and rows[0]["bones"] == 52
     assert all(np.isfinite(r["joint_err_pct"]) and 0 <= r["weight_err"] <= 1 and 0 <= r["heat_weight_err"] <= 1 for r in rows)
+
+
+def test_extra_bone_fine_tune_trains_only_the_extra_queries_and_the_weight_layer(tmp_path):
+    from dataclasses import replace
+    from animatable.model.config import PRESETS
+    from animatable.model.network import Rigger
+    from animatable.skeleton import load_skeleton
+    from animatable.train import export_weights, fine_tuned_parameters, initialised
+    cfg = replace(PRESETS["tiny"], n_points=128, n_latents=16)
+    standard, extended = load_skeleton("standard"), load_skeleton("ears-tail")
+    torch.manual_seed(0)
+    base = Rigger(cfg, standard)
+    path = export_weights(base, tmp_path / "base.pt", {})
+    model = initialised(Rigger(replace(cfg, n_bones=extended.n_bones), extended), path)
+    K = standard.n_bones
+    assert torch.allclose(model.bones.queries[:K], base.bones.queries.half().float())
+    before = {k: v.clone() for k, v in model.state_dict().items()}
+    opt = torch.optim.AdamW(fine_tuned_parameters(model, K), lr=1e-2, weight_decay=0.0)
+    g = torch.Generator().manual_seed(1)
+    B, N, Q, E = 2, 128, 32, extended.n_bones
+    batch = {"points": torch.rand(B, N, 3, generator=g) * 2 - 1, "normals": torch.zeros(B, N, 3),
+             "latent_idx": torch.randint(0, N, (B, 16), generator=g), "queries": torch.rand(B, Q, 3, generator=g),
+             "query_weights": torch.softmax(torch.randn(B, Q, E, generator=g), -1), "heads": torch.rand(B, E, 3, generator=g),
+             "tails": torch.rand(B, E, 3, generator=g), "rest_heads": torch.rand(B, E, 3, generator=g),
+             "rest_tails": torch.rand(B, E, 3, generator=g), "bone_mask": torch.ones(B, E, dtype=torch.bool),
+             "pose_to_rest": torch.cat([torch.ones(B, E, 1), torch.zeros(B, E, 7)], -1)}
+    for _ in range(2):
+        _, losses = model(batch)
+        opt.zero_grad()
+        losses["total"].backward()
+        opt.step()
+    after = model.state_dict()
+    changed = {k for k in after if not torch.equal(after[k], before[k])}
+    assert changed == {"bones.queries", "weights.head.net.2.weight", "weights.head.net.2.bias"}
+    assert torch.equal(after["bones.queries"][:K], before["bones.queries"][:K])   # the standard bones stay as trained
+    assert not torch.equal(after["bones.queries"][K:], before["bones.queries"][K:])
+
+
+def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
+    import subprocess
+    import sys
+    from animatable.train import CONFIG_DIR
+    config = json.loads((CONFIG_DIR / "tiny.json").read_text())
+    config.update(out=str(tmp_path / "run"), steps=2, val_every=2, val_samples=2, ckpt_every=2, batch_size=2)
+    (tmp_path / "tiny.json").write_text(json.dumps(config))
+    run = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
+                          "-m", "animatable", "train", "--config", str(tmp_path / "tiny.json")],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert "ranks 2" in run.stdout
+    log = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
+    assert [r["step"] for r in log] == [1, 2] and "val_joint_err_pct" in log[-1]       # one log, rank 0's
+    assert (tmp_path / "run" / "ckpt.pt").exists()

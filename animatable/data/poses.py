@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry.rotations import euler_to_matrix, quat_to_matrix
+from ..geometry.rotations import euler_to_matrix, quat_to_matrix, random_rotation
 from ..skeleton import Skeleton
 
 LIMITS = {  # bare bone name -> ((x lo, hi), (y lo, hi), (z lo, hi)) in degrees, left side
@@ -55,8 +55,7 @@ def random_pose(skeleton: Skeleton, rng: np.random.Generator, intensity: float |
     angles = rng.uniform(limits[..., 0], limits[..., 1]) * amount           # (K, 3)
     R = euler_to_matrix(angles, "XYZ")
     if global_rotation:
-        q = rng.normal(size=4)
-        R[0] = quat_to_matrix(q / np.linalg.norm(q)) @ R[0]
+        R[0] = random_rotation(rng) @ R[0]
     return R
 
 

@@ -135,17 +135,18 @@ class ShardDataset:
 
 
 class OnTheFlyDataset(torch.utils.data.IterableDataset):
-    """An endless stream of fresh samples for torch's DataLoader; each worker draws its own indices."""
+    """An endless stream of fresh samples for torch's DataLoader; each worker of each rank (DDP) draws its own
+    indices."""
 
-    def __init__(self, seed: int = 0, config: SampleConfig = SampleConfig()):
+    def __init__(self, seed: int = 0, config: SampleConfig = SampleConfig(), rank: int = 0, world: int = 1):
         super().__init__()
-        self.seed, self.config = seed, config
+        self.seed, self.config, self.rank, self.world = seed, config, rank, world
 
     def __iter__(self):
         info = torch.utils.data.get_worker_info()
         worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
         source = AnnySource()
-        index = worker
+        index, stride = self.rank * workers + worker, self.world * workers
         while True:
             yield sample_at(source, self.seed, index, self.config)
-            index += workers
+            index += stride

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..geometry import kinematics, transforms
-from ..geometry.dual_quaternions import dq_from_matrix
+from ..geometry.dual_quaternions import dq_from_matrix, dq_to_matrix
 from ..geometry.sampling import face_normals, interpolate, sample_surface
 from ..geometry.skinning import linear_blend
 from ..skeleton import load_skeleton
@@ -86,3 +86,14 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
     else:
         R = random_pose(skeleton, rng, global_rotation=config.global_rotation)
     return {**posed_sample(body, R, rng, config, mask), "bone_scales": scales.astype(np.float32)}
+
+
+def rotated_sample(sample: dict, R: np.ndarray) -> dict:
+    """The same sample with the whole posed character turned by the rotation R (3, 3) about the origin: what
+    generating it with that extra root rotation gives, without skinning it again (rest fields unchanged)."""
+    out = dict(sample)
+    for key in ("points", "normals", "query_points", "heads", "tails"):
+        out[key] = (sample[key] @ R.T).astype(np.float32)
+    M = dq_to_matrix(sample["pose_to_rest"].astype(np.float64))                # (K, 4, 4) posed -> rest
+    out["pose_to_rest"] = dq_from_matrix(M @ transforms.compose(R.T)).astype(np.float32)
+    return out

@@ -175,3 +175,18 @@ def quat_slerp(a: Tensor, b: Tensor, t: Tensor) -> Tensor:
     wb = torch.where(near, t, torch.sin(t * theta) / sin)
     q = wa * a + wb * b
     return q / q.norm(dim=-1, keepdim=True)
+
+
+def random_rotation(rng: np.random.Generator) -> np.ndarray:
+    """A uniformly random rotation matrix (3, 3) (normalised Gaussian quaternion)."""
+    q = rng.normal(size=4)
+    return quat_to_matrix(q / np.linalg.norm(q))
+
+
+def aligning_rotation(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """The rotation R (3, 3) that best turns the centred points src (P, 3) onto the centred dst (P, 3) in the least
+    squares sense (Kabsch): R @ (src - mean) ~ dst - mean, never a reflection."""
+    a, b = src - src.mean(0), dst - dst.mean(0)
+    U, _, Vt = np.linalg.svd(b.T @ a)
+    d = np.sign(np.linalg.det(U @ Vt))
+    return U @ np.diag([1.0, 1.0, d]) @ Vt

@@ -27,7 +27,7 @@ class Rigger(nn.Module):
             raise ValueError(f"weights do not fit the skeleton: the model has {cfg.n_bones} bones, {skeleton.name} {skeleton.n_bones}")
         self.cfg, self.skeleton = cfg, skeleton
         self.encoder = ShapeEncoder(cfg)
-        self.weights = WeightDecoder(cfg)
+        self.weights = WeightDecoder(cfg) if cfg.weights else None
         self.bones = BoneQueries(cfg)
         self.structure = StructureAwareTransformer(cfg, skeleton.parents, skeleton.levels)
 
@@ -42,7 +42,7 @@ class Rigger(nn.Module):
         are the model's own level-by-level predictions (scheduled sampling), so training sees what inference sees.
         Without targets the bones are decoded level by level."""
         latents = self.encoder(batch["points"], batch["normals"], batch["latent_idx"])  # (B, M, C), once per shape
-        out = {"weight_logits": self.weights(batch["queries"], latents)}            # (B, Q, K)
+        out = {} if self.weights is None else {"weight_logits": self.weights(batch["queries"], latents)}  # (B, Q, K)
         tokens = self.bones(latents)                                                # (B, K, C)
         if "heads" not in batch:
             out["joints"], out["pose"] = self.structure.decode(tokens)
@@ -60,11 +60,12 @@ class Rigger(nn.Module):
         mask = batch["bone_mask"]
         joints, dq = out["joints"].float(), out["pose"]
         rest = torch.cat([dq_apply(dq, joints[..., :3]), dq_apply(dq, joints[..., 3:])], -1)  # predicted rest bones
-        terms = {"weights": weight_loss(out["weight_logits"], batch["query_weights"]),
-                 "joints": joint_loss(joints, batch["heads"], batch["tails"], mask),
+        terms = {"joints": joint_loss(joints, batch["heads"], batch["tails"], mask),
                  "pose": pose_loss(dq, batch["pose_to_rest"], batch["heads"], batch["tails"], batch["rest_heads"],
                                    batch["rest_tails"], mask),
                  "prior": prior_loss(joints, rest, self.skeleton, mask)}
+        if "weight_logits" in out:
+            terms["weights"] = weight_loss(out["weight_logits"], batch["query_weights"])
         terms["total"] = sum(LOSS_WEIGHTS[k] * v for k, v in terms.items())
         return terms
 
