@@ -18,6 +18,7 @@ from .skeleton import Skeleton, load_skeleton
 
 WEIGHTS = Path(__file__).parent / "weights" / "fine_cpu.pt"
 COARSE_WEIGHTS = Path(__file__).parent / "weights" / "coarse_cpu.pt"
+SHIPPED = {"standard": WEIGHTS, "ears-tail": Path(__file__).parent / "weights" / "fine_ears_tail.pt"}  # fine stage by skeleton
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 MIRRORED_WEIGHT_QUERIES = 65536     # above this many vertices, weights come from the unmirrored pass only
 
@@ -95,11 +96,12 @@ class Predictors:
 
         key = str(skeleton)
         if key not in self.loaded:
-            if key == "ears-tail":
-                raise InputError("ears-tail: no shipped weights for the extra ear and tail bones yet; use --skeleton standard "
-                                 "(or `animatable skin --skeleton ears-tail` for heat weights on a template)")
+            weights = SHIPPED.get(key, WEIGHTS)
+            if not weights.exists():
+                raise InputError(f"{key}: no shipped weights for this skeleton ({weights.name}); use --skeleton standard "
+                                 f"(or `animatable skin --skeleton {key}` for heat weights on a template)")
             try:
-                self.loaded[key] = Predictor.load(skeleton=load_skeleton(skeleton))
+                self.loaded[key] = Predictor.load(weights, skeleton=load_skeleton(skeleton))
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]

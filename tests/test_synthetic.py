@@ -162,6 +162,28 @@ def test_accessories_keep_ground_truth_exact(body):
     assert len(decimated(body, 0.5).vertices) < len(body.vertices)
 
 
+def test_robes_and_capes_bridge_the_body_with_transferred_weights(body):
+    from animatable.data.accessories import draped
+    rng = np.random.default_rng(2)
+    s = body.skeleton
+    for kind in ("robe", "cape"):
+        dressed_body = draped(body, kind, rng)
+        cloth = np.arange(len(body.vertices), len(dressed_body.vertices))
+        v, W = dressed_body.vertices[cloth], dressed_body.weights[cloth]
+        assert np.allclose(W.sum(1), 1, atol=1e-5) and (W >= 0).all()
+        hips = body.heads[s.index("mixamorig:Hips")]
+        if kind == "robe":                                                      # all round, below the hips
+            assert v[:, 1].max() > hips[1] - 0.02 and v[:, 1].min() < body.heads[s.index("mixamorig:LeftLeg")][1]
+            assert (v[:, 2] > hips[2]).any() and (v[:, 2] < hips[2]).any() and (np.abs(v[:, 0]) < 0.02).any()
+        else:                                                                   # behind the back only
+            assert (v[:, 2] < body.vertices[:, 2].max()).all() and np.median(v[:, 2]) < hips[2]
+        left = [s.index(n) for n in s.names if "Left" in n]
+        right = [s.index(n) for n in s.names if "Right" in n]
+        side = W[:, left].sum(1) - W[:, right].sum(1)
+        assert np.corrcoef(side, v[:, 0])[0, 1] > 0.5                            # left cloth follows the left side
+        check_ground_truth(dressed_body, random_pose(s, rng), rng)
+
+
 def test_motion_frames_pose_bodies(body):
     from animatable.data.motions import walk_cycle
     from animatable.data.poses import PoseLibrary

@@ -1,5 +1,5 @@
 """Geometry real assets have and the bare body lacks, added as separate parts with exact weights: clothing shells,
-hair and hats, props held in a hand, eyeballs, mittens; ear and tail tubes for the extra-bone skeleton; and mesh
+robes and capes draped across the body, hair and hats, props held in a hand, eyeballs, mittens; ear and tail tubes for the extra-bone skeleton; and mesh
 variety (vertex-cluster decimation, subdivision, holes, noise, inner faces). Every change keeps rest mesh, bones
 and weights consistent."""
 
@@ -51,6 +51,41 @@ def clothing_shell(body: Body, garment: str, offset: float) -> Body:
     remap[used] = np.arange(len(used))
     normals = vertex_normals(body.vertices, body.faces)[used]
     return with_part(body, body.vertices[used] + offset * normals, remap[faces], body.weights[used])
+
+
+def draped(body: Body, kind: str, rng: np.random.Generator) -> Body:
+    """A robe (an open cone from the hips to the ankles, around both legs) or a cape (a sheet behind the back from
+    the shoulders to the knees or lower): cloth that bridges body parts, unlike a shell. Each cloth vertex takes the
+    inverse-distance mean of the weights of its 8 nearest body vertices, as an artist's transfer would."""
+    from scipy.spatial import cKDTree
+
+    y = {n: body.heads[body.skeleton.index(f"mixamorig:{n}")][1] for n in ("Hips", "Spine2", "LeftLeg", "LeftFoot")}
+    if kind == "robe":
+        top, bottom = y["Hips"] + 0.05 * (y["Spine2"] - y["Hips"]), y["LeftFoot"] + rng.uniform(0.0, 0.3) * (y["LeftLeg"] - y["LeftFoot"])
+        angles, flare = np.linspace(0, 2 * np.pi, 33)[:-1], rng.uniform(1.1, 1.7)
+    elif kind == "cape":
+        top, bottom = y["Spine2"], y["LeftLeg"] - rng.uniform(0.0, 0.9) * (y["LeftLeg"] - y["LeftFoot"])
+        spread = rng.uniform(0.25, 0.45) * np.pi                               # half the angle the cape wraps
+        angles, flare = np.linspace(1.5 * np.pi - spread, 1.5 * np.pi + spread, 17), rng.uniform(1.0, 1.4)
+    else:
+        raise ValueError(f"unknown drape {kind!r}")
+    torso = body.vertices[np.abs(body.vertices[:, 1] - top) < 0.03]
+    torso = torso[np.abs(torso[:, 0]) < 0.6 * np.abs(torso[:, 0]).max()]        # not the arms of a T-pose
+    centre, half = (torso.max(0) + torso.min(0)) / 2, (torso.max(0) - torso.min(0)) / 2 * 1.15 + 0.01
+    rows = 12
+    t = np.linspace(0, 1, rows)[:, None]                                        # (R, 1) top to bottom
+    scale = 1 + (flare - 1) * t
+    verts = np.stack([centre[0] + half[0] * scale * np.cos(angles), np.broadcast_to(top + (bottom - top) * t, (rows, len(angles))),
+                      centre[2] + half[2] * scale * np.sin(angles)], -1).reshape(-1, 3)  # (R * A, 3)
+    A = len(angles)
+    cols = np.arange(A if kind == "robe" else A - 1)
+    r = np.arange(rows - 1)[:, None]
+    a, b = r * A + cols, r * A + (cols + 1) % A                                 # quad corners on row r
+    faces = np.concatenate([np.stack([a, a + A, b], -1), np.stack([b, a + A, b + A], -1)], 0).reshape(-1, 3)
+    d, near = cKDTree(body.vertices).query(verts, k=8)
+    w = 1 / np.maximum(d, 1e-6)
+    weights = (body.weights[near] * w[..., None]).sum(1) / w.sum(1, keepdims=True)
+    return with_part(body, verts, faces.astype(np.int64), weights)
 
 
 def rigid_part(body: Body, mesh: trimesh.Trimesh, bone: str) -> Body:
@@ -221,6 +256,9 @@ def dressed(body: Body, rng: np.random.Generator, chance: float = 0.5) -> Body:
     for garment in CLOTHES:
         if rng.random() < chance / 2:
             body = clothing_shell(body, garment, offset=rng.uniform(0.005, 0.04))
+    for kind in ("robe", "cape"):
+        if rng.random() < chance / 4:
+            body = draped(body, kind, rng)
     for add in (hat, hair, eyeballs, prop):
         if rng.random() < chance / 2:
             body = add(body, rng)

@@ -43,17 +43,27 @@ class AnnySource:
 
     def __init__(self):
         self.bodies = AnnyBodies()
+        self.last: tuple[bytes, object] | None = None                      # the last body made, by phenotype
 
     def draw(self, rng: np.random.Generator):
         phenotype = rng.random((1, len(PHENOTYPES)))
-        return self.bodies.bodies(phenotype)[0], None, phenotype[0]
+        key = phenotype.tobytes()
+        if self.last is None or self.last[0] != key:
+            self.last = (key, self.bodies.bodies(phenotype)[0])
+        return self.last[1], None, phenotype[0]
 
 
-def sample_at(source, seed: int, index: int, config: SampleConfig, library=None) -> dict:
-    """Sample number ``index`` of the run ``seed``: a body from ``source``, random proportions and pose (from the
-    joint limits, or a frame of the `PoseLibrary` ``library``)."""
+BODY_REUSE = 4  # training data: consecutive samples share a body (making one is ~30 % of a sample's cost); their
+                # proportions, clothes, props and poses are still drawn afresh
+
+
+def sample_at(source, seed: int, index: int, config: SampleConfig, library=None, reuse: int = 1) -> dict:
+    """Sample number ``index`` of the run ``seed``: a body from ``source`` (the same for each run of ``reuse``
+    consecutive indices), random proportions and pose (from the joint limits, or a frame of the `PoseLibrary`
+    ``library``)."""
     rng = np.random.default_rng([seed, index])
-    body, mask, phenotype = source.draw(rng)
+    body_rng = rng if reuse == 1 else np.random.default_rng([seed, index // reuse, 1])
+    body, mask, phenotype = source.draw(body_rng)
     sample = random_sample(body, rng, config, mask, library)
     scales = np.asarray(sample.pop("bone_scales", np.ones(body.skeleton.n_bones)), np.float32)
     return {**sample, "phenotype": np.asarray(phenotype, np.float32), "bone_scales": scales}
@@ -92,7 +102,7 @@ def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, 
     for shard, start in enumerate(range(0, n, shard_size)):
         samples = []
         for i in range(start, min(start + shard_size, n)):
-            samples.append(sample_at(source, seed, i, config, library))
+            samples.append(sample_at(source, seed, i, config, library, BODY_REUSE))
             bar.update(1)
         stacked = {k: np.stack([s[k] for s in samples]) for k in samples[0]}
         for key in WEIGHT_FIELDS:
@@ -148,5 +158,5 @@ class OnTheFlyDataset(torch.utils.data.IterableDataset):
         source = AnnySource()
         index, stride = self.rank * workers + worker, self.world * workers
         while True:
-            yield sample_at(source, self.seed, index, self.config)
+            yield sample_at(source, self.seed, index, self.config, reuse=BODY_REUSE)
             index += stride

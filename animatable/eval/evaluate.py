@@ -18,6 +18,7 @@ from ..data.poses import random_pose
 from ..data.real import standard_body
 from ..data.synthetic import pose_transforms
 from ..geometry import transforms
+from ..geometry.rotations import random_rotation
 from ..geometry.skinning import linear_blend
 from ..io import Mesh, read_character
 from ..predict import Predictor
@@ -61,8 +62,11 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
     bare = replace(mesh, rig=None)
     M = pose_transforms(body, random_pose(s, rng, intensity=POSE_INTENSITY))
     posed = replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
-    inputs = {"rest": (bare, body.heads, body.tails),
-              "posed": (posed, transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0])}
+    posed_heads, posed_tails = transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0]
+    T = transforms.compose(t=posed.vertices.mean(0)) @ transforms.compose(random_rotation(rng)) @ transforms.compose(t=-posed.vertices.mean(0))
+    inputs = {"rest": (bare, body.heads, body.tails), "posed": (posed, posed_heads, posed_tails),
+              "turned": (replace(posed, vertices=transforms.apply(T, posed.vertices)),      # lying, upside down, ...
+                         transforms.apply(T, posed_heads), transforms.apply(T, posed_tails))}
     rows, rest_result = [], None
     for kind, (character, heads, tails) in inputs.items():
         start = time.perf_counter()
@@ -80,6 +84,8 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
             row["_visual"] = {"vertices": body.vertices, "truth_heads": body.heads, "heads": ph, "mask": mask,
                               "weights": W[:, cols], "truth_weights": body.weights[:, cols]}
             row.update(_baselines(mesh, body, mask, truth_rig, poses, height, scale, blender))
+        elif kind == "turned":                                              # the coarse stage's job
+            row["turned_deg"] = result.report["turned_deg"]
         else:                                                               # pose-to-rest: rest from posed vs from rest
             row["rest_recovery_pct"] = float(100 * np.linalg.norm(result.character.vertices - rest_result.character.vertices,
                                                                   axis=1).mean() / height)

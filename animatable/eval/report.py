@@ -24,11 +24,13 @@ def _mean(rows, key):
 def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[str, str]) -> str:
     rest = [r for r in rows if r["input"] == "rest"]
     posed = [r for r in rows if r["input"] == "posed"]
+    turned = [r for r in rows if r["input"] == "turned"]
     f = lambda x, d=2: "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{d}f}"
     L = ["# Evaluation", "",
          f"Command: `{meta['command']}`. Machine: {meta['machine']}. Weights: `{meta['weights']}`. "
          f"Data: {meta['data']} ({len(rest)} characters with a hips joint), each rigged from a rest input (its bind "
-         f"pose, rig stripped) and a posed input (seeded random pose at half the joint limits); plus {len(synthetic)} "
+         f"pose, rig stripped), a posed input (seeded random pose at half the joint limits) and that posed input turned "
+         f"by a seeded random 3D rotation (lying down, upside down, facing away); plus {len(synthetic)} "
          "held-out synthetic samples. Compared on the standard skeleton's bones each character has.", "",
          "Definitions: CD-J2J, CD-J2B, CD-B2B are symmetric Chamfer distances between joints and bone segments, in % of "
          "the longest side of the character's bounding box (as RigNet and the paper); bone matching pairs joints one to one "
@@ -42,6 +44,7 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
          "| method | input | IoU % | precision % | recall % | F1 | CD-J2J % | CD-J2B % | CD-B2B % | body joint err % | finger joint err % |",
          "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, prefix, sel, kind in (("animatable", "ours", rest, "rest"), ("animatable", "ours", posed, "posed"),
+                                    ("animatable", "ours", turned, "posed, turned"),
                                     ("animatable", "ours", synthetic, "synthetic held-out"),
                                     ("template scaled to the bbox (floor)", "template", rest, "rest")):
         if sel:
@@ -64,7 +67,8 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
           "error includes the skeleton's.", "",
           "## Pose-to-rest and speed", "",
           f"Posed inputs: body joint error {f(_mean(posed, 'ours_joint_err_pct'))} % of height (rest inputs "
-          f"{f(_mean(rest, 'ours_joint_err_pct'))} %); rest recovery {f(_mean(posed, 'rest_recovery_pct'))} % of height "
+          f"{f(_mean(rest, 'ours_joint_err_pct'))} %, posed and turned any way {f(_mean(turned, 'ours_joint_err_pct'))} %: "
+          f"the coarse stage stood up {sum(r.get('turned_deg', 0) > 0 for r in turned)} of {len(turned)} turned inputs); rest recovery {f(_mean(posed, 'rest_recovery_pct'))} % of height "
           f"(paper's pose error on Mixamo: {PAPER_ERRORS['poses']} %, a different measure). Rig time per character: "
           f"{f(_mean(rows, 'seconds'))} s mean, {f(max((r['seconds'] for r in rows), default=float('nan')))} s max "
           "(in process, model loaded once).", "",
