@@ -157,7 +157,14 @@ def test_accessories_keep_ground_truth_exact(body):
     grown = chain_tubes(dressed(body, rng, 1.0), load_skeleton("ears-tail"), 0.03)
     assert grown.skeleton.n_bones == 61 and grown.weights.shape[1] == 61
     assert (grown.weights[:, 52:].sum(0) > 0).all()                             # every ear and tail bone carries skin
-    for b in (shirt, with_prop, grown, decimated(body, 0.5), with_holes(body, rng, 0.03)):
+    varied = chain_tubes(body, load_skeleton("ears-tail"), 0.03, rng)
+    s = varied.skeleton
+    left, right = (s.index(n) for n in ("LeftEar2", "RightEar2"))
+    assert np.allclose(varied.tails[left] * [-1, 1, 1], varied.tails[right])    # varied ears still mirror each other
+    assert not np.allclose(varied.tails[left], grown.tails[left])
+    chained = [k for k in range(52, 61) if s.connected[k]]
+    assert np.allclose(varied.heads[chained], varied.tails[s.parents[chained]])  # chains stay connected
+    for b in (shirt, with_prop, grown, varied, decimated(body, 0.5), with_holes(body, rng, 0.03)):
         check_ground_truth(b, random_pose(b.skeleton, rng), rng)
     assert len(decimated(body, 0.5).vertices) < len(body.vertices)
 

@@ -153,12 +153,15 @@ def prop(body: Body, rng: np.random.Generator) -> Body:
     return rigid_part(body, item, f"mixamorig:{side}Hand")
 
 
-def chain_tubes(body: Body, skeleton: Skeleton, radius: float) -> Body:
+def chain_tubes(body: Body, skeleton: Skeleton, radius: float, rng: np.random.Generator | None = None) -> Body:
     """Ears and tails: a tapered tube around every extra bone of ``skeleton`` (which extends the body's skeleton),
-    weighted along the chain; the body's weights gain zero columns for the new bones."""
+    weighted along the chain; the body's weights gain zero columns for the new bones. With ``rng`` every chain gets
+    a random length, lean and curl (left and right ears mirror each other)."""
     K0, K = body.skeleton.n_bones, skeleton.n_bones
     heads = np.vstack([body.heads, skeleton.heads[K0:] + _extra_offset(body, skeleton)])
     tails = np.vstack([body.tails, skeleton.tails[K0:] + _extra_offset(body, skeleton)])
+    if rng is not None:
+        heads, tails = _reshaped_chains(heads, tails, skeleton, K0, rng)
     grown = replace(body, weights=np.hstack([body.weights, np.zeros((len(body.weights), K - K0), np.float32)]),
                     heads=heads, tails=tails, skeleton=skeleton)
     for k in range(K0, K):
@@ -168,6 +171,31 @@ def chain_tubes(body: Body, skeleton: Skeleton, radius: float) -> Body:
         w[:, k] = 1.0
         grown = with_part(grown, np.asarray(tube.vertices), np.asarray(tube.faces), w)
     return grown
+
+
+def _reshaped_chains(heads: np.ndarray, tails: np.ndarray, skeleton: Skeleton, K0: int, rng: np.random.Generator):
+    """Bones K0.. (chains rooted on the body) scaled by 0.5-2x, leant up to 40 degrees at the root and curled up to
+    25 degrees per further bone; a Right chain mirrors its Left partner. Loops over bones (a handful), not vertices."""
+    from ..geometry.rotations import axis_angle_to_matrix
+
+    heads, tails = heads.copy(), tails.copy()
+    flip = np.diag([-1.0, 1.0, 1.0])
+    shapes: dict[str, tuple] = {}
+    turn: dict[int, np.ndarray] = {}
+    for k in range(K0, skeleton.n_bones):
+        p = skeleton.parents[k]
+        name = skeleton.names[k].split(":")[-1]
+        key = name.removeprefix("Left").removeprefix("Right").rstrip("0123456789")
+        if key not in shapes:
+            axis = lambda: (lambda a: a / np.linalg.norm(a))(rng.normal(size=3))
+            shapes[key] = (rng.uniform(0.5, 2.0), axis() * rng.uniform(0, np.radians(40)), axis() * rng.uniform(0, np.radians(25)))
+        scale, lean, curl = shapes[key]
+        turn[k] = axis_angle_to_matrix(lean) if p < K0 else turn[p] @ axis_angle_to_matrix(curl)  # as for a left chain
+        R = flip @ turn[k] @ flip if name.startswith("Right") else turn[k]
+        start = heads[k] if p < K0 else tails[p]
+        bone = R @ (tails[k] - heads[k]) * scale
+        heads[k], tails[k] = start, start + bone
+    return heads, tails
 
 
 def _extra_offset(body: Body, skeleton: Skeleton) -> np.ndarray:

@@ -73,7 +73,7 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
         body, hands = mittens(body)
         mask = hands if mask is None else mask & hands
     if config.extra_bones:
-        body = chain_tubes(body, load_skeleton("ears-tail"), radius=0.03)
+        body = chain_tubes(body, load_skeleton("ears-tail"), radius=rng.uniform(0.015, 0.045), rng=rng)
         mask = None if mask is None else np.concatenate([mask, np.ones(body.skeleton.n_bones - len(mask), bool)])
         skeleton = body.skeleton
     if rng.random() < config.rest_fraction:
