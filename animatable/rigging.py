@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .geometry import kinematics, transforms
-from .geometry.rotations import aligning_rotation, matrix_to_quat, nearest_rotation, quat_multiply
+from .geometry.rotations import aligning_rotation, cube_rotations, matrix_to_quat, nearest_rotation, quat_multiply, rotation_angle
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, tidy_bones, unposed_points
 from .io import InputError, Mesh, Splats
@@ -30,8 +30,7 @@ BODY_UNSURE = 0.4       # the whole body below this: "check the result"
 NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
 NOT_BIPED_INSIDE = 0.3
 MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height
-MIN_TURN = 30.0         # degrees: a coarse-stage turn smaller than this is not applied (the fine stage was trained on
-                        # roots turned up to 15 degrees and spines bent further; the coarse estimate is noisier)
+SNAP = 35.0             # degrees: a coarse turn this close to a quarter-turn orientation (or to none) is snapped to it
 TORSO = ("Hips", "Spine", "Spine1", "Spine2", "Neck", "LeftShoulder", "RightShoulder", "LeftUpLeg", "RightUpLeg")
 
 
@@ -155,7 +154,7 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     given, turn, angle = character, np.eye(4), 0.0
     if predictor.coarse is not None:
         R, angle = standing_turn(predictor.coarse, samples, normals)
-        if angle >= MIN_TURN:                                               # stand it up, rig it, turn the pose back
+        if angle > 0:                                                       # stand it up, rig it, turn the pose back
             turn = transforms.compose(t=samples.mean(0)) @ transforms.compose(R) @ transforms.compose(t=-samples.mean(0))
             character = turned(character, turn)
             samples, normals = transforms.apply(turn, samples), normals @ R.T
@@ -181,7 +180,7 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         rig, rest_character = _rest_rig(character, skeleton, heads, tails, to_rest, weights, back)
     lap("unpose")
     report = build_report(character, skeleton, heads, tails, spread, samples, back)
-    report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(angle, 1) if angle >= MIN_TURN else 0.0,
+    report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(angle, 1),
                   timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
 
@@ -189,12 +188,18 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
 def standing_turn(coarse: Predictor, samples: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, float]:
     """The rotation R (3, 3) that stands a character upright and facing +Z, and its angle in degrees: the coarse
     stage's torso joints fitted to the T-pose template's (least squares over hips, spine, neck, shoulders and thighs;
-    a fit over nine joints is steadier than the paper's hip plane, whose three joints are close together)."""
+    a fit over nine joints is steadier than the paper's hip plane, whose three joints are close together), snapped
+    to the nearest quarter-turn orientation within SNAP degrees — files come turned by quarter turns, the fine stage
+    takes the rest of a stance in its stride, and an upright input is left exactly as it is."""
     pred = coarse(samples, normals)
     short = [n.split(":")[-1] for n in coarse.skeleton.names]
     idx = [short.index(n) for n in TORSO]
     R = aligning_rotation(pred.heads[idx], coarse.skeleton.heads[idx])
-    return R, float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1, 1))))
+    cube = cube_rotations()
+    off = rotation_angle(cube @ R.T)                                        # (24,) degrees from each quarter-turn pose
+    if off.min() <= SNAP:
+        R = cube[off.argmin()]
+    return R, float(rotation_angle(R))
 
 
 def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:

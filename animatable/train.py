@@ -24,7 +24,7 @@ import torch
 from .data.batches import collate
 from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
 from .data.synthetic import SampleConfig, rotated_sample
-from .geometry.rotations import random_rotation
+from .geometry.rotations import axis_angle_to_matrix, cube_rotations, random_rotation
 from .model.config import PRESETS, ModelConfig
 from .model.network import Rigger
 from .skeleton import load_skeleton
@@ -53,6 +53,8 @@ class TrainConfig:
     workers: int = 1
     seed: int = 0
     global_rotation: bool = False   # coarse-stage data: the whole character turned at random
+    rotations: str = "any"          # with global_rotation: "any" (uniform 3D rotations) or "cube" (the 24 quarter-turn
+                                    # orientations files come in, each jittered by up to 20 degrees)
     init: str = ""                  # start from these weights (a shipped fp16 file or a checkpoint)
     extra_bones: bool = False       # fine-tune the ears-tail skeleton onto ``init`` (paper §3.5): only the extra bones'
                                     # queries and the final weight layer learn, on characters grown ears and a tail
@@ -97,13 +99,15 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
     disjoint samples."""
     if cfg.batch_size % cfg.views or (cfg.views > 1 and not cfg.global_rotation):
         raise ValueError(f"views={cfg.views} needs global_rotation and must divide batch_size={cfg.batch_size}")
+    if cfg.rotations not in ("any", "cube"):
+        raise ValueError(f"rotations must be 'any' or 'cube', not {cfg.rotations!r}")
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones)
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world) if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])
 
     def collate_fn(samples):
         if cfg.global_rotation:
-            samples = [rotated_sample(s, random_rotation(rng)) for s in samples for _ in range(cfg.views)]
+            samples = [rotated_sample(s, turn(rng, cfg.rotations)) for s in samples for _ in range(cfg.views)]
         for s in samples:  # shards hold more queries than a step uses
             pick = rng.choice(len(s["query_points"]), cfg.n_queries, replace=False) if len(s["query_points"]) > cfg.n_queries else slice(None)
             s["query_points"], s["query_weights"] = s["query_points"][pick], s["query_weights"][pick]
@@ -116,12 +120,27 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
         yield from loader
 
 
+CUBE = cube_rotations()
+
+
+def turn(rng: np.random.Generator, rotations: str) -> np.ndarray:
+    """(3, 3) a whole-character rotation for coarse-stage data (see ``TrainConfig.rotations``)."""
+    if rotations == "any":
+        return random_rotation(rng)
+    axis = rng.normal(size=3)
+    jitter = axis_angle_to_matrix(axis / np.linalg.norm(axis) * np.radians(rng.uniform(0, 20)))
+    return CUBE[rng.integers(len(CUBE))] @ jitter
+
+
 def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:
-    """Held-out synthetic samples (a seed no training run uses), fixed for the whole run."""
+    """Held-out synthetic samples (a seed no training run uses), fixed for the whole run; turned like the training
+    data for the coarse stage."""
     source = AnnySource()
-    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, global_rotation=cfg.global_rotation,
-                              extra_bones=cfg.extra_bones)
-    return [sample_at(source, 10_000 + cfg.seed, i, sample_cfg) for i in range(cfg.val_samples)]
+    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, extra_bones=cfg.extra_bones)
+    samples = [sample_at(source, 10_000 + cfg.seed, i, sample_cfg) for i in range(cfg.val_samples)]
+    if cfg.global_rotation:
+        samples = [rotated_sample(s, turn(np.random.default_rng([10_000 + cfg.seed, i]), cfg.rotations)) for i, s in enumerate(samples)]
+    return samples
 
 
 @torch.no_grad()

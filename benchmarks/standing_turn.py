@@ -5,7 +5,7 @@ and turned by a seeded random 3D rotation; also how far it turns characters that
     .venv/bin/python benchmarks/standing_turn.py [--coarse animatable/weights/coarse_cpu.pt] [--data ../shared/data/characters/humanoid]
 
 The error is the angle between the turn the coarse stage finds and the one the true torso joints give (the same
-least-squares fit to the template), in degrees. Turns under `rigging.MIN_TURN` are not applied when rigging.
+least-squares fit to the template), in degrees. Turns within `rigging.SNAP` degrees of a quarter-turn orientation snap to it.
 """
 
 import argparse
@@ -23,7 +23,7 @@ from animatable.geometry import transforms
 from animatable.geometry.rotations import aligning_rotation, random_rotation
 from animatable.io import read_character
 from animatable.predict import COARSE_WEIGHTS, Predictor
-from animatable.rigging import MIN_TURN, TORSO, standing_turn
+from animatable.rigging import SNAP, TORSO, standing_turn
 
 HERE = Path(__file__).resolve().parent
 
@@ -74,7 +74,7 @@ def main():
         if sel:
             e, f = np.array([r[2] for r in sel]), np.array([r[5] for r in sel])
             print(f"| **{kind}, {len(sel)}** | median / max | {np.median(e):.1f} / {e.max():.1f} (≤ 20°: {(e <= 20).mean():.0%}) | "
-                  f"{np.median([r[4] for r in sel]):.1f} | {np.median(f):.1f} / {f.max():.1f} (turned ≥ {MIN_TURN:.0f}°: {(f >= MIN_TURN).sum()}) |")
+                  f"{np.median([r[4] for r in sel]):.1f} | {np.median(f):.1f} / {f.max():.1f} (turned: {(f > 0).sum()}) |")
 
 
 if __name__ == "__main__":

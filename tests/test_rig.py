@@ -169,19 +169,25 @@ def test_batch_continues_past_failures(tmp_path, capsys):
 def test_standing_turn_fits_the_torso_to_the_template():
     from animatable.predict import Prediction
     from animatable.rigging import standing_turn
+    from animatable.geometry.rotations import rotation_angle
     s = load_skeleton("standard")
-    tipped = axis_angle_to_matrix(np.array([0.3, 2.0, -1.2]))                  # the character as it lies in the file
 
-    class Coarse:
-        skeleton = s
+    class Coarse:                                                              # finds the torso turned by `tipped`
+        def __init__(self, tipped):
+            self.skeleton, self.tipped = s, tipped
 
         def __call__(self, points, normals):
-            heads = (s.heads - 1.0) @ tipped.T + 5.0
+            heads = (s.heads - 1.0) @ self.tipped.T + 5.0
             return Prediction(heads=heads, tails=heads, to_rest=None, weights=None, spread=np.zeros(s.n_bones))
 
-    R, angle = standing_turn(Coarse(), None, None)
-    assert np.allclose(R @ tipped, np.eye(3), atol=1e-9)
-    assert angle == pytest.approx(np.degrees(np.linalg.norm([0.3, 2.0, -1.2])))
+    z_up = axis_angle_to_matrix(np.array([-np.pi / 2, 0, 0]))                 # a Z-up export, a little off
+    R, angle = standing_turn(Coarse(axis_angle_to_matrix(np.array([0.0, 0.0, 0.3])) @ z_up), None, None)
+    assert np.allclose(R @ z_up, np.eye(3), atol=1e-9) and angle == pytest.approx(90)  # snapped to the quarter turn
+    R, angle = standing_turn(Coarse(axis_angle_to_matrix(np.array([0.2, -0.3, 0.1]))), None, None)
+    assert np.array_equal(R, np.eye(3)) and angle == 0                         # nearly upright: left as it is
+    tipped = axis_angle_to_matrix(np.array([np.pi / 4, 0.0, 0.0]))           # half-way between quarter turns
+    R, angle = standing_turn(Coarse(tipped), None, None)
+    assert np.allclose(R @ tipped, np.eye(3), atol=1e-9) and angle == pytest.approx(rotation_angle(tipped))
 
 
 def test_lying_character_is_stood_up_and_opens_as_it_lies(tmp_path):

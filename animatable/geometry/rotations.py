@@ -190,3 +190,23 @@ def aligning_rotation(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     U, _, Vt = np.linalg.svd(b.T @ a)
     d = np.sign(np.linalg.det(U @ Vt))
     return U @ np.diag([1.0, 1.0, d]) @ Vt
+
+
+def cube_rotations() -> np.ndarray:
+    """(24, 3, 3) the rotations that map the coordinate axes onto themselves (signed permutations, det +1): every
+    way a file can be turned by quarter turns (Z-up exports, facing -Z or +X, upside down, lying on a side)."""
+    import itertools
+
+    out = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1.0, -1.0), repeat=3):
+            R = np.zeros((3, 3))
+            R[np.arange(3), perm] = signs
+            if np.linalg.det(R) > 0:
+                out.append(R)
+    return np.stack(out)
+
+
+def rotation_angle(R: np.ndarray) -> np.ndarray:
+    """Angles in degrees (...) of rotations R (..., 3, 3)."""
+    return np.degrees(np.arccos(np.clip((np.trace(R, axis1=-2, axis2=-1) - 1) / 2, -1, 1)))
