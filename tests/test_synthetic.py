@@ -164,7 +164,10 @@ def test_accessories_keep_ground_truth_exact(body):
     assert not np.allclose(varied.tails[left], grown.tails[left])
     chained = [k for k in range(52, 61) if s.connected[k]]
     assert np.allclose(varied.heads[chained], varied.tails[s.parents[chained]])  # chains stay connected
-    for b in (shirt, with_prop, grown, varied, decimated(body, 0.5), with_holes(body, rng, 0.03)):
+    from animatable.data.accessories import remeshed
+    new = remeshed(body, rng)
+    assert 0.4 < len(new.vertices) / len(body.vertices) < 1.6 and not np.array_equal(new.faces, body.faces)
+    for b in (shirt, with_prop, grown, varied, new, decimated(body, 0.5), with_holes(body, rng, 0.03)):
         check_ground_truth(b, random_pose(b.skeleton, rng), rng)
     assert len(decimated(body, 0.5).vertices) < len(body.vertices)
 

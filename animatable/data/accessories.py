@@ -1,7 +1,7 @@
 """Geometry real assets have and the bare body lacks, added as separate parts with exact weights: clothing shells,
-robes and capes draped across the body, hair and hats, props held in a hand, eyeballs, mittens; ear and tail tubes for the extra-bone skeleton; and mesh
-variety (vertex-cluster decimation, subdivision, holes, noise, inner faces). Every change keeps rest mesh, bones
-and weights consistent."""
+robes and capes draped across the body, hair and hats, props held in a hand, eyeballs, mittens; ear and tail tubes
+for the extra-bone skeleton; and mesh variety (vertex-cluster decimation, subdivision, remeshing, holes, noise,
+inner faces). Every change keeps rest mesh, bones and weights consistent."""
 
 from __future__ import annotations
 
@@ -224,6 +224,14 @@ def decimated(body: Body, keep: float) -> Body:
                    weights=(weights / weights.sum(1, keepdims=True)).astype(np.float32))
 
 
+def remeshed(body: Body, rng: np.random.Generator) -> Body:
+    """Mesh variety: a new triangulation at about the same resolution, as a voxel remesher makes: every triangle
+    split in four, then the vertices clustered on a grid back to 60-120 % of the original count."""
+    n = len(body.vertices)
+    fine = subdivided(body)
+    return decimated(fine, rng.uniform(0.6, 1.2) * n / len(fine.vertices))
+
+
 def with_holes(body: Body, rng: np.random.Generator, fraction: float) -> Body:
     """Mesh variety: about ``fraction`` of the faces removed in patches around random seed faces."""
     centres = body.vertices[body.faces].mean(1)
@@ -296,6 +304,8 @@ def dressed(body: Body, rng: np.random.Generator, chance: float = 0.5) -> Body:
         body = with_holes(body, rng, rng.uniform(0.01, 0.05))
     if rng.random() < chance / 8 and len(body.faces) < 40_000:
         body = subdivided(body)
+    elif rng.random() < chance / 8 and len(body.faces) < 40_000:
+        body = remeshed(body, rng)
     if rng.random() < chance / 4:
         body = with_noise(body, rng, rng.uniform(0.0005, 0.003))
     if rng.random() < chance / 4:
