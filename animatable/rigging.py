@@ -154,10 +154,12 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     given, turn, angle = character, np.eye(4), 0.0
     if predictor.coarse is not None:
         R, angle = standing_turn(predictor.coarse, samples, normals)
-        if angle > 0:                                                       # stand it up, rig it, turn the pose back
-            turn = transforms.compose(t=samples.mean(0)) @ transforms.compose(R) @ transforms.compose(t=-samples.mean(0))
-            character = turned(character, turn)
+        M = transforms.compose(t=samples.mean(0)) @ transforms.compose(R) @ transforms.compose(t=-samples.mean(0))
+        if angle > 0 and fine_prefers(predictor, samples, normals, transforms.apply(M, samples), normals @ R.T):
+            turn, character = M, turned(character, M)                       # stand it up, rig it, turn the pose back
             samples, normals = transforms.apply(turn, samples), normals @ R.T
+        else:
+            angle = 0.0
         lap("coarse")
     back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
     points = points_of(character)
@@ -200,6 +202,14 @@ def standing_turn(coarse: Predictor, samples: np.ndarray, normals: np.ndarray) -
     if off.min() <= SNAP:
         R = cube[off.argmin()]
     return R, float(rotation_angle(R))
+
+
+def fine_prefers(fine: Predictor, samples, normals, turned_samples, turned_normals) -> bool:
+    """Whether the fine stage is surer of the turned samples than of the input as it is: a guard against a wrong
+    coarse turn of a character that stood upright (the fine stage is unsure of lying inputs; it cannot tell a
+    character facing away from one facing it, so that call stays the coarse stage's)."""
+    sure = [body_confidence(fine(p, n).spread, p, fine.skeleton) for p, n in ((samples, normals), (turned_samples, turned_normals))]
+    return sure[1] > sure[0]
 
 
 def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:
@@ -274,19 +284,14 @@ REGIONS = {"left arm": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"),
 def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, back: np.ndarray = np.eye(4)) -> dict:
     """Bones in the input file's axes, per-bone confidence and the warnings a user should read; ``back`` (4, 4)
     takes the frame the character was rigged in to the input's."""
-    height = float(np.ptp(samples[:, 1])) or 1.0
-    confidence = np.exp(-spread / (SPREAD_SCALE * height))
+    confidence = bone_confidence(spread, samples)
     to_file = character.frame.to_file @ back
     h, t = transforms.apply(to_file, heads), transforms.apply(to_file, tails)
     bones = [{"name": n, "parent": skeleton.names[p] if p >= 0 else None, "head": h[k].round(5).tolist(),
               "tail": t[k].round(5).tolist(), "confidence": round(float(confidence[k]), 3)}
              for k, (n, p) in enumerate(zip(skeleton.names, skeleton.parents))]
     short = [n.split(":")[-1] for n in skeleton.names]
-    regions = {r: float(np.mean([confidence[short.index(b)] for b in members if b in short])) for r, members in REGIONS.items()}
-    for side in ("Left", "Right"):
-        fingers = [k for k, n in enumerate(short) if skeleton.fingers[k] and n.startswith(side)]
-        if fingers:
-            regions[f"{side.lower()} fingers"] = float(confidence[fingers].mean())
+    regions = region_confidence(confidence, skeleton)
     body = float(np.mean([c for r, c in regions.items() if "fingers" not in r]))
     warnings = shape_warnings(samples, heads, short)
     extent = np.ptp(samples, axis=0)
@@ -302,6 +307,28 @@ def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, b
             "vertices": int(len(points_of(character))), "unit": character.frame.unit, "up_axis": character.frame.up,
             "skeleton": skeleton.name, "confidence": round(body, 3), "bones": bones, "regions": {r: round(c, 3) for r, c in regions.items()},
             "warnings": warnings}
+
+
+def bone_confidence(spread: np.ndarray, samples: np.ndarray) -> np.ndarray:
+    """(K,) per-bone confidence from the mirror passes' disagreement, relative to the samples' height."""
+    return np.exp(-spread / (SPREAD_SCALE * (float(np.ptp(samples[:, 1])) or 1.0)))
+
+
+def region_confidence(confidence: np.ndarray, skeleton: Skeleton) -> dict[str, float]:
+    """Mean confidence of each body region (`REGIONS`) and of each hand's fingers."""
+    short = [n.split(":")[-1] for n in skeleton.names]
+    regions = {r: float(np.mean([confidence[short.index(b)] for b in members if b in short])) for r, members in REGIONS.items()}
+    for side in ("Left", "Right"):
+        fingers = [k for k, n in enumerate(short) if skeleton.fingers[k] and n.startswith(side)]
+        if fingers:
+            regions[f"{side.lower()} fingers"] = float(confidence[fingers].mean())
+    return regions
+
+
+def body_confidence(spread: np.ndarray, samples: np.ndarray, skeleton: Skeleton) -> float:
+    """The whole body's confidence: the mean of the non-finger regions'."""
+    regions = region_confidence(bone_confidence(spread, samples), skeleton)
+    return float(np.mean([c for r, c in regions.items() if "fingers" not in r]))
 
 
 def inside_share(character, heads: np.ndarray, skeleton: Skeleton) -> float:

@@ -22,9 +22,9 @@ import numpy as np
 import torch
 
 from .data.batches import collate
+from .data.poses import whole_body_turn
 from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
 from .data.synthetic import SampleConfig, rotated_sample
-from .geometry.rotations import axis_angle_to_matrix, cube_rotations, random_rotation
 from .model.config import PRESETS, ModelConfig
 from .model.network import Rigger
 from .skeleton import load_skeleton
@@ -107,7 +107,7 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
 
     def collate_fn(samples):
         if cfg.global_rotation:
-            samples = [rotated_sample(s, turn(rng, cfg.rotations)) for s in samples for _ in range(cfg.views)]
+            samples = [rotated_sample(s, whole_body_turn(rng, cfg.rotations)) for s in samples for _ in range(cfg.views)]
         for s in samples:  # shards hold more queries than a step uses
             pick = rng.choice(len(s["query_points"]), cfg.n_queries, replace=False) if len(s["query_points"]) > cfg.n_queries else slice(None)
             s["query_points"], s["query_weights"] = s["query_points"][pick], s["query_weights"][pick]
@@ -120,18 +120,6 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
         yield from loader
 
 
-CUBE = cube_rotations()
-
-
-def turn(rng: np.random.Generator, rotations: str) -> np.ndarray:
-    """(3, 3) a whole-character rotation for coarse-stage data (see ``TrainConfig.rotations``)."""
-    if rotations == "any":
-        return random_rotation(rng)
-    axis = rng.normal(size=3)
-    jitter = axis_angle_to_matrix(axis / np.linalg.norm(axis) * np.radians(rng.uniform(0, 20)))
-    return CUBE[rng.integers(len(CUBE))] @ jitter
-
-
 def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:
     """Held-out synthetic samples (a seed no training run uses), fixed for the whole run; turned like the training
     data for the coarse stage."""
@@ -139,7 +127,7 @@ def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, extra_bones=cfg.extra_bones)
     samples = [sample_at(source, 10_000 + cfg.seed, i, sample_cfg) for i in range(cfg.val_samples)]
     if cfg.global_rotation:
-        samples = [rotated_sample(s, turn(np.random.default_rng([10_000 + cfg.seed, i]), cfg.rotations)) for i, s in enumerate(samples)]
+        samples = [rotated_sample(s, whole_body_turn(np.random.default_rng([10_000 + cfg.seed, i]), cfg.rotations)) for i, s in enumerate(samples)]
     return samples
 
 
