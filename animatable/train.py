@@ -55,6 +55,7 @@ class TrainConfig:
     global_rotation: bool = False   # coarse-stage data: the whole character turned at random
     rotations: str = "any"          # with global_rotation: "any" (uniform 3D rotations) or "cube" (the 24 quarter-turn
                                     # orientations files come in, each jittered by up to 20 degrees)
+    real_val: str = ""              # a folder of rigged characters also scored at each validation (skipped if absent)
     init: str = ""                  # start from these weights (a shipped fp16 file or a checkpoint)
     extra_bones: bool = False       # fine-tune the ears-tail skeleton onto ``init`` (paper §3.5): only the extra bones'
                                     # queries and the final weight layer learn, on characters grown ears and a tail
@@ -165,6 +166,23 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
     return {k: float(np.mean(v)) for k, v in out.items() if v}
 
 
+def validate_real(model: Rigger, folder: str) -> dict:
+    """Bone-head error (% of height) and weight error on real rigged characters, rest and posed inputs, predicted
+    as `animatable rig` predicts (`eval.real`); on a CPU copy of the model."""
+    import copy
+
+    from .eval.real import evaluate_real
+    from .predict import Predictor
+
+    rows = evaluate_real(Predictor(copy.deepcopy(model).float().cpu().eval()), folder, heat=False)
+    model.train()
+    out = {f"val_real_{kind}_joint_err_pct": float(np.mean([r["joint_err_pct"] for r in rows if r["input"] == kind]))
+           for kind in ("rest", "posed")}
+    if all("weight_err" in r for r in rows):
+        out["val_real_weight_err"] = float(np.mean([r["weight_err"] for r in rows]))
+    return out
+
+
 def save(path: Path, model: Rigger, opt, step: int, cfg: TrainConfig, best: float):
     tmp = path.with_suffix(".tmp")
     torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "model_config": model.cfg.to_dict(),
@@ -254,6 +272,8 @@ def main(cfg: TrainConfig) -> Path:
                       "samples_per_s": (step - first_step) * cfg.batch_size * world / (time.perf_counter() - start)}
             if step % cfg.val_every == 0 or step == cfg.steps:
                 record.update({f"val_{k}": v for k, v in validate(model, val, cfg, device).items()})
+                if cfg.real_val and Path(cfg.real_val).is_dir():
+                    record.update(validate_real(model, cfg.real_val))
                 if record["val_joint_err_pct"] < best:
                     best = record["val_joint_err_pct"]
                     export_weights(model, out / "best_fp16.pt", {"step": step, "config": asdict(cfg),

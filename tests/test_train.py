@@ -42,6 +42,10 @@ def test_real_character_validation_runs_on_a_rigged_folder(tmp_path, capsule):
     rows = evaluate_real(Predictor(model), tmp_path)
     assert [r["input"] for r in rows] == ["rest", "posed"] and rows[0]["bones"] == 52
     assert all(np.isfinite(r["joint_err_pct"]) and 0 <= r["weight_err"] <= 1 and 0 <= r["heat_weight_err"] <= 1 for r in rows)
+    from animatable.train import validate_real
+    logged = validate_real(model, str(tmp_path))                                  # what a training run logs
+    assert set(logged) == {"val_real_rest_joint_err_pct", "val_real_posed_joint_err_pct", "val_real_weight_err"}
+    assert logged["val_real_rest_joint_err_pct"] == pytest.approx(rows[0]["joint_err_pct"], rel=1e-4)
 
 
 def test_extra_bone_fine_tune_trains_only_the_extra_queries_and_the_weight_layer(tmp_path):

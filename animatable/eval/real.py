@@ -40,8 +40,9 @@ def evaluate_real(predictor: Predictor, folder: str | Path, seed: int = 0, heat:
             p = predictor(s["points"], s["normals"], vertices)
             err = np.linalg.norm(p.heads - s["heads"], axis=1)[mask].mean()
             row = {"character": Path(body.info["source"]).stem, "input": kind, "bones": int(mask.sum()),
-                   "joint_err_pct": float(100 * err / height),
-                   "weight_err": weight_error(rolled_up(p.weights, skeleton, mask), truth)}
+                   "joint_err_pct": float(100 * err / height)}
+            if p.weights is not None:                                       # the coarse stage has none
+                row["weight_err"] = weight_error(rolled_up(p.weights, skeleton, mask), truth)
             if heat:
                 W = heat_weights(vertices, body.faces, p.heads, p.tails, options=HeatOptions()).weights
                 row["heat_weight_err"] = weight_error(rolled_up(W, skeleton, mask), truth)
