@@ -151,19 +151,25 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     rng = np.random.default_rng(options.seed)
     samples, normals = surface_samples(character, predictor.n_points, rng)
     lap("sample")
-    given, turn, angle = character, np.eye(4), 0.0
+    given, turn, angle, pred = character, np.eye(4), 0.0, None
     if predictor.coarse is not None:
         R, angle = standing_turn(predictor.coarse, samples, normals)
-        M = transforms.compose(t=samples.mean(0)) @ transforms.compose(R) @ transforms.compose(t=-samples.mean(0))
-        if angle > 0 and fine_prefers(predictor, samples, normals, transforms.apply(M, samples), normals @ R.T):
-            turn, character = M, turned(character, M)                       # stand it up, rig it, turn the pose back
-            samples, normals = transforms.apply(turn, samples), normals @ R.T
-        else:
-            angle = 0.0
         lap("coarse")
+        if angle > 0:                                                       # stand it up, rig it, turn the pose back
+            M = transforms.compose(t=samples.mean(0)) @ transforms.compose(R) @ transforms.compose(t=-samples.mean(0))
+            up = turned(character, M)
+            up_samples, up_normals = transforms.apply(M, samples), normals @ R.T
+            up_pred = predictor(up_samples, up_normals, points_of(up))
+            # kept only if the fine stage is surer of it than of the input as it is: a guard against turning a
+            # character that stood upright (the fine stage is unsure of lying inputs; facing away it cannot tell)
+            if body_confidence(up_pred.spread, up_samples, predictor.skeleton) > \
+                    body_confidence(predictor(samples, normals).spread, samples, predictor.skeleton):
+                turn, character, samples, normals, pred = M, up, up_samples, up_normals, up_pred
+            else:
+                angle = 0.0
     back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
     points = points_of(character)
-    pred = predictor(samples, normals, points)
+    pred = pred or predictor(samples, normals, points)
     lap("network")
     skeleton = predictor.skeleton
     weights = pred.weights if options.weights == "learned" else _heat(character, pred, skeleton, options.influences)
@@ -202,14 +208,6 @@ def standing_turn(coarse: Predictor, samples: np.ndarray, normals: np.ndarray) -
     if off.min() <= SNAP:
         R = cube[off.argmin()]
     return R, float(rotation_angle(R))
-
-
-def fine_prefers(fine: Predictor, samples, normals, turned_samples, turned_normals) -> bool:
-    """Whether the fine stage is surer of the turned samples than of the input as it is: a guard against a wrong
-    coarse turn of a character that stood upright (the fine stage is unsure of lying inputs; it cannot tell a
-    character facing away from one facing it, so that call stays the coarse stage's)."""
-    sure = [body_confidence(fine(p, n).spread, p, fine.skeleton) for p, n in ((samples, normals), (turned_samples, turned_normals))]
-    return sure[1] > sure[0]
 
 
 def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:
