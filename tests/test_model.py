@@ -32,7 +32,7 @@ def test_output_shapes():
 
 def test_coarse_model_decodes_bones_only():
     torch.manual_seed(0)
-    coarse = Rigger(replace(CFG, weights=False), SKELETON)
+    coarse = Rigger(replace(CFG, weights=False, parents=False), SKELETON).eval()
     assert coarse.weights is None
     assert sum(p.numel() for p in coarse.parameters()) < sum(p.numel() for p in Rigger(CFG, SKELETON).parameters())
     batch = fake_batch()
@@ -42,8 +42,9 @@ def test_coarse_model_decodes_bones_only():
     targets = {"heads": torch.rand(2, K, 3), "tails": torch.rand(2, K, 3), "rest_heads": torch.rand(2, K, 3),
                "rest_tails": torch.rand(2, K, 3), "pose_to_rest": unit_dual_quaternion(torch.randn(2, K, 8)),
                "bone_mask": torch.ones(2, K, dtype=torch.bool)}
-    _, losses = coarse({**batch, **targets})
+    taught, losses = coarse({**batch, **targets})
     assert set(losses) == {"joints", "pose", "prior", "total"} and torch.isfinite(losses["total"])
+    assert torch.allclose(taught["joints"], out["joints"], atol=1e-5)          # no parent attributes: nothing leaks in
     losses["total"].backward()
 
 

@@ -16,6 +16,9 @@ class ModelConfig:
     n_bones: int = 52         # K
     n_freqs: int = 8          # Fourier frequencies per axis of the positional encoding
     weights: bool = True      # decode blend weights (the coarse stage predicts bones only)
+    parents: bool = True      # bones see their parents' attributes (structure-aware, level by level); the coarse
+                              # stage predicts every bone at once from the shape: a parent's pose-to-rest rotation
+                              # would hand the children the very orientation it has to learn to read
 
     def __post_init__(self):
         if self.dim % self.n_heads:
@@ -28,7 +31,8 @@ class ModelConfig:
 PRESETS = {
     "tiny": ModelConfig(dim=64, n_heads=4, n_enc_layers=1, n_bone_layers=1, n_latents=64, n_points=1024),
     "cpu": ModelConfig(dim=192, n_heads=6, n_enc_layers=4, n_bone_layers=2, n_latents=256, n_points=4096),
-    "coarse": ModelConfig(dim=128, n_heads=4, n_enc_layers=3, n_bone_layers=1, n_latents=128, n_points=2048, weights=False),
+    "coarse": ModelConfig(dim=128, n_heads=4, n_enc_layers=3, n_bone_layers=1, n_latents=128, n_points=2048, weights=False,
+                          parents=False),
     "base": ModelConfig(),
     "paper": ModelConfig(dim=512, n_heads=8, n_enc_layers=8, n_bone_layers=4, n_latents=512, n_points=32768),
 }

@@ -3,6 +3,7 @@ re-encodes the shape in five separate backbones); ``forward(batch)`` returns out
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import Tensor, nn
 
@@ -29,7 +30,7 @@ class Rigger(nn.Module):
         self.encoder = ShapeEncoder(cfg)
         self.weights = WeightDecoder(cfg) if cfg.weights else None
         self.bones = BoneQueries(cfg)
-        self.structure = StructureAwareTransformer(cfg, skeleton.parents, skeleton.levels)
+        self.structure = StructureAwareTransformer(cfg, skeleton.parents, skeleton.levels if cfg.parents else np.zeros(skeleton.n_bones, int))
 
     def extra_repr(self) -> str:
         return f"params={sum(p.numel() for p in self.parameters()) / 1e6:.1f}M, K={self.cfg.n_bones}"
@@ -48,9 +49,11 @@ class Rigger(nn.Module):
             out["joints"], out["pose"] = self.structure.decode(tokens)
             return out, None
         attrs = torch.cat([batch["heads"], batch["tails"], batch["pose_to_rest"]], -1)  # (B, K, 14)
-        if parent_noise > 0:
+        if not self.cfg.parents:                                                    # every bone from the shape alone
+            attrs = torch.zeros_like(attrs)
+        elif parent_noise > 0:
             attrs = attrs + parent_noise * torch.randn_like(attrs)
-        if self_feed:  # parents exactly as inference sees them: the level-by-level decode of this very shape
+        if self_feed and self.cfg.parents:  # parents exactly as inference sees them: the level-by-level decode of this very shape
             joints, dq = self.structure.decode(tokens.detach())
             attrs = torch.cat([joints, dq], -1).to(attrs.dtype)
         out["joints"], out["pose"] = self.structure(tokens, attrs)
