@@ -30,7 +30,7 @@ BODY_UNSURE = 0.4       # the whole body below this: "check the result"
 NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
 NOT_BIPED_INSIDE = 0.3
 MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height
-SNAP = 35.0             # degrees: a coarse turn this close to a quarter-turn orientation (or to none) is snapped to it
+SNAP = 35.0             # degrees: the coarse fit snaps to a quarter-turn orientation this close to it (else no turn)
 TORSO = ("Hips", "Spine", "Spine1", "Spine2", "Neck", "LeftShoulder", "RightShoulder", "LeftUpLeg", "RightUpLeg")
 
 
@@ -194,19 +194,29 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
 
 
 def standing_turn(coarse: Predictor, samples: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, float]:
-    """The rotation R (3, 3) that stands a character upright and facing +Z, and its angle in degrees: the coarse
-    stage's torso joints fitted to the T-pose template's (least squares over hips, spine, neck, shoulders and thighs;
-    a fit over nine joints is steadier than the paper's hip plane, whose three joints are close together), snapped
-    to the nearest quarter-turn orientation within SNAP degrees — files come turned by quarter turns, the fine stage
-    takes the rest of a stance in its stride, and an upright input is left exactly as it is."""
-    pred = coarse(samples, normals)
+    """The rotation R (3, 3) that stands a character upright and facing +Z, and its angle in degrees (0: leave it).
+
+    The coarse stage's torso joints are fitted to the T-pose template's (least squares over hips, spine, neck,
+    shoulders and thighs: steadier than the paper's hip plane, whose three joints are close together) and the fit
+    snaps to the nearest of the 24 quarter-turn orientations the stage is trained on — if it lies within SNAP
+    degrees of one; otherwise the stage cannot tell and the input is left alone. A turn must also be consistent:
+    the coarse stage, asked again about the turned samples, must find them upright."""
+    def snapped(points, normals) -> np.ndarray | None:
+        pred = coarse(points, normals)
+        R = aligning_rotation(pred.heads[idx], coarse.skeleton.heads[idx])
+        off = rotation_angle(cube @ R.T)                                    # (24,) degrees from each orientation
+        return cube[off.argmin()] if off.min() <= SNAP else None
+
     short = [n.split(":")[-1] for n in coarse.skeleton.names]
     idx = [short.index(n) for n in TORSO]
-    R = aligning_rotation(pred.heads[idx], coarse.skeleton.heads[idx])
     cube = cube_rotations()
-    off = rotation_angle(cube @ R.T)                                        # (24,) degrees from each quarter-turn pose
-    if off.min() <= SNAP:
-        R = cube[off.argmin()]
+    R = snapped(samples, normals)
+    if R is None or np.array_equal(R, np.eye(3)):
+        return np.eye(3), 0.0
+    centre = samples.mean(0)
+    again = snapped((samples - centre) @ R.T + centre, normals @ R.T)
+    if again is None or not np.array_equal(again, np.eye(3)):
+        return np.eye(3), 0.0
     return R, float(rotation_angle(R))
 
 

@@ -166,28 +166,32 @@ def test_batch_continues_past_failures(tmp_path, capsys):
     assert (tmp_path / "out" / "a.glb").exists() and (tmp_path / "out" / "b.report.json").exists()
 
 
-def test_standing_turn_fits_the_torso_to_the_template():
+def test_standing_turn_snaps_to_quarter_turns_and_checks_itself():
     from animatable.predict import Prediction
     from animatable.rigging import standing_turn
-    from animatable.geometry.rotations import rotation_angle
     s = load_skeleton("standard")
 
-    class Coarse:                                                              # finds the torso turned by `tipped`
-        def __init__(self, tipped):
-            self.skeleton, self.tipped = s, tipped
+    class Coarse:                                                              # "finds" the joints exactly where they are
+        skeleton = s
 
         def __call__(self, points, normals):
-            heads = (s.heads - 1.0) @ self.tipped.T + 5.0
-            return Prediction(heads=heads, tails=heads, to_rest=None, weights=None, spread=np.zeros(s.n_bones))
+            return Prediction(heads=points, tails=points, to_rest=None, weights=None, spread=np.zeros(s.n_bones))
 
+    lying_as = lambda R: (s.heads - 1.0) @ R.T + 5.0                           # the template's joints as a file holds them
     z_up = axis_angle_to_matrix(np.array([-np.pi / 2, 0, 0]))                 # a Z-up export, a little off
-    R, angle = standing_turn(Coarse(axis_angle_to_matrix(np.array([0.0, 0.0, 0.3])) @ z_up), None, None)
+    R, angle = standing_turn(Coarse(), lying_as(axis_angle_to_matrix(np.array([0.0, 0.0, 0.3])) @ z_up), np.zeros((52, 3)))
     assert np.allclose(R @ z_up, np.eye(3), atol=1e-9) and angle == pytest.approx(90)  # snapped to the quarter turn
-    R, angle = standing_turn(Coarse(axis_angle_to_matrix(np.array([0.2, -0.3, 0.1]))), None, None)
+    R, angle = standing_turn(Coarse(), lying_as(axis_angle_to_matrix(np.array([0.2, -0.3, 0.1]))), np.zeros((52, 3)))
     assert np.array_equal(R, np.eye(3)) and angle == 0                         # nearly upright: left as it is
-    tipped = axis_angle_to_matrix(np.array([np.pi / 4, 0.0, 0.0]))           # half-way between quarter turns
-    R, angle = standing_turn(Coarse(tipped), None, None)
-    assert np.allclose(R @ tipped, np.eye(3), atol=1e-9) and angle == pytest.approx(rotation_angle(tipped))
+    R, angle = standing_turn(Coarse(), lying_as(axis_angle_to_matrix(np.array([np.pi / 4, 0.0, 0.0]))), np.zeros((52, 3)))
+    assert np.array_equal(R, np.eye(3)) and angle == 0                         # half-way between quarter turns: can't tell
+
+    class Fickle(Coarse):                                                      # answers "Z-up" whatever it is shown
+        def __call__(self, points, normals):
+            return super().__call__(lying_as(z_up), normals)
+
+    R, angle = standing_turn(Fickle(), lying_as(z_up), np.zeros((52, 3)))
+    assert angle == 0                                                          # the turned samples are not found upright
 
 
 def test_lying_character_is_stood_up_and_opens_as_it_lies(tmp_path):
