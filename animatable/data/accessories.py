@@ -174,7 +174,7 @@ def chain_tubes(body: Body, skeleton: Skeleton, radius: float, rng: np.random.Ge
 
 
 def _reshaped_chains(heads: np.ndarray, tails: np.ndarray, skeleton: Skeleton, K0: int, rng: np.random.Generator):
-    """Bones K0.. (chains rooted on the body) scaled by 0.5-2x, leant up to 40 degrees at the root and curled up to
+    """Bones K0.. (chains rooted on the body) scaled by 0.5-3x, leant up to 40 degrees at the root and curled up to
     25 degrees per further bone; a Right chain mirrors its Left partner. Loops over bones (a handful), not vertices."""
     from ..geometry.rotations import axis_angle_to_matrix
 
@@ -188,7 +188,7 @@ def _reshaped_chains(heads: np.ndarray, tails: np.ndarray, skeleton: Skeleton, K
         key = name.removeprefix("Left").removeprefix("Right").rstrip("0123456789")
         if key not in shapes:
             axis = lambda: (lambda a: a / np.linalg.norm(a))(rng.normal(size=3))
-            shapes[key] = (rng.uniform(0.5, 2.0), axis() * rng.uniform(0, np.radians(40)), axis() * rng.uniform(0, np.radians(25)))
+            shapes[key] = (rng.uniform(0.5, 3.0), axis() * rng.uniform(0, np.radians(40)), axis() * rng.uniform(0, np.radians(25)))
         scale, lean, curl = shapes[key]
         turn[k] = axis_angle_to_matrix(lean) if p < K0 else turn[p] @ axis_angle_to_matrix(curl)  # as for a left chain
         R = flip @ turn[k] @ flip if name.startswith("Right") else turn[k]
