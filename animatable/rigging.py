@@ -160,10 +160,11 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
             up = turned(character, M)
             up_samples, up_normals = transforms.apply(M, samples), normals @ R.T
             up_pred = predictor(up_samples, up_normals, points_of(up))
-            # kept only if the fine stage is surer of it than of the input as it is: a guard against turning a
-            # character that stood upright (the fine stage is unsure of lying inputs; facing away it cannot tell)
-            if body_confidence(up_pred.spread, up_samples, predictor.skeleton) > \
-                    body_confidence(predictor(samples, normals).spread, samples, predictor.skeleton):
+            # kept only where the fine stage cannot read the input as it is (below the not-a-biped confidence) and
+            # reads the turned one better: the coarse stage is not reliable enough to overrule a readable input
+            # (it turned 4 of 11 upright dev characters wrongly on its own), and the file's up axis usually holds
+            as_is = body_confidence(predictor(samples, normals).spread, samples, predictor.skeleton)
+            if as_is < NOT_BIPED and body_confidence(up_pred.spread, up_samples, predictor.skeleton) > as_is:
                 turn, character, samples, normals, pred = M, up, up_samples, up_normals, up_pred
             else:
                 angle = 0.0
