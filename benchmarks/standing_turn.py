@@ -3,7 +3,7 @@ the dev set's real humanoids, each posed (seeded random pose at half the joint l
 come (one of the 24 quarter-turn orientations, jittered up to 20 degrees, as the coarse stage is trained); also
 whether it leaves characters that already stand upright alone.
 
-    .venv/bin/python benchmarks/standing_turn.py [--coarse animatable/weights/coarse_cpu.pt] [--data ../shared/data/characters/humanoid]
+    .venv/bin/python benchmarks/standing_turn.py --coarse runs/coarse_cpu/best_fp16.pt [--data ../shared/data/characters/humanoid]
 
 Right: the turn it finds snaps to the same quarter-turn orientation as the turn the true torso joints give (the
 same least-squares fit to the template); error: the angle between the two, in degrees.
@@ -44,7 +44,7 @@ def turn_error(coarse: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, fl
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--coarse", type=Path, default=COARSE_WEIGHTS)
+    parser.add_argument("--coarse", type=Path, default=COARSE_WEIGHTS, help="default: the shipped weights, when there are")
     parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
     parser.add_argument("--synthetic", type=int, default=32)
     args = parser.parse_args()
