@@ -5,6 +5,8 @@ tail moved onto the predicted head and hips.
     .venv/bin/python benchmarks/extra_bones.py [--data ../shared/data/characters/humanoid]
 
 Errors in % of the character's height: chain root (where the ear leaves the head, the tail the hips) and tip.
+With --synthetic N also held-out synthetic characters grown ears and a tail: the extra bones' head error, and the
+body bones' error of the ears-tail model against the standard model on the same characters.
 """
 
 import argparse
@@ -36,9 +38,38 @@ def own_chain(rig, pattern: str) -> tuple[np.ndarray, np.ndarray] | None:
     return rig.heads[root], rig.tails[tip]
 
 
+def synthetic(n: int):
+    """Extra-bone and body errors (% of height) on n held-out synthetic characters with ears and a tail."""
+    from animatable.data.shards import AnnySource, sample_at
+    from animatable.data.synthetic import SampleConfig
+    from animatable.predict import SHIPPED, Predictor
+
+    extra = Predictor.load(SHIPPED["ears-tail"], load_skeleton("ears-tail"), coarse=None)
+    standard = Predictor.load(coarse=None)
+    body = ~standard.skeleton.fingers
+    source, cfg = AnnySource(), SampleConfig(n_points=extra.n_points, n_queries=2048, extra_bones=True)
+    rows = []
+    for i in range(n):
+        s = sample_at(source, 30_000, i, cfg)
+        height = float(s["posed_height"])
+        a = extra(s["points"].astype(np.float64), s["normals"].astype(np.float64), s["query_points"].astype(np.float64))
+        b = standard(s["points"].astype(np.float64), s["normals"].astype(np.float64))
+        err = lambda h, t: np.linalg.norm(h - t, axis=1) / height * 100
+        on_extra = s["query_weights"].argmax(1) >= 52                      # vertices of the ear and tail tubes
+        rows.append((err(a.heads[52:], s["heads"][52:]).mean(), err(a.heads[:52], s["heads"][:52])[body].mean(),
+                     err(b.heads, s["heads"][:52])[body].mean(), (a.weights[on_extra].argmax(1) >= 52).mean(),
+                     (a.weights[on_extra].argmax(1) == s["query_weights"][on_extra].argmax(1)).mean()))
+    r = np.nanmean(np.array(rows), axis=0)
+    print(f"\nSynthetic, {n} held-out characters with ears and a tail (seed 30000): extra-bone head error "
+          f"{r[0]:.1f} % of height; body joints {r[1]:.1f} % (ears-tail model) vs {r[2]:.1f} % (standard model on the "
+          f"same characters); ear and tail vertices led by an ear or tail bone {100 * r[3]:.0f} %, by their own bone "
+          f"{100 * r[4]:.0f} %")
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--synthetic", type=int, default=0)
     args = parser.parse_args()
     torch.set_num_threads(2)
     template = load_skeleton("ears-tail")
@@ -65,6 +96,8 @@ def main():
                 (at(first), root), (at(last, tail=True), tip),
                 (anchor + (t_root - t_anchor) * scale, root), (anchor + (t_tip - t_anchor) * scale, tip))]
             print(f"| {path.stem} | {name} | " + " | ".join(f"{e:.1f}" for e in errs) + " |")
+    if args.synthetic:
+        synthetic(args.synthetic)
 
 
 if __name__ == "__main__":
