@@ -153,21 +153,10 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     lap("sample")
     given, turn, angle, pred = character, np.eye(4), 0.0, None
     if predictor.coarse is not None:
-        R, angle = standing_turn(predictor.coarse, samples, normals)
+        found = stood_up(character, samples, normals, predictor)
+        if found is not None:
+            turn, character, samples, normals, pred, angle = found
         lap("coarse")
-        if angle > 0:                                                       # stand it up, rig it, turn the pose back
-            M = transforms.compose(t=samples.mean(0)) @ transforms.compose(R) @ transforms.compose(t=-samples.mean(0))
-            up = turned(character, M)
-            up_samples, up_normals = transforms.apply(M, samples), normals @ R.T
-            up_pred = predictor(up_samples, up_normals, points_of(up))
-            # kept only where the fine stage cannot read the input as it is (below the not-a-biped confidence) and
-            # reads the turned one better: the coarse stage is not reliable enough to overrule a readable input
-            # (it turned 4 of 11 upright dev characters wrongly on its own), and the file's up axis usually holds
-            as_is = body_confidence(predictor(samples, normals).spread, samples, predictor.skeleton)
-            if as_is < NOT_BIPED and body_confidence(up_pred.spread, up_samples, predictor.skeleton) > as_is:
-                turn, character, samples, normals, pred = M, up, up_samples, up_normals, up_pred
-            else:
-                angle = 0.0
     back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
     points = points_of(character)
     pred = pred or predictor(samples, normals, points)
@@ -192,6 +181,26 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(angle, 1),
                   timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
+
+
+def stood_up(character, samples: np.ndarray, normals: np.ndarray, predictor: Predictor):
+    """(turn (4, 4), turned character, samples, normals, fine prediction, angle) when the coarse stage stands the
+    character up, else None. A turn is kept only where the fine stage cannot read the input as it is (below the
+    not-a-biped confidence) and reads the turned one better: the coarse stage is not reliable enough to overrule a
+    readable input (alone, it turned 4 of 11 upright dev characters wrongly), and a file's up axis usually holds."""
+    R, angle = standing_turn(predictor.coarse, samples, normals)
+    if angle == 0:
+        return None
+    as_is = body_confidence(predictor(samples, normals).spread, samples, predictor.skeleton)   # bones only
+    if as_is >= NOT_BIPED:
+        return None
+    centre = samples.mean(0)
+    M = transforms.compose(t=centre) @ transforms.compose(R) @ transforms.compose(t=-centre)
+    up, up_samples, up_normals = turned(character, M), transforms.apply(M, samples), normals @ R.T
+    pred = predictor(up_samples, up_normals, points_of(up))
+    if body_confidence(pred.spread, up_samples, predictor.skeleton) <= as_is:
+        return None
+    return M, up, up_samples, up_normals, pred, angle
 
 
 def standing_turn(coarse: Predictor, samples: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, float]:
