@@ -59,6 +59,9 @@ class TrainConfig:
     init: str = ""                  # start from these weights (a shipped fp16 file or a checkpoint)
     extra_bones: bool = False       # fine-tune the ears-tail skeleton onto ``init`` (paper §3.5): only the extra bones'
                                     # queries and the final weight layer learn, on characters grown ears and a tail
+    tune: str = "last"              # with extra_bones: "last" (the paper's: the extra queries and the final weight
+                                    # layer) or "decoders" (all of the weight, bone and structure decoders; the
+                                    # shape encoder stays frozen)
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
 
@@ -197,7 +200,7 @@ def export_weights(model: Rigger, path: Path, meta: dict) -> Path:
     return path
 
 
-FINE_TUNED = ("bones.queries", "weights.head.net.2.weight", "weights.head.net.2.bias")  # what an extra-bone fine-tune trains
+GROWN = ("bones.queries", "weights.head.net.2.weight", "weights.head.net.2.bias")  # tensors with a row per bone
 
 
 def initialised(model: Rigger, path: str | Path) -> Rigger:
@@ -208,20 +211,24 @@ def initialised(model: Rigger, path: str | Path) -> Rigger:
     for key, value in state.items():
         if key not in own:
             raise ValueError(f"{path}: {key} is not in the model")
-        if value.shape != own[key].shape and not (key in FINE_TUNED and value.shape[1:] == own[key].shape[1:]):
+        if value.shape != own[key].shape and not (key in GROWN and value.shape[1:] == own[key].shape[1:]):
             raise ValueError(f"{path}: {key} has shape {tuple(value.shape)}, the model wants {tuple(own[key].shape)}")
         own[key][: len(value)] = value.float()
     model.load_state_dict(own)
     return model
 
 
-def fine_tuned_parameters(model: Rigger, n_standard: int) -> list[torch.nn.Parameter]:
-    """Freezes all but the final weight layer and the extra bones' queries (the standard bones' query rows get a
-    zero gradient); returns the parameters that learn."""
+def fine_tuned_parameters(model: Rigger, n_standard: int, tune: str = "last") -> list[torch.nn.Parameter]:
+    """Freezes what an extra-bone fine-tune keeps and returns the parameters that learn: "last", the final weight
+    layer and the extra bones' queries (the standard bones' query rows get a zero gradient); "decoders", everything
+    but the shape encoder."""
+    if tune not in ("last", "decoders"):
+        raise ValueError(f"tune must be 'last' or 'decoders', not {tune!r}")
     for name, p in model.named_parameters():
-        p.requires_grad_(name in FINE_TUNED)
-    keep = torch.arange(model.cfg.n_bones, device=model.bones.queries.device) < n_standard
-    model.bones.queries.register_hook(lambda g: g.masked_fill(keep[:, None], 0))
+        p.requires_grad_(name in GROWN if tune == "last" else not name.startswith("encoder."))
+    if tune == "last":
+        keep = torch.arange(model.cfg.n_bones, device=model.bones.queries.device) < n_standard
+        model.bones.queries.register_hook(lambda g: g.masked_fill(keep[:, None], 0))
     return [p for p in model.parameters() if p.requires_grad]
 
 
@@ -236,7 +243,7 @@ def main(cfg: TrainConfig) -> Path:
     if cfg.init and not ckpt.exists():
         initialised(model, cfg.init)
     model.to(device)
-    params = fine_tuned_parameters(model, load_skeleton("standard").n_bones) if cfg.extra_bones else model.parameters()
+    params = fine_tuned_parameters(model, load_skeleton("standard").n_bones, cfg.tune) if cfg.extra_bones else model.parameters()
     opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=0.0 if cfg.extra_bones else cfg.weight_decay)
     step, best = 0, float("inf")
     if ckpt.exists():                                                           # resume

@@ -82,6 +82,15 @@ def test_extra_bone_fine_tune_trains_only_the_extra_queries_and_the_weight_layer
     assert changed == {"bones.queries", "weights.head.net.2.weight", "weights.head.net.2.bias"}
     assert torch.equal(after["bones.queries"][:K], before["bones.queries"][:K])   # the standard bones stay as trained
     assert not torch.equal(after["bones.queries"][K:], before["bones.queries"][K:])
+    model = initialised(Rigger(replace(cfg, n_bones=extended.n_bones), extended), path)
+    before = {k: v.clone() for k, v in model.state_dict().items()}
+    opt = torch.optim.AdamW(fine_tuned_parameters(model, K, "decoders"), lr=1e-2, weight_decay=0.0)
+    _, losses = model(batch)
+    losses["total"].backward()
+    opt.step()
+    changed = {k for k, v in model.state_dict().items() if not torch.equal(v, before[k])}
+    assert changed and not any(k.startswith("encoder.") for k in changed)        # decoders learn, the encoder stays
+    assert {k.split(".")[0] for k in changed} == {"weights", "bones", "structure"}
 
 
 def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
