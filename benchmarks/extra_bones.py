@@ -73,7 +73,7 @@ def main():
     args = parser.parse_args()
     torch.set_num_threads(2)
     template = load_skeleton("ears-tail")
-    print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/extra_bones.py --data {args.data}\n")
+    print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/extra_bones.py --synthetic {args.synthetic}\n")
     print("| character | chain | root err % (ours) | tip err % (ours) | root err % (template) | tip err % (template) |\n|---|---|---|---|---|---|")
     for path in sorted(args.data.glob("*.glb")):
         mesh = read_character(path)

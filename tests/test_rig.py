@@ -131,6 +131,17 @@ def test_motion_report_and_api(tmp_path, sample_rig):
     assert np.ptp(hips[:, 2]) > 0.3                                            # it walks forward
 
 
+def test_ears_and_tail_skeleton_rigs_with_its_own_weights(tmp_path):
+    out = tmp_path / "eared.glb"
+    assert main(["rig", str(SAMPLE), "-o", str(out), "--skeleton", "ears-tail", "--motion", "walk"]) == 0
+    assert_valid_gltf(out)
+    rig = read_character(out).rig
+    assert rig.n_joints == 61 and {"LeftEar2", "RightEar2", "Tail5"} <= set(rig.names)
+    head, hips = heads_of(rig, "Head", "Hips")
+    ear, tail = (rig.heads[rig.names.index(n)] for n in ("LeftEar1", "Tail1"))
+    assert ear[1] > hips[1] and ear[0] > 0 and abs(tail[1] - hips[1]) < abs(head[1] - hips[1])  # ears up top, tail low
+
+
 def test_python_api_takes_arrays():
     src = read_character(SAMPLE)
     mesh = animatable.rig((src.vertices, src.faces))
@@ -257,7 +268,7 @@ def test_warnings_for_two_figures(tmp_path):
 
 def test_bad_rig_inputs(tmp_path):
     assert main(["rig", str(SAMPLE), "-o", str(SAMPLE)]) == 2                   # never overwrite the input
-    assert main(["rig", str(SAMPLE), "-o", str(tmp_path / "x.glb"), "--skeleton", "ears-tail"]) == 2
+    assert main(["rig", str(SAMPLE), "-o", str(tmp_path / "x.glb"), "--skeleton", str(tmp_path / "none.json")]) == 2
     assert main(["rig", str(tmp_path / "nope.glb"), "-o", str(tmp_path / "x.glb")]) == 2
     assert main(["rig", str(tmp_path / "*.glb"), "-o", str(tmp_path / "out")]) == 2  # a glob matching nothing
     with pytest.raises(animatable.io.InputError):
