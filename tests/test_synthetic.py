@@ -151,9 +151,13 @@ def test_accessories_keep_ground_truth_exact(body):
     extra = np.arange(len(body.vertices), len(shirt.vertices))
     gap = np.linalg.norm(shirt.vertices[extra][:, None] - body.vertices[None], axis=-1).min(1)
     assert gap.max() <= 0.02 + 1e-9 and np.median(gap) == pytest.approx(0.02, abs=1e-6)  # the shell floats 2 cm off the skin
-    with_prop = prop(hat(body, rng), rng)
+    from animatable.data.accessories import teeth
+    with_prop = prop(teeth(hat(body, rng), rng), rng)
     hand_bound = with_prop.weights[len(body.vertices):].max(1) == 1.0
     assert hand_bound.all()                                                     # rigid parts follow one bone
+    mouth = teeth(body, rng).vertices[len(body.vertices):]
+    head, top = (body.heads[body.skeleton.index("mixamorig:Head")], body.tails[body.skeleton.index("mixamorig:Head")])
+    assert len(mouth) and (mouth[:, 1] < head[1] + 0.5 * (top[1] - head[1])).all() and (mouth[:, 2] > head[2]).all()
     grown = chain_tubes(dressed(body, rng, 1.0), load_skeleton("ears-tail"), 0.03)
     assert grown.skeleton.n_bones == 61 and grown.weights.shape[1] == 61
     assert (grown.weights[:, 52:].sum(0) > 0).all()                             # every ear and tail bone carries skin

@@ -1,5 +1,5 @@
 """Geometry real assets have and the bare body lacks, added as separate parts with exact weights: clothing shells,
-robes and capes draped across the body, hair and hats, props held in a hand, eyeballs, mittens; ear and tail tubes
+robes and capes draped across the body, hair and hats, props held in a hand, eyeballs and teeth, mittens; ear and tail tubes
 for the extra-bone skeleton; and mesh variety (vertex-cluster decimation, subdivision, remeshing, holes, noise,
 inner faces). Every change keeps rest mesh, bones and weights consistent."""
 
@@ -129,6 +129,20 @@ def eyeballs(body: Body, rng: np.random.Generator) -> Body:
         eye = trimesh.creation.icosphere(subdivisions=1, radius=size * 0.09)
         eye.apply_translation(head + (top - head) * 0.45 + [side * size * 0.2, 0, size * 0.32])
         body = rigid_part(body, eye, "mixamorig:Head")
+    return body
+
+
+def teeth(body: Body, rng: np.random.Generator) -> Body:
+    """Upper and lower rows of teeth: two thin curved bars inside the front of the mouth, separate parts bound to
+    the head (real heads keep them as their own meshes, often with no jaw bone)."""
+    head, top, size = _head_frame(body)
+    angles = np.linspace(-0.9, 0.9, 9)                                      # an arc across the front of the mouth
+    radius, depth = size * rng.uniform(0.2, 0.28), size * 0.04
+    for drop in (0.0, 0.06):
+        centre = head + (top - head) * (0.12 - drop) + [0, 0, size * 0.1]
+        bar = [trimesh.creation.box([depth, size * 0.05, depth], trimesh.transformations.translation_matrix(
+            centre + [radius * np.sin(a), 0, radius * np.cos(a)])) for a in angles]
+        body = rigid_part(body, trimesh.util.concatenate(bar), "mixamorig:Head")
     return body
 
 
@@ -295,7 +309,7 @@ def dressed(body: Body, rng: np.random.Generator, chance: float = 0.5) -> Body:
     for kind in ("robe", "cape"):
         if rng.random() < chance / 4:
             body = draped(body, kind, rng)
-    for add in (hat, hair, eyeballs, prop):
+    for add in (hat, hair, eyeballs, teeth, prop):
         if rng.random() < chance / 2:
             body = add(body, rng)
     if rng.random() < chance / 4:
