@@ -94,10 +94,16 @@ def write_rigged(output: Path, character: Mesh | Splats, rig: Rig, max_influence
 
 def load_predictor(skeleton: str | Path = "standard", models=None):
     """The shipped network for a skeleton, from ``models`` (a `predict.Predictors`, which keeps what it loads) or
-    loaded afresh."""
-    from .predict import Predictors
+    from this process's own, so repeated `animatable.rig` calls load each network once."""
+    global _MODELS
+    if models is None:
+        from .predict import Predictors
 
-    return (models or Predictors())(skeleton)
+        _MODELS = models = _MODELS or Predictors()
+    return models(skeleton)
+
+
+_MODELS = None
 
 
 def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "standard", options=None,

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .geometry import kinematics, transforms
-from .geometry.rotations import aligning_rotation, cube_rotations, matrix_to_quat, nearest_rotation, quat_multiply, rotation_angle
+from .geometry.rotations import aligning_rotation, matrix_to_quat, nearest_quarter_turn, nearest_rotation, quat_multiply, rotation_angle
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, tidy_bones, unposed_points
 from .io import InputError, Mesh, Splats
@@ -194,8 +194,7 @@ def stood_up(character, samples: np.ndarray, normals: np.ndarray, predictor: Pre
     as_is = body_confidence(predictor(samples, normals).spread, samples, predictor.skeleton)   # bones only
     if as_is >= NOT_BIPED:
         return None
-    centre = samples.mean(0)
-    M = transforms.compose(t=centre) @ transforms.compose(R) @ transforms.compose(t=-centre)
+    M = transforms.about(R, samples.mean(0))
     up, up_samples, up_normals = turned(character, M), transforms.apply(M, samples), normals @ R.T
     pred = predictor(up_samples, up_normals, points_of(up))
     if body_confidence(pred.spread, up_samples, predictor.skeleton) <= as_is:
@@ -213,18 +212,15 @@ def standing_turn(coarse: Predictor, samples: np.ndarray, normals: np.ndarray) -
     the coarse stage, asked again about the turned samples, must find them upright."""
     def snapped(points, normals) -> np.ndarray | None:
         pred = coarse(points, normals)
-        R = aligning_rotation(pred.heads[idx], coarse.skeleton.heads[idx])
-        off = rotation_angle(cube @ R.T)                                    # (24,) degrees from each orientation
-        return cube[off.argmin()] if off.min() <= SNAP else None
+        turn, off = nearest_quarter_turn(aligning_rotation(pred.heads[idx], coarse.skeleton.heads[idx]))
+        return turn if off <= SNAP else None
 
     short = [n.split(":")[-1] for n in coarse.skeleton.names]
     idx = [short.index(n) for n in TORSO]
-    cube = cube_rotations()
     R = snapped(samples, normals)
     if R is None or np.array_equal(R, np.eye(3)):
         return np.eye(3), 0.0
-    centre = samples.mean(0)
-    again = snapped((samples - centre) @ R.T + centre, normals @ R.T)
+    again = snapped(transforms.apply(transforms.about(R, samples.mean(0)), samples), normals @ R.T)
     if again is None or not np.array_equal(again, np.eye(3)):
         return np.eye(3), 0.0
     return R, float(rotation_angle(R))
@@ -281,10 +277,10 @@ def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.
     posed_joints = back @ transforms.rigid_inverse(M) @ transforms.compose(t=rest_heads)  # (K, 4, 4) world, input pose
     rig = rig_from_bones(skeleton, rest_heads, rest_tails, weights, pose=kinematics.local_transforms(posed_joints, skeleton.parents))
     if isinstance(character, Splats):
-        turned = character.rotations
-        if turned is not None:
-            turned = quat_multiply(matrix_to_quat(nearest_rotation(inv)), character.rotations)
-        return rig, replace(character, positions=rest, rotations=turned, normals=None, rig=None)
+        rotations = character.rotations
+        if rotations is not None:
+            rotations = quat_multiply(matrix_to_quat(nearest_rotation(inv)), character.rotations)
+        return rig, replace(character, positions=rest, rotations=rotations, normals=None, rig=None)
     normals = None
     if character.normals is not None:                                       # normals turn by the inverse transpose
         n = np.einsum("vji,vj->vi", np.linalg.inv(inv), character.normals)
@@ -310,7 +306,7 @@ def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, b
              for k, (n, p) in enumerate(zip(skeleton.names, skeleton.parents))]
     short = [n.split(":")[-1] for n in skeleton.names]
     regions = region_confidence(confidence, skeleton)
-    body = float(np.mean([c for r, c in regions.items() if "fingers" not in r]))
+    body = whole_body(regions)
     warnings = shape_warnings(samples, heads, short)
     extent = np.ptp(samples, axis=0)
     if (extent[2] > MAX_DEPTH * extent[1] or body < NOT_BIPED
@@ -343,10 +339,14 @@ def region_confidence(confidence: np.ndarray, skeleton: Skeleton) -> dict[str, f
     return regions
 
 
-def body_confidence(spread: np.ndarray, samples: np.ndarray, skeleton: Skeleton) -> float:
+def whole_body(regions: dict[str, float]) -> float:
     """The whole body's confidence: the mean of the non-finger regions'."""
-    regions = region_confidence(bone_confidence(spread, samples), skeleton)
     return float(np.mean([c for r, c in regions.items() if "fingers" not in r]))
+
+
+def body_confidence(spread: np.ndarray, samples: np.ndarray, skeleton: Skeleton) -> float:
+    """The whole body's confidence from the mirror passes' disagreement (K,)."""
+    return whole_body(region_confidence(bone_confidence(spread, samples), skeleton))
 
 
 def inside_share(character, heads: np.ndarray, skeleton: Skeleton) -> float:

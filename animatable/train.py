@@ -23,6 +23,7 @@ import torch
 
 from .data.batches import collate
 from .data.poses import whole_body_turn
+from .data.real import real_bodies
 from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
 from .data.synthetic import SampleConfig, rotated_sample
 from .model.config import PRESETS, ModelConfig
@@ -57,8 +58,8 @@ class TrainConfig:
                                     # orientations files come in, each jittered by up to 20 degrees)
     real_val: str = ""              # a folder of rigged characters also scored at each validation (skipped if absent)
     init: str = ""                  # start from these weights (a shipped fp16 file or a checkpoint)
-    extra_bones: bool = False       # fine-tune the ears-tail skeleton onto ``init`` (paper §3.5): only the extra bones'
-                                    # queries and the final weight layer learn, on characters grown ears and a tail
+    extra_bones: bool = False       # fine-tune the ears-tail skeleton onto ``init`` (paper §3.5) on characters grown
+                                    # ears and a tail; what learns is ``tune``
     tune: str = "last"              # with extra_bones: "last" (the paper's: the extra queries and the final weight
                                     # layer) or "decoders" (all of the weight, bone and structure decoders; the
                                     # shape encoder stays frozen)
@@ -103,8 +104,6 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
     disjoint samples."""
     if cfg.batch_size % cfg.views or (cfg.views > 1 and not cfg.global_rotation):
         raise ValueError(f"views={cfg.views} needs global_rotation and must divide batch_size={cfg.batch_size}")
-    if cfg.rotations not in ("any", "cube"):
-        raise ValueError(f"rotations must be 'any' or 'cube', not {cfg.rotations!r}")
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones)
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world) if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])
@@ -169,16 +168,15 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
     return {k: float(np.mean(v)) for k, v in out.items() if v}
 
 
-def validate_real(model: Rigger, folder: str) -> dict:
-    """Bone-head error (% of height) and weight error on real rigged characters, rest and posed inputs, predicted
-    as `animatable rig` predicts (`eval.real`); on a CPU copy of the model."""
+def validate_real(model: Rigger, bodies: list) -> dict:
+    """Bone-head error (% of height) and weight error on real rigged characters (`data.real.real_bodies`), rest and
+    posed inputs, predicted as `animatable rig` predicts (`eval.real`); on a CPU copy of the model."""
     import copy
 
     from .eval.real import evaluate_real
     from .predict import Predictor
 
-    rows = evaluate_real(Predictor(copy.deepcopy(model).float().cpu().eval()), folder, heat=False)
-    model.train()
+    rows = evaluate_real(Predictor(copy.deepcopy(model).float().cpu().eval()), bodies, heat=False)
     out = {f"val_real_{kind}_joint_err_pct": float(np.mean([r["joint_err_pct"] for r in rows if r["input"] == kind]))
            for kind in ("rest", "posed")}
     if all("weight_err" in r for r in rows):
@@ -258,6 +256,7 @@ def main(cfg: TrainConfig) -> Path:
         out.mkdir(parents=True, exist_ok=True)
         print(f"model {model.extra_repr()}, ranks {world} on {device}, config {cfg}")
     val = validation_set(cfg, model_cfg) if lead else []
+    real = real_bodies(cfg.real_val) if lead and cfg.real_val and Path(cfg.real_val).is_dir() else []  # read once
     data = batches(cfg, model_cfg, rank, world)
     rng = np.random.default_rng(cfg.seed + step)
     start, first_step = time.perf_counter(), step
@@ -279,8 +278,8 @@ def main(cfg: TrainConfig) -> Path:
                       "samples_per_s": (step - first_step) * cfg.batch_size * world / (time.perf_counter() - start)}
             if step % cfg.val_every == 0 or step == cfg.steps:
                 record.update({f"val_{k}": v for k, v in validate(model, val, cfg, device).items()})
-                if cfg.real_val and Path(cfg.real_val).is_dir():
-                    record.update(validate_real(model, cfg.real_val))
+                if real:
+                    record.update(validate_real(model, real))
                 if record["val_joint_err_pct"] < best:
                     best = record["val_joint_err_pct"]
                     export_weights(model, out / "best_fp16.pt", {"step": step, "config": asdict(cfg),

@@ -20,15 +20,12 @@ from animatable.data.poses import random_pose, whole_body_turn
 from animatable.data.real import standard_body
 from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig, posed_sample
-from animatable.geometry.rotations import aligning_rotation, cube_rotations, rotation_angle
+from animatable.geometry.rotations import aligning_rotation, nearest_quarter_turn, rotation_angle
 from animatable.io import read_character
 from animatable.predict import COARSE_WEIGHTS, Predictor
 from animatable.rigging import TORSO, standing_turn
 
 HERE = Path(__file__).resolve().parent
-
-
-CUBE = cube_rotations()
 
 
 def turn_error(coarse: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, float, float]:
@@ -38,7 +35,7 @@ def turn_error(coarse: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, fl
     points, normals, heads = sample["points"] @ T.T, sample["normals"] @ T.T, sample["heads"] @ T.T
     R, found = standing_turn(coarse, points.astype(np.float64), normals.astype(np.float64))
     truth = aligning_rotation(heads[idx], coarse.skeleton.heads[idx])
-    snapped = CUBE[rotation_angle(CUBE @ truth.T).argmin()]
+    snapped, _ = nearest_quarter_turn(truth)
     return bool(rotation_angle(R @ snapped.T) < 1e-6 or rotation_angle(R @ truth.T) < 20), float(rotation_angle(R @ truth.T)), found
 
 

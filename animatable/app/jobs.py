@@ -14,7 +14,6 @@ from pathlib import Path
 from ..io.read import INPUT_SUFFIXES
 
 
-
 class Busy(Exception):
     """The queue is full; the client should try again later."""
 

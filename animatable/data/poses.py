@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..geometry.rotations import axis_angle_to_matrix, cube_rotations, euler_to_matrix, quat_to_matrix, random_rotation
+from ..geometry.rotations import QUARTER_TURNS, axis_angle_to_matrix, euler_to_matrix, quat_to_matrix, random_rotation
 from ..skeleton import Skeleton
 
 LIMITS = {  # bare bone name -> ((x lo, hi), (y lo, hi), (z lo, hi)) in degrees, left side
@@ -59,17 +59,16 @@ def random_pose(skeleton: Skeleton, rng: np.random.Generator, intensity: float |
     return R
 
 
-CUBE = cube_rotations()
-
-
 def whole_body_turn(rng: np.random.Generator, rotations: str = "cube") -> np.ndarray:
     """(3, 3) a rotation of the whole character for coarse-stage data: "any" uniform, or "cube" one of the 24
     quarter-turn orientations files come in (Z-up exports, facing away, upside down, lying) jittered by up to 20°."""
     if rotations == "any":
         return random_rotation(rng)
+    if rotations != "cube":
+        raise ValueError(f"rotations must be 'any' or 'cube', not {rotations!r}")
     axis = rng.normal(size=3)
     jitter = axis_angle_to_matrix(axis / np.linalg.norm(axis) * np.radians(rng.uniform(0, 20)))
-    return CUBE[rng.integers(len(CUBE))] @ jitter
+    return QUARTER_TURNS[rng.integers(len(QUARTER_TURNS))] @ jitter
 
 
 def mirrored_pose(skeleton: Skeleton, R: np.ndarray) -> np.ndarray:

@@ -9,7 +9,6 @@ Standard bones the rig lacks are masked (paper S3.1) and placed on their parent 
 from __future__ import annotations
 
 import logging
-
 from pathlib import Path
 
 import numpy as np

@@ -62,7 +62,7 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
     M = pose_transforms(body, random_pose(s, rng, intensity=POSE_INTENSITY))
     posed = replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
     posed_heads, posed_tails = transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0]
-    T = transforms.compose(t=posed.vertices.mean(0)) @ transforms.compose(whole_body_turn(rng)) @ transforms.compose(t=-posed.vertices.mean(0))
+    T = transforms.about(whole_body_turn(rng), posed.vertices.mean(0))
     inputs = {"rest": (bare, body.heads, body.tails), "posed": (posed, posed_heads, posed_tails),
               "turned": (replace(posed, vertices=transforms.apply(T, posed.vertices)),      # lying, upside down, ...
                          transforms.apply(T, posed_heads), transforms.apply(T, posed_tails))}

@@ -24,13 +24,14 @@ def rolled_up(weights: np.ndarray, skeleton, mask: np.ndarray) -> np.ndarray:
     return out
 
 
-def evaluate_real(predictor: Predictor, folder: str | Path, seed: int = 0, heat: bool = True) -> list[dict]:
+def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0, heat: bool = True) -> list[dict]:
     """Per character and input kind (rest, posed): mean bone-head error (% of height), learned weight error and
-    (with ``heat``) bone-heat weight error on the predicted skeleton, both on the character's vertices."""
+    (with ``heat``) bone-heat weight error on the predicted skeleton, both on the character's vertices. ``bodies``:
+    a folder of rigged characters, or what `data.real.real_bodies` read from one."""
     rng = np.random.default_rng(seed)
     skeleton = predictor.skeleton
     rows = []
-    for body, mask in real_bodies(folder):
+    for body, mask in real_bodies(bodies) if isinstance(bodies, (str, Path)) else bodies:
         height = np.ptp(body.vertices[:, 1])
         for kind in ("rest", "posed"):
             R = random_pose(body.skeleton, rng, intensity=0.0 if kind == "rest" else 0.5)

@@ -192,9 +192,7 @@ def aligning_rotation(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
     return U @ np.diag([1.0, 1.0, d]) @ Vt
 
 
-def cube_rotations() -> np.ndarray:
-    """(24, 3, 3) the rotations that map the coordinate axes onto themselves (signed permutations, det +1): every
-    way a file can be turned by quarter turns (Z-up exports, facing -Z or +X, upside down, lying on a side)."""
+def _quarter_turns() -> np.ndarray:
     import itertools
 
     out = []
@@ -207,6 +205,16 @@ def cube_rotations() -> np.ndarray:
     return np.stack(out)
 
 
+QUARTER_TURNS = _quarter_turns()  # (24, 3, 3) rotations mapping the axes onto themselves (signed permutations, det +1):
+                                  # every way a file can come turned (Z-up, facing -Z or +X, upside down, lying)
+
+
 def rotation_angle(R: np.ndarray) -> np.ndarray:
     """Angles in degrees (...) of rotations R (..., 3, 3)."""
     return np.degrees(np.arccos(np.clip((np.trace(R, axis1=-2, axis2=-1) - 1) / 2, -1, 1)))
+
+
+def nearest_quarter_turn(R: np.ndarray) -> tuple[np.ndarray, float]:
+    """The quarter-turn orientation (3, 3) nearest to the rotation R (3, 3), and the angle between them in degrees."""
+    off = rotation_angle(QUARTER_TURNS @ R.T)                               # (24,)
+    return QUARTER_TURNS[off.argmin()], float(off.min())

@@ -29,6 +29,11 @@ def trs_matrix(t: Tensor, q: Tensor, s: Tensor) -> Tensor:
     return compose(quat_to_matrix(q), t, s)
 
 
+def about(R, centre):
+    """(4, 4) the rotation R (3, 3) about the point ``centre`` (3,)."""
+    return compose(t=centre) @ compose(R) @ compose(t=-centre)
+
+
 @array_api
 def rigid_inverse(M: Tensor) -> Tensor:
     """Inverses (..., 4, 4) of rigid transforms (..., 4, 4) without a general matrix inverse."""
