@@ -66,6 +66,13 @@ class TrainConfig:
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
 
+    def __post_init__(self):
+        if self.rotations not in ("any", "cube") or self.tune not in ("last", "decoders"):
+            raise ValueError(f"rotations must be 'any' or 'cube' (got {self.rotations!r}), tune 'last' or 'decoders' "
+                             f"(got {self.tune!r})")
+        if self.batch_size % self.views or (self.views > 1 and not self.global_rotation):
+            raise ValueError(f"views={self.views} needs global_rotation and must divide batch_size={self.batch_size}")
+
     @classmethod
     def load(cls, path: str | Path, **overrides) -> "TrainConfig":
         data = json.loads(Path(path).read_text())
@@ -102,8 +109,6 @@ def distributed() -> tuple[int, int, torch.device]:
 def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int = 1):
     """An endless iterator of training batches (torch), generated in ``workers`` background processes; ranks draw
     disjoint samples."""
-    if cfg.batch_size % cfg.views or (cfg.views > 1 and not cfg.global_rotation):
-        raise ValueError(f"views={cfg.views} needs global_rotation and must divide batch_size={cfg.batch_size}")
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones)
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world) if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])

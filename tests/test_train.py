@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 import torch
 
+from animatable.cli import main
 from animatable.train import TrainConfig, learning_rate
 
 
@@ -25,6 +26,10 @@ def test_configs_reject_unknown_keys_and_ship_valid(tmp_path):
     bad.write_text(json.dumps({"model": "tiny", "stpes": 5}))
     with pytest.raises(ValueError, match="stpes"):
         TrainConfig.load(bad)
+    bad.write_text(json.dumps({"model": "tiny", "tune": "everything"}))
+    with pytest.raises(ValueError, match="tune"):                                 # at load, not in a worker later
+        TrainConfig.load(bad)
+    assert main(["train", "--config", str(bad)]) == 2                            # a one-line error, no traceback
 
 
 def test_real_character_validation_runs_on_a_rigged_folder(tmp_path, capsule):
