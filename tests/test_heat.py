@@ -138,3 +138,26 @@ def test_real_characters_skin_without_nan():
         check_weights(W, rig.n_joints)
         from animatable.eval.metrics import weight_error
         assert weight_error(W, rig.weights) < 0.6, path.name
+
+
+def test_facing_distances_lengthen_bones_the_surface_turns_from():
+    from animatable.skinning.heat import facing_distances
+
+    points = np.array([[0.0, 1.0, 0.0]])
+    closest = np.zeros((1, 3, 3))                                           # three bones, all nearest at the origin
+    normals = np.array([[0.0, 1.0, 0.0]])                                   # facing straight away from them
+    dist = np.array([[1.0, 1.0, np.inf]])
+    closest[0, 1] = [1.0, 1.0, 0.0]                                         # bone 1 lies beside the point
+    dist[0, 1] = 1.0
+    got = facing_distances(points, normals, closest, dist)
+    assert np.allclose(got[0, :2], [1 / (0.5 * 2.001), 1 / (0.5 * 1.001)]) and np.isinf(got[0, 2])
+
+
+def test_inside_mesh_agrees_with_a_sphere():
+    from animatable.geometry.inside import inside_mesh
+
+    sphere = trimesh.creation.icosphere(3)
+    rng = np.random.default_rng(0)
+    probes = rng.normal(size=(400, 3))
+    probes *= (rng.uniform(0, 0.9, 400) + (rng.random(400) < 0.5) * 1.15)[:, None] / np.linalg.norm(probes, axis=1, keepdims=True)
+    assert (inside_mesh(sphere.vertices, sphere.faces, probes) == (np.linalg.norm(probes, axis=1) < 1)).all()

@@ -59,7 +59,12 @@ def test_stylised_bones_and_mesh_stay_consistent(body):
     big = stylised(body, scales)
     head = body.skeleton.index("mixamorig:Head")
     ratio = np.linalg.norm(big.tails[head] - big.heads[head]) / np.linalg.norm(body.tails[head] - body.heads[head])
-    assert np.isclose(ratio, scales[head])
+    assert np.isclose(ratio, scales[head, 0])
+    arm = body.skeleton.index("mixamorig:LeftForeArm")                      # across: distance from the bone's axis
+    own = body.weights[:, arm] > 0.999
+    assert own.sum() >= 8 and not np.isclose(scales[arm, 0], scales[arm, 1], rtol=0.05)
+    radius = lambda b: np.linalg.norm(np.cross(b.vertices[own] - b.heads[arm], b.tails[arm] - b.heads[arm]), axis=1) / np.linalg.norm(b.tails[arm] - b.heads[arm])
+    assert np.allclose(radius(big), scales[arm, 1] * radius(body), rtol=1e-6, atol=1e-9)
     connected = np.flatnonzero(body.skeleton.connected)
     assert np.allclose(big.heads[connected], big.tails[body.skeleton.parents[connected]], atol=1e-9)
     check_ground_truth(big, random_pose(body.skeleton, rng), rng)

@@ -1,5 +1,6 @@
 """Rest-pose bodies for the synthetic engine: the CC0 MPFB2 body of `anny` over its phenotype space, turned into the
-standard T-pose, and cartoon proportions by per-bone scaling that keeps bones and weights exactly consistent."""
+standard T-pose, and cartoon proportions by per-bone scaling (along and across each bone) that keeps bones and weights
+exactly consistent."""
 
 from __future__ import annotations
 
@@ -67,48 +68,51 @@ def t_posed(body: Body) -> Body:
 
 
 def stylised(body: Body, scales: np.ndarray) -> Body:
-    """Cartoon proportions: bone k and the geometry it carries grow by ``scales[k]`` (K,) about its head; children
-    move with the parent's growth. Bones and weights stay exactly consistent with the new mesh."""
+    """Cartoon proportions: bone k and the geometry it carries grow about its head by ``scales[k, 0]`` along the
+    bone and ``scales[k, 1]`` across it ((K, 2); a (K,) array scales both ways alike), so limbs can be short and
+    thick or a torso wide; children move with the parent's growth. Bones and weights stay exactly consistent."""
     s = body.skeleton
+    scales = np.asarray(scales, np.float64)
+    scales = np.stack([scales, scales], -1) if scales.ndim == 1 else scales
+    axis = body.tails - body.heads
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True) + 1e-12                # (K, 3) unit bone directions
+    along = np.einsum("ki,kj->kij", axis, axis)                                # (K, 3, 3) projector onto the bone
+    A = scales[:, 0, None, None] * along + scales[:, 1, None, None] * (np.eye(3) - along)  # (K, 3, 3)
     heads = body.heads.copy()
     for k in range(s.n_bones):
         p = s.parents[k]
         if p >= 0:
-            heads[k] = heads[p] + scales[p] * (body.heads[k] - body.heads[p])
-    # vertex transform of bone k: v -> heads'[k] + scales[k] * (v - heads[k])
-    M = transforms.compose(np.eye(3) * scales[:, None, None], heads - scales[:, None] * body.heads)
-    tails = heads + scales[:, None] * (body.tails - body.heads)
+            heads[k] = heads[p] + A[p] @ (body.heads[k] - body.heads[p])
+    # vertex transform of bone k: v -> heads'[k] + A[k] (v - heads[k])
+    M = transforms.compose(A, heads - np.einsum("kij,kj->ki", A, body.heads))
+    tails = heads + np.einsum("kij,kj->ki", A, body.tails - body.heads)
     vertices = linear_blend(body.vertices, body.weights.astype(np.float64), M)
     return replace(body, vertices=vertices, heads=heads, tails=tails, info={**body.info, "bone_scales": scales.tolist()})
 
 
+BONE_GROUPS = {  # bare bone name -> group whose scale it takes (unlisted bones: 1, e.g. fingers follow their hand)
+    "Head": "Head", "Neck": "Neck", "Hips": "Spine", "Spine": "Spine", "Spine1": "Spine", "Spine2": "Spine",
+    "Shoulder": "Shoulder", "Arm": "Arm", "ForeArm": "Arm", "Hand": "Hand", "UpLeg": "Leg", "Leg": "Leg",
+    "Foot": "Foot", "ToeBase": "Foot"}
+LENGTHS = {"Head": (0.8, 3.0), "Neck": (0.6, 1.5), "Spine": (0.75, 1.4), "Shoulder": (0.7, 1.6), "Arm": (0.6, 1.5),
+           "Hand": (0.6, 1.8), "Leg": (0.55, 1.4), "Foot": (0.6, 1.8)}
+WIDTHS = {"Head": (0.85, 1.3), "Neck": (0.7, 2.0), "Spine": (0.8, 1.7), "Arm": (0.7, 2.2), "Leg": (0.7, 2.0)}  # x length
+
+
 def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: float = 1.0) -> np.ndarray:
-    """(K,) per-bone scales for a random cartoon character, symmetric left/right: heads up to 3x (chibi), limbs,
-    torso, hands and feet from 0.6x to 1.6x. ``strength`` 0 gives all ones."""
+    """(K, 2) per-bone scales along and across each bone for a random cartoon character, symmetric left/right:
+    heads up to 3x (chibi), limbs, torso, hands and feet from 0.6x to 1.6x long, limbs up to 2.2x as thick for
+    their length (short stout limbs, wide torsos). ``strength`` 0 gives all ones."""
     def pick(lo, hi):
         return float(np.exp(rng.uniform(np.log(lo), np.log(hi)) * strength))
 
-    groups = {"Head": pick(0.8, 3.0), "Neck": pick(0.6, 1.5), "Spine": pick(0.75, 1.4), "Shoulder": pick(0.7, 1.6),
-              "Arm": pick(0.6, 1.5), "Hand": pick(0.6, 1.8), "Leg": pick(0.55, 1.4), "Foot": pick(0.6, 1.8)}
-    out = np.ones(skeleton.n_bones)
+    length = {g: pick(*r) for g, r in LENGTHS.items()}
+    width = {g: length[g] * (pick(*WIDTHS[g]) if g in WIDTHS else 1.0) for g in LENGTHS}
+    out = np.ones((skeleton.n_bones, 2))
     for k, name in enumerate(skeleton.names):
-        bare = name.split(":")[-1].replace("Left", "").replace("Right", "")
-        if bare == "Head":
-            out[k] = groups["Head"]
-        elif bare == "Neck":
-            out[k] = groups["Neck"]
-        elif bare.startswith("Spine"):
-            out[k] = groups["Spine"]
-        elif bare == "Shoulder":
-            out[k] = groups["Shoulder"]
-        elif bare in ("Arm", "ForeArm"):
-            out[k] = groups["Arm"]
-        elif bare.startswith("Hand"):
-            out[k] = groups["Hand"] if bare == "Hand" else 1.0
-        elif bare in ("UpLeg", "Leg"):
-            out[k] = groups["Leg"]
-        elif bare in ("Foot", "ToeBase"):
-            out[k] = groups["Foot"]
+        group = BONE_GROUPS.get(name.split(":")[-1].replace("Left", "").replace("Right", ""))
+        if group is not None:
+            out[k] = length[group], width[group]
     return out
 
 

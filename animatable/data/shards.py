@@ -1,7 +1,7 @@
 """Writing synthetic samples to sharded .npz files, reading them back, and generating on the fly, for training.
 
 A shard ``shard-00000.npz`` stacks ``shard_size`` samples: every field of `synthetic.posed_sample` with a leading
-(B,) axis, plus ``phenotype`` (B, 6) and ``bone_scales`` (B, K). Weight fields are stored as their 4 strongest
+(B,) axis, plus ``phenotype`` (B, 6) and ``bone_scales`` (B, K, 2). Weight fields are stored as their 4 strongest
 joints (``*_weights_idx`` uint8, ``*_weights_val`` float16) and made dense again on reading. Generation is deterministic for a seed: sample i of
 a run uses the generator seeded with (seed, i), whatever the shard size or worker count.
 """
@@ -65,7 +65,7 @@ def sample_at(source, seed: int, index: int, config: SampleConfig, library=None,
     body_rng = rng if reuse == 1 else np.random.default_rng([seed, index // reuse, 1])
     body, mask, phenotype = source.draw(body_rng)
     sample = random_sample(body, rng, config, mask, library)
-    scales = np.asarray(sample.pop("bone_scales", np.ones(body.skeleton.n_bones)), np.float32)
+    scales = np.asarray(sample.pop("bone_scales", np.ones((body.skeleton.n_bones, 2))), np.float32)
     return {**sample, "phenotype": np.asarray(phenotype, np.float32), "bone_scales": scales}
 
 

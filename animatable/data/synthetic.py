@@ -67,7 +67,7 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
                   mask: np.ndarray | None = None, library: PoseLibrary | None = None) -> dict:
     """A random cartoon version of ``body`` in a random pose (or the T-pose for ``rest_fraction`` of samples)."""
     skeleton = body.skeleton
-    scales = random_bone_scales(skeleton, rng, strength=config.stylise * rng.random())
+    scales = random_bone_scales(skeleton, rng, strength=config.stylise * np.sqrt(rng.random()))  # skewed to strong
     body = dressed(on_the_floor(stylised(body, scales)), rng, config.accessories)
     if rng.random() < config.accessories / 8:                               # mitten hands: no finger bones
         body, hands = mittens(body)

@@ -1,4 +1,5 @@
-"""Inside tests against a triangle mesh by ray parity, vectorised over probes and triangles (no spatial index)."""
+"""Inside tests against a triangle mesh by ray parity, vectorised over probes and triangles (no spatial index:
+triangles out of a ray's way are culled by their extent across it)."""
 
 from __future__ import annotations
 
@@ -8,26 +9,34 @@ _DIRECTIONS = np.array([[0.5773, 0.5774, 0.5775], [-0.6, 0.64, -0.48], [0.28, -0
 
 
 def ray_hits(origins: np.ndarray, direction: np.ndarray, tri: np.ndarray) -> np.ndarray:
-    """(P,) how many triangles (F, 3, 3) the ray from each origin (P, 3) along ``direction`` (3,) crosses
-    (Moller-Trumbore, all pairs at once; fine for a few hundred probes)."""
-    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]                  # (F, 3)
-    p = np.cross(direction, e2)                                             # (F, 3)
-    det = (e1 * p).sum(1)                                                   # (F,)
+    """(P,) how many triangles (F, 3, 3) the ray from each origin (P, 3) along the unit ``direction`` (3,) crosses:
+    triangles whose extent across the ray misses the origin are culled, Moller-Trumbore runs on the rest."""
+    a = np.cross(direction, [1.0, 0.0, 0.0] if abs(direction[0]) < 0.9 else [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a)
+    across = np.stack([a, np.cross(direction, a)], 1)                       # (3, 2) plane normal to the ray
+    t2, o2 = tri @ across, origins @ across                                 # (F, 3, 2), (P, 2)
+    lo, hi = t2.min(1), t2.max(1)                                           # (F, 2)
+    near = ((lo[None] <= o2[:, None]) & (hi[None] >= o2[:, None])).all(-1)  # (P, F) candidate pairs
+    pi, fi = np.nonzero(near)
+    e1, e2 = tri[fi, 1] - tri[fi, 0], tri[fi, 2] - tri[fi, 0]              # (n, 3)
+    p = np.cross(direction, e2)
+    det = np.einsum("nc,nc->n", e1, p)
     ok = np.abs(det) > 1e-14
     inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
-    s = origins[:, None, :] - tri[None, :, 0]                               # (P, F, 3)
-    u = (s * p[None]).sum(-1) * inv                                         # (P, F)
-    q = np.cross(s, e1[None])                                               # (P, F, 3)
+    s = origins[pi] - tri[fi, 0]
+    u = np.einsum("nc,nc->n", s, p) * inv
+    q = np.cross(s, e1)
     v = (q @ direction) * inv
-    t = (q * e2[None]).sum(-1) * inv
-    return (ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)).sum(1)
+    t = np.einsum("nc,nc->n", q, e2) * inv
+    hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
+    return np.bincount(pi[hit], minlength=len(origins))
 
 
 def inside_mesh(points: np.ndarray, faces: np.ndarray, probes: np.ndarray) -> np.ndarray:
     """(P,) bool, probes inside the mesh: odd crossings along a majority of three generic directions.
     Approximate for open or self-intersecting meshes, which is what real assets are."""
     tri = points[faces]
-    chunk = max(1, int(2e7 // max(len(faces), 1)))                         # keeps (chunk, F, 3) arrays near 500 MB
+    chunk = max(1, int(2e7 // max(len(faces), 1)))                         # keeps (chunk, F) masks near 20 MB
     votes = np.zeros(len(probes), int)
     for d in _DIRECTIONS / np.linalg.norm(_DIRECTIONS, axis=1, keepdims=True):
         for start in range(0, len(probes), chunk):

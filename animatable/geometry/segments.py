@@ -11,10 +11,10 @@ def closest_on_segments(points: np.ndarray, heads: np.ndarray, tails: np.ndarray
     Segments are heads (K, 3) -> tails (K, 3); a zero-length segment is its head.
     """
     d = tails - heads                                                       # (K, 3)
-    length2 = (d * d).sum(1)                                                # (K,)
+    length2 = np.einsum("kc,kc->k", d, d)                                   # (K,)
     rel = points[:, None, :] - heads[None]                                  # (N, K, 3)
-    t = np.clip((rel * d).sum(-1) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)  # (N, K)
+    t = np.clip(np.einsum("nkc,kc->nk", rel, d) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)  # (N, K)
     t = np.where(length2 > 0, t, 0.0)
-    closest = heads[None] + t[..., None] * d[None]                          # (N, K, 3)
-    return closest, np.linalg.norm(points[:, None, :] - closest, axis=-1)
-
+    offset = t[..., None] * d[None]                                         # (N, K, 3) head -> closest point
+    rel -= offset                                                           # now closest -> point
+    return heads[None] + offset, np.sqrt(np.einsum("nkc,nkc->nk", rel, rel))
