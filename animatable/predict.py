@@ -1,6 +1,8 @@
 """The learned stage: surface samples of one character -> bones, pose-to-rest rotations and blend weights, in the
 input's own frame. The shape is encoded once; its mirror image rides in the same batch, and the two answers are
-averaged (left and right swapped back) — their disagreement per bone is the confidence the report gives."""
+averaged (left and right swapped back) — their disagreement per bone is the confidence the report gives. Where
+weights are asked for, each limb, neck, head and finger joint moves to the centroid of its parent's and its own
+weight boundary on the query points (`geometry.joints`; MODEL_CARD.md has the measurements)."""
 
 from __future__ import annotations
 
@@ -12,6 +14,7 @@ import torch
 
 from .data.batches import latent_indices, unit_frame
 from .geometry.dual_quaternions import dq_to_matrix
+from .geometry.joints import joints_from_weights
 from .geometry.rotations import matrix_to_quat, quat_to_matrix
 from .model.network import Rigger, load_rigger
 from .skeleton import Skeleton, load_skeleton
@@ -20,6 +23,10 @@ WEIGHTS = Path(__file__).parent / "weights" / "fine_cpu.pt"
 COARSE_WEIGHTS = Path(__file__).parent / "weights" / "coarse_cpu.pt"
 SHIPPED = {"standard": WEIGHTS, "ears-tail": Path(__file__).parent / "weights" / "fine_ears_tail.pt"}  # fine stage by skeleton
 MIRROR = np.diag([-1.0, 1.0, 1.0])
+# Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine
+# and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over.
+NETWORK_JOINTS = ("Hips", "Spine", "Spine1", "Spine2", "LeftShoulder", "RightShoulder")
+READ_OFF_QUERIES = 65536            # joints are read off the weights of at most this many queries
 MIRRORED_WEIGHT_QUERIES = 65536     # above this many vertices, weights come from the unmirrored pass only
 
 
@@ -73,8 +80,30 @@ class Predictor:
         direct = joints[0].reshape(-1, 2, 3)
         R_back = MIRROR @ R[1][self.mirror] @ MIRROR
         bones = 0.5 * (direct + back) * scale + centre                             # (K, 2, 3)
-        return Prediction(heads=bones[:, 0], tails=bones[:, 1], to_rest=mean_rotation(R[0], R_back),
+        heads, tails = bones[:, 0], bones[:, 1]
+        if weights is not None:
+            heads, tails = self._read_off(points, queries, weights, heads, tails)
+        return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R[0], R_back),
                           weights=weights, spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
+
+    def _read_off(self, points: np.ndarray, queries: np.ndarray, weights: np.ndarray, heads: np.ndarray,
+                  tails: np.ndarray):
+        """Heads and tails (K, 3) with the joints read off the weights at (up to READ_OFF_QUERIES of) the queries
+        that lie on the sampled surface (points (N, 3)), so floaters do not pull them: a bone's tail is its connected
+        child's new head, other tails move with their own head."""
+        from scipy.spatial import cKDTree
+
+        s = self.skeleton
+        pick = np.linspace(0, len(queries) - 1, min(len(queries), READ_OFF_QUERIES)).round().astype(int)
+        tree = cKDTree(points)
+        spacing = np.median(tree.query(points, k=2)[0][:, 1])
+        pick = pick[tree.query(queries[pick], distance_upper_bound=4 * spacing)[0] < np.inf]
+        read = np.array([n.split(":")[-1] not in NETWORK_JOINTS for n in s.names])
+        new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, read)
+        tails = tails + (new - heads)
+        child = np.flatnonzero(s.connected & (s.parents >= 0))                    # one connected child per bone at most
+        tails[s.parents[child]] = new[child]
+        return new, tails
 
     def _weights(self, q_unit: np.ndarray, latents: torch.Tensor) -> np.ndarray:
         """(Q, K) weights at unit-frame queries (Q, 3), averaged with the mirror image's up to

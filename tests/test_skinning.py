@@ -68,3 +68,21 @@ def test_rig_deform_identity_and_rotation(capsule):
     centre = rig.heads[hips]
     expect = (mesh.vertices - centre) @ axis_angle_to_matrix(np.array([0, np.pi / 2, 0])).T + centre
     assert np.allclose(posed, expect, atol=1e-9)
+
+
+def test_joints_from_weights_sit_at_the_centre_of_the_weight_boundary():
+    from animatable.geometry.joints import joints_from_weights
+
+    # a tube along x, bone 0 (root) from x=0 to 1, bone 1 from 1 to 2; weights hand over linearly around x = 1.2
+    rng = np.random.default_rng(0)
+    x = rng.uniform(0, 2, 4000)
+    angle = rng.uniform(0, 2 * np.pi, 4000)
+    points = np.stack([x, 0.3 * np.cos(angle) + 0.5, 0.3 * np.sin(angle) - 0.2], 1)
+    child = np.clip((x - 1.2) / 0.4 + 0.5, 0, 1)
+    weights = np.stack([1 - child, child, np.zeros_like(x)], 1)                # bone 2 has no weight anywhere
+    given = np.array([[9.0, 9, 9], [1.0, 0, 0], [5.0, 5, 5]])
+    got = joints_from_weights(points, weights, np.array([-1, 0, 1]), given, np.ones(3, bool))
+    assert np.allclose(got[1], [1.2, 0.5, -0.2], atol=0.02)                 # on the axis, where the weights cross
+    assert np.array_equal(got[[0, 2]], given[[0, 2]])                       # root and weightless bone keep theirs
+    kept = joints_from_weights(points, weights, np.array([-1, 0, 1]), given, np.array([True, False, True]))
+    assert np.array_equal(kept, given)                                      # a bone not to read keeps its own

@@ -33,12 +33,17 @@ def ray_hits(origins: np.ndarray, direction: np.ndarray, tri: np.ndarray) -> np.
 
 
 def inside_mesh(points: np.ndarray, faces: np.ndarray, probes: np.ndarray) -> np.ndarray:
-    """(P,) bool, probes inside the mesh: odd crossings along a majority of three generic directions.
-    Approximate for open or self-intersecting meshes, which is what real assets are."""
+    """(P,) bool, probes inside the mesh: odd crossings along a majority of three generic directions (the third
+    cast only where the first two disagree). Approximate for open or self-intersecting meshes, which is what real
+    assets are."""
     tri = points[faces]
     chunk = max(1, int(2e7 // max(len(faces), 1)))                         # keeps (chunk, F) masks near 20 MB
-    votes = np.zeros(len(probes), int)
-    for d in _DIRECTIONS / np.linalg.norm(_DIRECTIONS, axis=1, keepdims=True):
-        for start in range(0, len(probes), chunk):
-            votes[start: start + chunk] += ray_hits(probes[start: start + chunk], d, tri) % 2
+    directions = _DIRECTIONS / np.linalg.norm(_DIRECTIONS, axis=1, keepdims=True)
+
+    def odd(d, at):
+        return np.concatenate([ray_hits(at[s: s + chunk], d, tri) % 2 for s in range(0, len(at), chunk)] or [np.zeros(0, int)])
+
+    votes = odd(directions[0], probes) + odd(directions[1], probes)
+    split = np.flatnonzero(votes == 1)
+    votes[split] += odd(directions[2], probes[split])
     return votes >= 2
