@@ -27,6 +27,7 @@ MIRROR = np.diag([-1.0, 1.0, 1.0])
 # and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over.
 NETWORK_JOINTS = ("Hips", "Spine", "Spine1", "Spine2", "LeftShoulder", "RightShoulder")
 READ_OFF_QUERIES = 65536            # joints are read off the weights of at most this many queries
+REACH = 0.5                         # a boundary ring's radius may be at most this share of the longer of its two bones
 MIRRORED_WEIGHT_QUERIES = 65536     # above this many vertices, weights come from the unmirrored pass only
 
 
@@ -37,6 +38,7 @@ class Prediction:
     to_rest: np.ndarray             # (K, 3, 3) per-bone rotation from the input pose to the rest pose
     weights: np.ndarray | None      # (Q, K) float32, rows sum to 1; None without queries (the coarse stage)
     spread: np.ndarray              # (K,) distance between the direct and the mirrored answer, input units
+    regressed: np.ndarray | None = None  # (K, 3) the network's own heads where ``heads`` were read off the weights
 
 
 class Predictor:
@@ -80,10 +82,11 @@ class Predictor:
         direct = joints[0].reshape(-1, 2, 3)
         R_back = MIRROR @ R[1][self.mirror] @ MIRROR
         bones = 0.5 * (direct + back) * scale + centre                             # (K, 2, 3)
-        heads, tails = bones[:, 0], bones[:, 1]
+        heads, tails, regressed = bones[:, 0], bones[:, 1], None
         if weights is not None:
+            regressed = heads
             heads, tails = self._read_off(points, queries, weights, heads, tails)
-        return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R[0], R_back),
+        return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R[0], R_back), regressed=regressed,
                           weights=weights, spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
 
     def _read_off(self, points: np.ndarray, queries: np.ndarray, weights: np.ndarray, heads: np.ndarray,
@@ -99,7 +102,9 @@ class Predictor:
         spacing = np.median(tree.query(points, k=2)[0][:, 1])
         pick = pick[tree.query(queries[pick], distance_upper_bound=4 * spacing)[0] < np.inf]
         read = np.array([n.split(":")[-1] not in NETWORK_JOINTS for n in s.names])
-        new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, read)
+        length = np.linalg.norm(tails - heads, axis=1)                           # (K,) predicted bone lengths
+        reach = np.maximum(length, np.where(s.parents >= 0, length[np.maximum(s.parents, 0)], 0.0))
+        new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, read, REACH * reach)
         tails = tails + (new - heads)
         child = np.flatnonzero(s.connected & (s.parents >= 0))                    # one connected child per bone at most
         tails[s.parents[child]] = new[child]

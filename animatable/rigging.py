@@ -31,6 +31,8 @@ NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints
 NOT_BIPED_INSIDE = 0.3
 MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height
 SNAP = 35.0             # degrees: the coarse fit snaps to a quarter-turn orientation this close to it (else no turn)
+FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
+                        # (a badly bound prop) must not lift or sink the whole rest character
 TORSO = ("Hips", "Spine", "Spine1", "Spine2", "Neck", "LeftShoulder", "RightShoulder", "LeftUpLeg", "RightUpLeg")
 
 
@@ -165,9 +167,14 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     weights = pred.weights if options.weights == "learned" else _heat(character, pred, skeleton, options.influences)
     lap("weights")
     # Rest rotations come from the predicted joints alone: the network's pose-to-rest head is not yet accurate
-    # enough to trust its twist (MODEL_CARD.md), so the rotation before the swing is the identity.
-    tails, to_rest = tidy_bones(pred.heads, np.tile(np.eye(3), (skeleton.n_bones, 1, 1)), skeleton.parents,
+    # enough to trust its twist (MODEL_CARD.md), so the rotation before the swing is the identity. They swing the
+    # network's own joints, which hold steadier from pose to pose than joints read off the weights (the dev set's
+    # rest recovery was 1.5x worse with those), while the bones sit at the read-off joints, closer to the truth.
+    tidy = lambda h: tidy_bones(h, np.tile(np.eye(3), (skeleton.n_bones, 1, 1)), skeleton.parents,
                                 skeleton.connected, skeleton.heads, skeleton.tails, always=t_pose_bones(skeleton))
+    tails, to_rest = tidy(pred.heads)
+    if pred.regressed is not None:
+        to_rest = tidy(pred.regressed)[1]
     heads, spread = pred.heads, pred.spread
     if not options.fingers:
         skeleton, weights, (heads, tails, to_rest, spread) = _without_fingers(skeleton, weights, heads, tails, to_rest, spread)
@@ -271,7 +278,7 @@ def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.
     rest_heads, rest_tails = rest_bones(heads, tails, R, skeleton.parents)
     points = points_of(character)
     rest, inv = unposed_points(points, weights, pose_to_rest(heads, rest_heads, R))
-    lift = np.array([0.0, points[:, 1].min() - rest[:, 1].min(), 0.0])     # feet stay on the input's floor
+    lift = np.array([0.0, np.quantile(points[:, 1], FLOOR) - np.quantile(rest[:, 1], FLOOR), 0.0])  # feet stay on the floor
     rest_heads, rest_tails, rest = rest_heads + lift, rest_tails + lift, rest + lift
     M = pose_to_rest(heads, rest_heads, R)                                  # (K, 4, 4) input pose -> rest
     posed_joints = back @ transforms.rigid_inverse(M) @ transforms.compose(t=rest_heads)  # (K, 4, 4) world, input pose

@@ -81,8 +81,10 @@ def test_joints_from_weights_sit_at_the_centre_of_the_weight_boundary():
     child = np.clip((x - 1.2) / 0.4 + 0.5, 0, 1)
     weights = np.stack([1 - child, child, np.zeros_like(x)], 1)                # bone 2 has no weight anywhere
     given = np.array([[9.0, 9, 9], [1.0, 0, 0], [5.0, 5, 5]])
-    got = joints_from_weights(points, weights, np.array([-1, 0, 1]), given, np.ones(3, bool))
+    got = joints_from_weights(points, weights, np.array([-1, 0, 1]), given, np.ones(3, bool), np.ones(3))
     assert np.allclose(got[1], [1.2, 0.5, -0.2], atol=0.02)                 # on the axis, where the weights cross
     assert np.array_equal(got[[0, 2]], given[[0, 2]])                       # root and weightless bone keep theirs
-    kept = joints_from_weights(points, weights, np.array([-1, 0, 1]), given, np.array([True, False, True]))
+    kept = joints_from_weights(points, weights, np.array([-1, 0, 1]), given, np.array([True, False, True]), np.ones(3))
+    tight = joints_from_weights(points, weights, np.array([-1, 0, 1]), given, np.ones(3, bool), np.full(3, 0.2))
+    assert np.array_equal(tight, given)                                     # a ring wider (0.3) than its reach: not a joint
     assert np.array_equal(kept, given)                                      # a bone not to read keeps its own
