@@ -345,3 +345,25 @@ def test_units_and_floaters_do_not_change_the_rig():
     noisy = animatable.rig(np.concatenate([src.vertices[::2], junk]))
     err = np.linalg.norm(noisy.posed_heads() - base.posed_heads(), axis=1).mean()
     assert err < 0.03 * height
+
+
+def test_one_stray_vertex_does_not_lift_the_rest_character():
+    from animatable.io.mesh import Frame, Mesh, Part
+    from animatable.rigging import _rest_rig
+    from animatable.skeleton import load_skeleton
+
+    s = load_skeleton("standard")
+    rng = np.random.default_rng(0)
+    body = rng.uniform([-0.2, 0.0, -0.1], [0.2, 1.0, 0.1], size=(2000, 3))  # stands on y = 0, bound to the hips
+    arm = s.index("mixamorig:LeftForeArm")
+    stray = s.heads[arm] + [0.0, 1.6, 0.0]                                   # above the elbow, bound to the forearm
+    points = np.concatenate([body, stray[None]])
+    weights = np.zeros((len(points), s.n_bones), np.float32)
+    weights[:-1, 0], weights[-1, arm] = 1.0, 1.0
+    R = np.tile(np.eye(3), (s.n_bones, 1, 1))
+    R[arm] = np.diag([1.0, -1.0, -1.0])                                      # a wild half turn flings it 3.2 m down
+    mesh = Mesh(vertices=points, faces=np.zeros((0, 3), np.int64), parts=(Part("pts", 0, len(points), 0, 0),),
+                frame=Frame("x", "glb"))
+    _, rest = _rest_rig(mesh, s, s.heads, s.tails, R, weights, np.eye(4))
+    assert rest.vertices[-1, 1] < body[:, 1].min() - 0.1                     # the stray fell below the floor
+    assert abs(rest.vertices[:-1, 1].min() - body[:, 1].min()) < 0.005       # the body stays on its floor (was 0.2 m off)
