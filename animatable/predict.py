@@ -15,6 +15,7 @@ import torch
 from .data.batches import latent_indices, unit_frame
 from .geometry.dual_quaternions import dq_to_matrix
 from .geometry.joints import joints_from_weights
+from .geometry.sampling import spacing
 from .geometry.rotations import matrix_to_quat, quat_to_matrix
 from .model.network import Rigger, load_rigger
 from .skeleton import Skeleton, load_skeleton
@@ -48,6 +49,7 @@ class Predictor:
     def __init__(self, model: Rigger, coarse: "Predictor | None" = None):
         self.model, self.skeleton, self.coarse = model, model.skeleton, coarse
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
+        self.read_off = np.array([n.split(":")[-1] not in NETWORK_JOINTS for n in self.skeleton.names])  # (K,)
 
     @classmethod
     def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None,
@@ -99,12 +101,10 @@ class Predictor:
         s = self.skeleton
         pick = np.linspace(0, len(queries) - 1, min(len(queries), READ_OFF_QUERIES)).round().astype(int)
         tree = cKDTree(points)
-        spacing = np.median(tree.query(points, k=2)[0][:, 1])
-        pick = pick[tree.query(queries[pick], distance_upper_bound=4 * spacing)[0] < np.inf]
-        read = np.array([n.split(":")[-1] not in NETWORK_JOINTS for n in s.names])
+        pick = pick[tree.query(queries[pick], distance_upper_bound=4 * spacing(tree, points))[0] < np.inf]
         length = np.linalg.norm(tails - heads, axis=1)                           # (K,) predicted bone lengths
         reach = np.maximum(length, np.where(s.parents >= 0, length[np.maximum(s.parents, 0)], 0.0))
-        new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, read, REACH * reach)
+        new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, self.read_off, REACH * reach)
         tails = tails + (new - heads)
         child = np.flatnonzero(s.connected & (s.parents >= 0))                    # one connected child per bone at most
         tails[s.parents[child]] = new[child]

@@ -40,3 +40,9 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
 def interpolate(values: np.ndarray, faces: np.ndarray, face: np.ndarray, bary: np.ndarray) -> np.ndarray:
     """Per-vertex values (V, C) at sampled points given their faces (n,) and barycentric coordinates (n, 3) -> (n, C)."""
     return np.einsum("nc,ncd->nd", bary, values[faces[face]])
+
+
+def spacing(tree, points: np.ndarray, n: int = 4096) -> float:
+    """Median distance from a point to its nearest neighbour, over the first ``n`` of ``points`` (N, 3), with
+    ``tree`` a scipy cKDTree built on them."""
+    return float(np.median(tree.query(points[:n], k=2)[0][:, 1]))

@@ -20,6 +20,7 @@ from ..geometry.segments import closest_on_segments
 from ..geometry.clusters import cluster_means, grid_clusters, nondegenerate
 from ..geometry.inside import inside_mesh
 from ..geometry.normals import point_normals, vertex_normals
+from ..geometry.sampling import spacing
 
 SHARPNESS = 2.0  # exponent on the diffused weights; best mean error of 1, 1.5, 2, 3 on the dev set (benchmarks/)
 
@@ -167,7 +168,7 @@ def _nearest_visible(points, normals, closest, dist, candidates):
     """
     N = len(points)
     tree = cKDTree(points)
-    spacing = np.median(tree.query(points[: min(N, 4096)], k=2)[0][:, 1])
+    gap = spacing(tree, points)
     ts = np.array([0.3, 0.55, 0.8])
 
     def visible(rows, bones):
@@ -175,7 +176,7 @@ def _nearest_visible(points, normals, closest, dist, candidates):
         path = points[rows, None] + ts[None, :, None] * (target - points[rows])[:, None]  # (n, T, 3)
         _, q = tree.query(path.reshape(-1, 3))
         side = ((path.reshape(-1, 3) - points[q]) * normals[q]).sum(1).reshape(len(rows), len(ts))
-        return (side < spacing).all(1) & np.isfinite(dist[rows, bones])
+        return (side < gap).all(1) & np.isfinite(dist[rows, bones])
 
     rows = np.arange(N)
     nearest_ok = visible(rows, dist.argmin(1))
@@ -267,8 +268,8 @@ def _symmetrised(points, W, heads, mirror):
     flipped = points * [-1, 1, 1] + [2 * mid, 0, 0]
     tree = cKDTree(points)
     dist, idx = tree.query(flipped)
-    spacing = np.median(tree.query(points[: min(len(points), 4096)], k=2)[0][:, 1])
-    ok = dist < 2 * spacing
+    gap = spacing(tree, points)
+    ok = dist < 2 * gap
     out = W.copy()
     out[ok] = 0.5 * (W[ok] + W[idx[ok]][:, mirror])
     return out
