@@ -18,10 +18,10 @@ from .geometry.joints import joints_from_weights
 from .geometry.sampling import spacing
 from .geometry.rotations import matrix_to_quat, quat_to_matrix
 from .model.network import Rigger, load_rigger
+from .model.precision import autocast
 from .skeleton import Skeleton, load_skeleton
 
 WEIGHTS = Path(__file__).parent / "weights" / "fine_cpu.pt"
-COARSE_WEIGHTS = Path(__file__).parent / "weights" / "coarse_cpu.pt"
 SHIPPED = {"standard": WEIGHTS, "ears-tail": Path(__file__).parent / "weights" / "fine_ears_tail.pt"}  # fine stage by skeleton
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 # Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine
@@ -29,6 +29,8 @@ MIRROR = np.diag([-1.0, 1.0, 1.0])
 NETWORK_JOINTS = ("Hips", "Spine", "Spine1", "Spine2", "LeftShoulder", "RightShoulder")
 READ_OFF_QUERIES = 65536            # joints are read off the weights of at most this many queries
 REACH = 0.5                         # a boundary ring's radius may be at most this share of the longer of its two bones
+ENTROPY_QUERIES = 1024              # the turn search scores the weights' entropy at this many samples
+ENTROPY_BATCH = 8                   # turns encoded together
 MIRRORED_WEIGHT_QUERIES = 65536     # above this many vertices, weights come from the unmirrored pass only
 
 
@@ -43,19 +45,16 @@ class Prediction:
 
 
 class Predictor:
-    """A trained Rigger, loaded once, applied to one character at a time; ``coarse`` is the coarse stage (bones
-    only, trained on characters turned every way) whose bones say how to stand the input upright first."""
+    """A trained Rigger, loaded once, applied to one character at a time."""
 
-    def __init__(self, model: Rigger, coarse: "Predictor | None" = None):
-        self.model, self.skeleton, self.coarse = model, model.skeleton, coarse
+    def __init__(self, model: Rigger):
+        self.model, self.skeleton = model, model.skeleton
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
         self.read_off = np.array([n.split(":")[-1] not in NETWORK_JOINTS for n in self.skeleton.names])  # (K,)
 
     @classmethod
-    def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None,
-             coarse: str | Path | None = COARSE_WEIGHTS) -> "Predictor":
-        stage = cls(load_rigger(coarse, load_skeleton("standard"))) if coarse is not None and Path(coarse).exists() else None
-        return cls(load_rigger(weights, skeleton or load_skeleton("standard")), stage)
+    def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None) -> "Predictor":
+        return cls(load_rigger(weights, skeleton or load_skeleton("standard")))
 
     @property
     def n_points(self) -> int:
@@ -73,7 +72,7 @@ class Predictor:
         both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
         idx = latent_indices(unit, self.model.cfg.n_latents)
         batch_normals = np.stack([normals, normals @ MIRROR])
-        with torch.autocast("cpu", dtype=torch.bfloat16):
+        with autocast():
             latents = m.encoder(torch.as_tensor(both, dtype=torch.float32), torch.as_tensor(batch_normals, dtype=torch.float32),
                                 torch.as_tensor(np.stack([idx, idx])))                  # (2, M, C)
             joints, dq = m.structure.decode(m.bones(latents))                          # (2, K, 6), (2, K, 8)
@@ -90,6 +89,28 @@ class Predictor:
             heads, tails = self._read_off(points, queries, weights, heads, tails)
         return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R[0], R_back), regressed=regressed,
                           weights=weights, spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
+
+    @torch.no_grad()
+    def entropy(self, points: np.ndarray, normals: np.ndarray, rotations: np.ndarray, n_queries: int = ENTROPY_QUERIES) -> np.ndarray:
+        """(R,) mean entropy of the blend weights at ``n_queries`` of the samples (N, 3) with normals (N, 3), for the
+        samples turned by each of ``rotations`` (R, 3, 3) about their centre: low where the network reads the shape
+        as a character it knows, high for a character on its side or upside down (benchmarks/standing_turn.py)."""
+        m = self.model
+        centre = unit_frame(points)[0]
+        idx = torch.as_tensor(latent_indices(points, m.cfg.n_latents))              # FPS does not see a turn
+        pick = np.linspace(0, len(points) - 1, min(n_queries, len(points))).round().astype(int)
+        out = []
+        for chunk in np.array_split(rotations, -(-len(rotations) // ENTROPY_BATCH)):
+            turned = (points - centre) @ chunk.transpose(0, 2, 1)                   # (r, N, 3)
+            lo, hi = turned.min(1, keepdims=True), turned.max(1, keepdims=True)
+            unit = (turned - (lo + hi) / 2) / np.maximum((hi - lo).max(-1, keepdims=True) / 2, 1e-9)
+            x = torch.as_tensor(unit, dtype=torch.float32)
+            with autocast():
+                latents = m.encoder(x, torch.as_tensor(normals @ chunk.transpose(0, 2, 1), dtype=torch.float32),
+                                    idx.expand(len(chunk), -1))                     # (r, M, C)
+                w = m.weights(x[:, pick], latents).float().softmax(-1)              # (r, Q, K)
+            out.append((-(w * (w + 1e-9).log()).sum(-1).mean(-1)).numpy())
+        return np.concatenate(out)
 
     def _read_off(self, points: np.ndarray, queries: np.ndarray, weights: np.ndarray, heads: np.ndarray,
                   tails: np.ndarray):

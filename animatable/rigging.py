@@ -14,7 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from .geometry import kinematics, transforms
-from .geometry.rotations import aligning_rotation, matrix_to_quat, nearest_quarter_turn, nearest_rotation, quat_multiply, rotation_angle
+from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, nearest_rotation, quat_multiply, rotation_angle
+from .data.batches import unit_frame
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, tidy_bones, unposed_points
 from .io import InputError, Mesh, Splats
@@ -30,10 +31,9 @@ BODY_UNSURE = 0.4       # the whole body below this: "check the result"
 NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
 NOT_BIPED_INSIDE = 0.3
 MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height
-SNAP = 35.0             # degrees: the coarse fit snaps to a quarter-turn orientation this close to it (else no turn)
+TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character
-TORSO = ("Hips", "Spine", "Spine1", "Spine2", "Neck", "LeftShoulder", "RightShoulder", "LeftUpLeg", "RightUpLeg")
 
 
 @dataclass(frozen=True)
@@ -153,16 +153,14 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     rng = np.random.default_rng(options.seed)
     samples, normals = surface_samples(character, predictor.n_points, rng)
     lap("sample")
-    given, turn, angle, pred = character, np.eye(4), 0.0, None
-    if predictor.coarse is not None:
-        found = stood_up(character, samples, normals, predictor)
-        if found is not None:
-            turn, character, samples, normals, pred, angle = found
-        lap("coarse")
-    back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
-    points = points_of(character)
-    pred = pred or predictor(samples, normals, points)
+    given, turn, angle = character, np.eye(4), 0.0
+    pred = predictor(samples, normals, points_of(character))
     lap("network")
+    found = stood_up(character, samples, normals, pred, predictor)
+    if found is not None:
+        turn, character, samples, normals, pred, angle = found
+    lap("stand")
+    back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
     skeleton = predictor.skeleton
     weights = pred.weights if options.weights == "learned" else _heat(character, pred, skeleton, options.influences)
     lap("weights")
@@ -190,47 +188,32 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     return RiggedCharacter(rest_character, rig, report, options.influences)
 
 
-def stood_up(character, samples: np.ndarray, normals: np.ndarray, predictor: Predictor):
-    """(turn (4, 4), turned character, samples, normals, fine prediction, angle) when the coarse stage stands the
-    character up, else None. A turn is kept only where the fine stage cannot read the input as it is (below the
-    not-a-biped confidence) and reads the turned one better: the coarse stage is not reliable enough to overrule a
-    readable input (alone, it turned 4 of 11 upright dev characters wrongly), and a file's up axis usually holds."""
-    R, angle = standing_turn(predictor.coarse, samples, normals)
-    if angle == 0:
+def stood_up(character, samples: np.ndarray, normals: np.ndarray, pred: Prediction, predictor: Predictor):
+    """(turn (4, 4), turned character, samples, normals, prediction, angle) when a character the fine stage cannot
+    read well as it stands (``pred`` warns — lying, upside down, not a biped — or is unsure overall) reads well
+    turned another way up, else None.
+
+    The blend weights are sure (low entropy) of a character standing as the network was trained and unsure of one
+    lying down, upside down or facing sideways: of the 24 quarter-turn orientations files come in, the one with the
+    surest weights is tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no
+    stance warning and is surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads
+    as a doubtful biped). Half the samples serve the search."""
+    warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
+    if not warnings and as_is >= BODY_UNSURE:
         return None
-    as_is = body_confidence(predictor(samples, normals).spread, samples, predictor.skeleton)   # bones only
-    if as_is >= NOT_BIPED:
+    entropy = predictor.entropy(samples[::2], normals[::2], QUARTER_TURNS)      # (24,)
+    none = int(np.argmin(rotation_angle(QUARTER_TURNS)))
+    best = int(np.argmin(entropy))
+    if best == none or entropy[best] > entropy[none] - TURN_MARGIN:
         return None
-    M = transforms.about(R, samples.mean(0))
+    R = QUARTER_TURNS[best]
+    M = transforms.about(R, unit_frame(samples)[0])
     up, up_samples, up_normals = turned(character, M), transforms.apply(M, samples), normals @ R.T
-    pred = predictor(up_samples, up_normals, points_of(up))
-    if body_confidence(pred.spread, up_samples, predictor.skeleton) <= as_is:
+    up_pred = predictor(up_samples, up_normals, points_of(up))
+    warnings, body, _ = stance_warnings(up, predictor.skeleton, up_pred.heads, up_pred.spread, up_samples)
+    if warnings or body < max(BODY_UNSURE, as_is):
         return None
-    return M, up, up_samples, up_normals, pred, angle
-
-
-def standing_turn(coarse: Predictor, samples: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, float]:
-    """The rotation R (3, 3) that stands a character upright and facing +Z, and its angle in degrees (0: leave it).
-
-    The coarse stage's torso joints are fitted to the T-pose template's (least squares over hips, spine, neck,
-    shoulders and thighs: steadier than the paper's hip plane, whose three joints are close together) and the fit
-    snaps to the nearest of the 24 quarter-turn orientations the stage is trained on — if it lies within SNAP
-    degrees of one; otherwise the stage cannot tell and the input is left alone. A turn must also be consistent:
-    the coarse stage, asked again about the turned samples, must find them upright."""
-    def snapped(points, normals) -> np.ndarray | None:
-        pred = coarse(points, normals)
-        turn, off = nearest_quarter_turn(aligning_rotation(pred.heads[idx], coarse.skeleton.heads[idx]))
-        return turn if off <= SNAP else None
-
-    short = [n.split(":")[-1] for n in coarse.skeleton.names]
-    idx = [short.index(n) for n in TORSO]
-    R = snapped(samples, normals)
-    if R is None or np.array_equal(R, np.eye(3)):
-        return np.eye(3), 0.0
-    again = snapped(transforms.apply(transforms.about(R, samples.mean(0)), samples), normals @ R.T)
-    if again is None or not np.array_equal(again, np.eye(3)):
-        return np.eye(3), 0.0
-    return R, float(rotation_angle(R))
+    return M, up, up_samples, up_normals, up_pred, float(rotation_angle(R))
 
 
 def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:
@@ -274,7 +257,7 @@ def _without_fingers(skeleton: Skeleton, weights, *per_bone):
 def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.ndarray) -> tuple[Rig, Mesh | Splats]:
     """T-pose rig and rest geometry from the posed bones and their pose-to-rest rotations R (K, 3, 3); the rig's
     default pose is the input's pose, moved by ``back`` (4, 4) from the frame the character was rigged in to the
-    input's (the coarse stage may have stood it up)."""
+    input's (it may have been stood up)."""
     rest_heads, rest_tails = rest_bones(heads, tails, R, skeleton.parents)
     points = points_of(character)
     rest, inv = unposed_points(points, weights, pose_to_rest(heads, rest_heads, R))
@@ -311,16 +294,9 @@ def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, b
     bones = [{"name": n, "parent": skeleton.names[p] if p >= 0 else None, "head": h[k].round(5).tolist(),
               "tail": t[k].round(5).tolist(), "confidence": round(float(confidence[k]), 3)}
              for k, (n, p) in enumerate(zip(skeleton.names, skeleton.parents))]
-    short = [n.split(":")[-1] for n in skeleton.names]
     regions = region_confidence(confidence, skeleton)
-    body = whole_body(regions)
-    warnings = shape_warnings(samples, heads, short)
-    extent = np.ptp(samples, axis=0)
-    if (extent[2] > MAX_DEPTH * extent[1] or body < NOT_BIPED
-            or (body < NOT_BIPED_INSIDE and inside_share(character, heads, skeleton) < 0.3)):
-        warnings.append(f"input does not look like a humanoid biped standing up and facing +Z (confidence {body:.2f}, "
-                        f"depth {extent[2] / max(extent[1], 1e-12):.2f} of its height); the rig is likely wrong")
-    else:
+    warnings, body, biped = stance_warnings(character, skeleton, heads, spread, samples)
+    if biped:
         if body < BODY_UNSURE:
             warnings.append(f"the rig is uncertain overall (confidence {body:.2f}); check it before use")
         warnings += [f"{r} uncertain (confidence {c:.2f})" for r, c in regions.items() if c < REGION_UNSURE]
@@ -328,6 +304,21 @@ def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, b
             "vertices": int(len(points_of(character))), "unit": character.frame.unit, "up_axis": character.frame.up,
             "skeleton": skeleton.name, "confidence": round(body, 3), "bones": bones, "regions": {r: round(c, 3) for r, c in regions.items()},
             "warnings": warnings}
+
+
+def stance_warnings(character, skeleton: Skeleton, heads: np.ndarray, spread: np.ndarray,
+                    samples: np.ndarray) -> tuple[list[str], float, bool]:
+    """(warnings that the input is not one humanoid standing up and facing +Z, the whole body's confidence, whether
+    it reads as a biped at all) for predicted heads (K, 3) with the mirror passes' spread (K,)."""
+    body = body_confidence(spread, samples, skeleton)
+    warnings = shape_warnings(samples, heads, [n.split(":")[-1] for n in skeleton.names])
+    extent = np.ptp(samples, axis=0)
+    biped = not (extent[2] > MAX_DEPTH * extent[1] or body < NOT_BIPED
+                 or (body < NOT_BIPED_INSIDE and inside_share(character, heads, skeleton) < 0.3))
+    if not biped:
+        warnings.append(f"input does not look like a humanoid biped standing up and facing +Z (confidence {body:.2f}, "
+                        f"depth {extent[2] / max(extent[1], 1e-12):.2f} of its height); the rig is likely wrong")
+    return warnings, body, biped
 
 
 def bone_confidence(spread: np.ndarray, samples: np.ndarray) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Training the rigger: reads top to bottom. Config from a JSON file (unknown keys rejected), data generated on the fly
-in a worker process (or read from shards), AdamW with linear warm-up then cosine decay, bf16 autocast (AMX on
-these CPUs, tensor cores on GPUs), resumable checkpoints, a JSON-lines log of every loss term and validation metric.
+in a worker process (or read from shards), AdamW with linear warm-up then cosine decay, bf16 autocast where it is
+native (CPUs with AMX, GPUs; fp32 elsewhere, `model.precision`), resumable checkpoints, a JSON-lines log of every loss term and validation metric.
 
     animatable train --config animatable/configs/fine_cpu.json [--steps N] [--out runs/fine_cpu]
     torchrun --nproc_per_node 8 -m animatable train --config animatable/configs/paper.json   # DDP, one GPU per rank
@@ -28,9 +28,11 @@ from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
 from .data.synthetic import SampleConfig, rotated_sample
 from .model.config import PRESETS, ModelConfig
 from .model.network import Rigger
+from .model.precision import autocast
 from .skeleton import load_skeleton
 
 CONFIG_DIR = Path(__file__).parent / "configs"
+VAL_SEED = 10_000                   # the held-out synthetic samples' seed (training seeds stay below it)
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,7 @@ class TrainConfig:
     weight_decay: float = 0.01
     parent_noise: float = 0.01      # jitter on teacher-forced parent attributes (unit frame)
     self_feed: float = 0.3          # share of steps that feed the model's own parent predictions
-    bf16: bool = True
+    bf16: bool = True               # bf16 autocast where the device runs it natively (model.precision), else fp32
     val_every: int = 250
     val_samples: int = 32
     ckpt_every: int = 250
@@ -70,6 +72,8 @@ class TrainConfig:
         if self.rotations not in ("any", "cube") or self.tune not in ("last", "decoders"):
             raise ValueError(f"rotations must be 'any' or 'cube' (got {self.rotations!r}), tune 'last' or 'decoders' "
                              f"(got {self.tune!r})")
+        if not 0 <= self.seed < VAL_SEED:
+            raise ValueError(f"seed must lie in 0..{VAL_SEED - 1} (the validation samples use {VAL_SEED}), got {self.seed}")
         if self.batch_size % self.views or (self.views > 1 and not self.global_rotation):
             raise ValueError(f"views={self.views} needs global_rotation and must divide batch_size={self.batch_size}")
 
@@ -129,13 +133,13 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
 
 
 def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:
-    """Held-out synthetic samples (a seed no training run uses), fixed for the whole run; turned like the training
-    data for the coarse stage."""
+    """Held-out synthetic samples (seed VAL_SEED, which no training run draws), the same for every run whatever its
+    ``seed``, so runs compare; turned like the training data for the coarse stage."""
     source = AnnySource()
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, extra_bones=cfg.extra_bones)
-    samples = [sample_at(source, 10_000 + cfg.seed, i, sample_cfg) for i in range(cfg.val_samples)]
+    samples = [sample_at(source, VAL_SEED, i, sample_cfg) for i in range(cfg.val_samples)]
     if cfg.global_rotation:
-        samples = [rotated_sample(s, whole_body_turn(np.random.default_rng([10_000 + cfg.seed, i]), cfg.rotations)) for i, s in enumerate(samples)]
+        samples = [rotated_sample(s, whole_body_turn(np.random.default_rng([VAL_SEED, i]), cfg.rotations)) for i, s in enumerate(samples)]
     return samples
 
 
@@ -155,7 +159,7 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
         scale = batch["scale"][:, None]
         height = torch.tensor([float(s["posed_height"]) for s in chunk], device=device)[:, None]
         to_pct = 100 * scale / height
-        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=cfg.bf16):
+        with autocast(device, cfg.bf16):
             free, _ = model({k: v for k, v in batch.items() if k in ("points", "normals", "latent_idx", "queries")})
             teacher, _ = model(batch)
         for name, pred in (("joint_err_pct", free), ("joint_err_teacher_pct", teacher)):
@@ -270,7 +274,7 @@ def main(cfg: TrainConfig) -> Path:
             batch = {k: v.to(device) for k, v in next(data).items()}
             for group in opt.param_groups:
                 group["lr"] = learning_rate(step, cfg)
-            with torch.autocast(device.type, dtype=torch.bfloat16, enabled=cfg.bf16):
+            with autocast(device, cfg.bf16):
                 _, losses = net(batch, parent_noise=cfg.parent_noise, self_feed=rng.random() < cfg.self_feed)
             opt.zero_grad(set_to_none=True)
             losses["total"].backward()

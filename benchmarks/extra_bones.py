@@ -44,8 +44,8 @@ def synthetic(n: int):
     from animatable.data.synthetic import SampleConfig
     from animatable.predict import SHIPPED, Predictor
 
-    extra = Predictor.load(SHIPPED["ears-tail"], load_skeleton("ears-tail"), coarse=None)
-    standard = Predictor.load(coarse=None)
+    extra = Predictor.load(SHIPPED["ears-tail"], load_skeleton("ears-tail"))
+    standard = Predictor.load()
     body = ~standard.skeleton.fingers
     source, cfg = AnnySource(), SampleConfig(n_points=extra.n_points, n_queries=2048, extra_bones=True)
     rows = []

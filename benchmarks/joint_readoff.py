@@ -50,7 +50,7 @@ def main():
     parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor = Predictor.load(args.weights, coarse=None) if args.weights else Predictor.load(coarse=None)
+    predictor = Predictor.load(args.weights) if args.weights else Predictor.load()
     sets = {}
     source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=4096)
     synthetic = [sample_at(source, 20_000, i, cfg) for i in range(args.synthetic)]   # a seed no training run uses

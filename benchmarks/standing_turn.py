@@ -1,16 +1,18 @@
-"""The coarse stage's one job: does it find which way up a character is? On held-out synthetic characters and on
-the dev set's real humanoids, each posed (seeded random pose at half the joint limits) and turned the way files
-come (one of the 24 quarter-turn orientations, jittered up to 20 degrees, as the coarse stage is trained); also
-whether it leaves characters that already stand upright alone.
+"""Which way up is a character? The turn search (`rigging.stood_up`: the quarter-turn orientation whose blend
+weights the fine stage is surest of) on held-out synthetic characters and on the dev set's real humanoids, each
+posed (seeded random pose at half the joint limits) and turned the way files come (one of the 24 quarter-turn
+orientations, jittered up to 20 degrees); also whether it leaves characters that already stand upright alone.
 
-    .venv/bin/python benchmarks/standing_turn.py --coarse runs/coarse_cpu/best_fp16.pt [--data ../shared/data/characters/humanoid]
+    .venv/bin/python benchmarks/standing_turn.py [--synthetic 32] [--seed 30000] [--data ../shared/data/characters/humanoid]
 
-Right: the turn it finds snaps to the same quarter-turn orientation as the turn the true torso joints give (the
-same least-squares fit to the template); error: the angle between the two, in degrees.
+Right way up: the input turned by the search lies within 45 degrees of upright and facing +Z (its nearest quarter
+turn is none). The margins (`rigging.SURE`, `rigging.TURN_MARGIN`) were chosen on synthetic seed 20,000 (16) and the
+dev set; the default seed 30,000 is fresh.
 """
 
 import argparse
 import platform
+import time
 from pathlib import Path
 
 import numpy as np
@@ -20,57 +22,61 @@ from animatable.data.poses import random_pose, whole_body_turn
 from animatable.data.real import standard_body
 from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig, posed_sample
-from animatable.geometry.rotations import aligning_rotation, nearest_quarter_turn, rotation_angle
-from animatable.io import read_character
-from animatable.predict import COARSE_WEIGHTS, Predictor
-from animatable.rigging import TORSO, standing_turn
+from animatable.geometry.rotations import nearest_quarter_turn
+from animatable.io import Frame, Splats, read_character
+from animatable.predict import Predictor
+from animatable.rigging import stood_up
 
 HERE = Path(__file__).resolve().parent
 
 
-def turn_error(coarse: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, float, float]:
-    """(right orientation, error, angle turned) in degrees for a sample turned by T (3, 3)."""
-    short = [n.split(":")[-1] for n in coarse.skeleton.names]
-    idx = [short.index(n) for n in TORSO]
-    points, normals, heads = sample["points"] @ T.T, sample["normals"] @ T.T, sample["heads"] @ T.T
-    R, found = standing_turn(coarse, points.astype(np.float64), normals.astype(np.float64))
-    truth = aligning_rotation(heads[idx], coarse.skeleton.heads[idx])
-    snapped, _ = nearest_quarter_turn(truth)
-    return bool(rotation_angle(R @ snapped.T) < 1e-6 or rotation_angle(R @ truth.T) < 20), float(rotation_angle(R @ truth.T)), found
+def stands(predictor: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, float, float]:
+    """(right way up after the search, angle turned in degrees, seconds with the first reading) for a sample turned
+    by T (3, 3), read as splats (its surface points, weights at them)."""
+    points, normals = sample["points"].astype(np.float64) @ T.T, sample["normals"].astype(np.float64) @ T.T
+    start = time.perf_counter()
+    character = Splats(positions=points, frame=Frame("sample", "points-ply"))
+    found = stood_up(character, points, normals, predictor(points, normals, points), predictor)
+    seconds = time.perf_counter() - start
+    R, angle = (np.eye(3), 0.0) if found is None else (found[0][:3, :3], found[5])
+    return bool(np.array_equal(nearest_quarter_turn(R @ T)[0], np.eye(3))), angle, seconds
 
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--coarse", type=Path, default=COARSE_WEIGHTS, help="default: the shipped weights, when there are")
     parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
     parser.add_argument("--synthetic", type=int, default=32)
+    parser.add_argument("--seed", type=int, default=30_000, help="synthetic seed (20,000 chose the margins)")
     args = parser.parse_args()
     torch.set_num_threads(2)
-    coarse = Predictor.load(args.coarse, coarse=None)
+    predictor = Predictor.load()
     rng = np.random.default_rng(0)
-    cfg = SampleConfig(n_points=coarse.n_points, n_queries=16)
+    cfg = SampleConfig(n_points=predictor.n_points, n_queries=16)
     rows = []
     source = AnnySource()
     for i in range(args.synthetic):
-        s = sample_at(source, 20_000, i, cfg)
-        rows.append(("synthetic", f"#{i}", *turn_error(coarse, s, whole_body_turn(rng)), *turn_error(coarse, s, np.eye(3))))
+        s = sample_at(source, args.seed, i, cfg)
+        rows.append(("synthetic", f"#{i}", *stands(predictor, s, whole_body_turn(rng)), *stands(predictor, s, np.eye(3))))
     for path in sorted(args.data.glob("*.glb")) if args.data.exists() else []:
         try:
-            body, mask = standard_body(read_character(path), coarse.skeleton)
+            body, mask = standard_body(read_character(path), predictor.skeleton)
         except ValueError:                                                  # no hips joint: not comparable
             continue
         s = posed_sample(body, random_pose(body.skeleton, rng, intensity=0.5), rng, cfg, mask)
-        rows.append(("real", path.stem, *turn_error(coarse, s, whole_body_turn(rng)), *turn_error(coarse, s, np.eye(3))))
-    print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/standing_turn.py --coarse {args.coarse}\n")
-    print("| set | character | turned input: right way up | error ° | upright input: left alone | turned ° |\n|---|---|---|---|---|---|")
-    for kind, name, right, err, _, _, _, up_found in rows:
+        rows.append(("real", path.stem, *stands(predictor, s, whole_body_turn(rng)), *stands(predictor, s, np.eye(3))))
+    print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/standing_turn.py "
+          f"--synthetic {args.synthetic} --seed {args.seed}\n")
+    print("| set | character | turned input: right way up | turned ° | s | upright input: left alone | turned ° | s |\n"
+          "|---|---|---|---|---|---|---|---|")
+    for kind, name, right, turned, s, up_right, up_turned, up_s in rows:
         if kind == "real":
-            print(f"| {kind} | {name} | {'yes' if right else 'no'} | {err:.0f} | {'yes' if up_found == 0 else 'no'} | {up_found:.0f} |")
+            print(f"| {kind} | {name} | {'yes' if right else 'no'} | {turned:.0f} | {s:.2f} | "
+                  f"{'yes' if up_turned == 0 else 'no'} | {up_turned:.0f} | {up_s:.2f} |")
     for kind in ("synthetic", "real"):
         sel = [r for r in rows if r[0] == kind]
         if sel:
-            print(f"| **{kind}, {len(sel)}** | | **{sum(r[2] for r in sel)} of {len(sel)}** | median {np.median([r[3] for r in sel]):.0f} | "
-                  f"**{sum(r[7] == 0 for r in sel)} of {len(sel)}** | |")
+            print(f"| **{kind}, {len(sel)}** | | **{sum(r[2] for r in sel)} of {len(sel)}** | | median {np.median([r[4] for r in sel]):.2f} | "
+                  f"**{sum(r[6] == 0 for r in sel)} of {len(sel)}** | | median {np.median([r[7] for r in sel]):.2f} |")
 
 
 if __name__ == "__main__":

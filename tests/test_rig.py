@@ -177,83 +177,71 @@ def test_batch_continues_past_failures(tmp_path, capsys):
     assert (tmp_path / "out" / "a.glb").exists() and (tmp_path / "out" / "b.report.json").exists()
 
 
-def test_standing_turn_snaps_to_quarter_turns_and_checks_itself():
-    from animatable.predict import Prediction
-    from animatable.rigging import standing_turn
-    s = load_skeleton("standard")
+def knows_up(up: np.ndarray, gap: float = 1.0):
+    """The shipped fine stage with a stand-in weight entropy: lowest for the samples turned by ``up`` (3, 3), higher
+    the further a turn leaves them from it; counts the searches."""
+    from animatable.geometry.rotations import rotation_angle
+    from animatable.predict import Predictor
 
-    class Coarse:                                                              # "finds" the joints exactly where they are
-        skeleton = s
+    class KnowsUp(Predictor):
+        calls = 0
 
-        def __call__(self, points, normals):
-            return Prediction(heads=points, tails=points, to_rest=None, weights=None, spread=np.zeros(s.n_bones))
+        def entropy(self, points, normals, rotations):
+            KnowsUp.calls += 1
+            return 1.0 + gap * rotation_angle(rotations @ up.T) / 180
 
-    lying_as = lambda R: (s.heads - 1.0) @ R.T + 5.0                           # the template's joints as a file holds them
-    z_up = axis_angle_to_matrix(np.array([-np.pi / 2, 0, 0]))                 # a Z-up export, a little off
-    R, angle = standing_turn(Coarse(), lying_as(axis_angle_to_matrix(np.array([0.0, 0.0, 0.3])) @ z_up), np.zeros((52, 3)))
-    assert np.allclose(R @ z_up, np.eye(3), atol=1e-9) and angle == pytest.approx(90)  # snapped to the quarter turn
-    R, angle = standing_turn(Coarse(), lying_as(axis_angle_to_matrix(np.array([0.2, -0.3, 0.1]))), np.zeros((52, 3)))
-    assert np.array_equal(R, np.eye(3)) and angle == 0                         # nearly upright: left as it is
-    R, angle = standing_turn(Coarse(), lying_as(axis_angle_to_matrix(np.array([np.pi / 4, 0.0, 0.0]))), np.zeros((52, 3)))
-    assert np.array_equal(R, np.eye(3)) and angle == 0                         # half-way between quarter turns: can't tell
-
-    class Fickle(Coarse):                                                      # answers "Z-up" whatever it is shown
-        def __call__(self, points, normals):
-            return super().__call__(lying_as(z_up), normals)
-
-    R, angle = standing_turn(Fickle(), lying_as(z_up), np.zeros((52, 3)))
-    assert angle == 0                                                          # the turned samples are not found upright
+    return KnowsUp(Predictor.load().model)
 
 
-class LyingCoarse:
-    """A stand-in coarse stage that knows the answer: template joints lying as the test laid the character (head
-    towards +Z) when the samples are deeper than tall, standing otherwise."""
-
-    def __init__(self, lay: np.ndarray):
-        self.skeleton, self.lay = load_skeleton("standard"), lay
-
-    def __call__(self, points, normals):
-        from animatable.predict import Prediction
-        joints = self.skeleton.heads - self.skeleton.heads.mean(0)
-        if np.ptp(points[:, 2]) > np.ptp(points[:, 1]):
-            joints = joints @ self.lay.T
-        heads = joints + points.mean(0)
-        return Prediction(heads=heads, tails=heads, to_rest=None, weights=None, spread=np.zeros(len(heads)))
+def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_needed():
+    from animatable.rigging import TURN_MARGIN, rig_character
+    src = replace(read_character(SAMPLE), normals=None, rig=None)
+    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back, head towards +Z
+    lying = replace(src, vertices=src.vertices @ lay.T)
+    rigged = rig_character(lying, knows_up(lay.T))
+    assert rigged.report["turned_deg"] == pytest.approx(90) and not rigged.report["warnings"]
+    close = knows_up(lay.T, gap=TURN_MARGIN)                                  # the best turn lowers it by half the margin
+    assert rig_character(lying, close).report["turned_deg"] == 0 and close.calls == 1
+    upright = knows_up(lay.T)
+    assert rig_character(src, upright).report["turned_deg"] == 0 and upright.calls == 0  # read as it stands: no search
 
 
-def test_lying_character_is_stood_up_and_opens_as_it_lies(tmp_path):
-    """The coarse stage's plumbing (its shipped weights are not good enough yet: MODEL_CARD.md), with a stand-in
-    that finds the right turn: the rig stands up, the file opens exactly as the input lies."""
+def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_path):
+    """The shipped fine stage finds which way up the sample is; the rig stands up, the file opens as the input lies."""
     from animatable.predict import Predictor
     from animatable.rigging import rig_character
     src = read_character(SAMPLE)
-    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))
-    lying = replace(src, vertices=src.vertices @ lay.T, normals=None, rig=None)  # on its back, head towards +Z
-    rigged = rig_character(lying, Predictor(Predictor.load().model, coarse=LyingCoarse(lay)))
-    assert rigged.report["turned_deg"] == pytest.approx(90)
-    assert not any("upright" in w for w in rigged.report["warnings"])
+    predictor = Predictor.load()
     height = np.ptp(src.vertices[:, 1])
-    assert np.abs(rigged.posed_points() - lying.vertices).max() < 1e-5 * height  # opens exactly as the input lies
-    rest = dict(zip(rigged.rig.names, rigged.heads))
-    head, hips, foot = (rest[f"mixamorig:{n}"] for n in ("Head", "Hips", "LeftFoot"))
-    assert head[1] > hips[1] + 0.2 * height and hips[1] > foot[1] + 0.3 * height  # the bind pose stands up
-    assert abs(rest["mixamorig:LeftHand"][1] - rest["mixamorig:LeftArm"][1]) < 0.03 * height  # in a T-pose
-    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
-    assert posed["mixamorig:Head"][2] > posed["mixamorig:LeftFoot"][2] + 0.6 * height  # posed bones lie like the mesh
-    out = rigged.save(tmp_path / "lying.glb")
-    assert_valid_gltf(out)
-    upright = rig_character(replace(src, rig=None), Predictor(Predictor.load().model, coarse=LyingCoarse(lay)))
-    assert upright.report["turned_deg"] == 0                                 # a readable input is never turned
+    for turn, angle in (((np.pi / 2, 0, 0), 90), ((0, 0, np.pi), 180)):     # on its back (head towards +Z); upside down
+        R = axis_angle_to_matrix(np.array(turn))
+        lying = replace(src, vertices=src.vertices @ R.T, normals=None, rig=None)
+        rigged = rig_character(lying, predictor)
+        assert rigged.report["turned_deg"] == pytest.approx(angle)
+        assert not any("upright" in w for w in rigged.report["warnings"])
+        assert np.abs(rigged.posed_points() - lying.vertices).max() < 1e-5 * height  # opens exactly as the input lies
+        rest = dict(zip(rigged.rig.names, rigged.heads))
+        head, hips, foot = (rest[f"mixamorig:{n}"] for n in ("Head", "Hips", "LeftFoot"))
+        assert head[1] > hips[1] + 0.2 * height and hips[1] > foot[1] + 0.3 * height  # the bind pose stands up
+        assert abs(rest["mixamorig:LeftHand"][1] - rest["mixamorig:LeftArm"][1]) < 0.03 * height  # in a T-pose
+        posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
+        up = R[:, 1]                                                          # the input's up
+        assert (posed["mixamorig:Head"] - posed["mixamorig:LeftFoot"]) @ up > 0.6 * height  # posed bones lie like the mesh
+    assert_valid_gltf(rigged.save(tmp_path / "upside_down.glb"))
+    assert rig_character(replace(src, rig=None), predictor).report["turned_deg"] == 0  # an upright input stays
 
 
-def test_without_the_coarse_stage_a_lying_character_is_flagged():
+def test_a_lying_character_no_turn_reads_better_is_flagged():
     from animatable.predict import Predictor
     from animatable.rigging import rig_character
     src = read_character(SAMPLE)
     lying = src.vertices @ axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])).T
-    fine = Predictor.load()
-    alone = Predictor(fine.model)                                             # fine stage only
-    rigged = rig_character(replace(src, vertices=lying, normals=None), alone)
+
+    class Unsure(Predictor):                                                  # no turn reads any better
+        def entropy(self, points, normals, rotations):
+            return np.full(len(rotations), 2.0)
+
+    rigged = rig_character(replace(src, vertices=lying, normals=None), Unsure(Predictor.load().model))
     assert any("not upright" in w for w in rigged.report["warnings"]) and rigged.report["turned_deg"] == 0
 
 

@@ -83,7 +83,7 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
             row["_visual"] = {"vertices": body.vertices, "truth_heads": body.heads, "heads": ph, "mask": mask,
                               "weights": W[:, cols], "truth_weights": body.weights[:, cols]}
             row.update(_baselines(mesh, body, mask, truth_rig, poses, height, scale, blender))
-        elif kind == "turned":                                              # the coarse stage's job
+        elif kind == "turned":                                              # the turn search's job
             row["turned_deg"] = result.report["turned_deg"]
         else:                                                               # pose-to-rest: rest from posed vs from rest
             row["rest_recovery_pct"] = float(100 * np.linalg.norm(result.character.vertices - rest_result.character.vertices,

@@ -69,7 +69,7 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
           "## Pose-to-rest and speed", "",
           f"Posed inputs: body joint error {f(_mean(posed, 'ours_joint_err_pct'))} % of height (rest inputs "
           f"{f(_mean(rest, 'ours_joint_err_pct'))} %, posed and turned any way {f(_mean(turned, 'ours_joint_err_pct'))} %: "
-          f"the coarse stage stood up {sum(r.get('turned_deg', 0) > 0 for r in turned)} of {len(turned)} turned inputs); rest recovery {f(_mean(posed, 'rest_recovery_pct'))} % of height "
+          f"the turn search stood up {sum(r.get('turned_deg', 0) > 0 for r in turned)} of {len(turned)} turned inputs); rest recovery {f(_mean(posed, 'rest_recovery_pct'))} % of height "
           f"(paper's pose error on Mixamo: {PAPER_ERRORS['poses']} %, a different measure). Rig time per character: "
           f"{f(_mean(rows, 'seconds'))} s mean, {f(max((r['seconds'] for r in rows), default=float('nan')))} s max "
           "(in process, model loaded once).", "",
