@@ -40,7 +40,7 @@ def rigged(tmp_path_factory):
 
 def test_upload_is_rigged_and_served(rigged, tmp_path):
     client, job = rigged
-    assert [name for name, _ in job["stages"]] == ["read", "sample", "network", "weights", "unpose", "write"]
+    assert [name for name, _ in job["stages"]] == ["read", "sample", "network", "stand", "weights", "unpose", "write"]
     assert len(job["report"]["bones"]) == 52 and isinstance(job["report"]["warnings"], list)
     for query, clips in (("", 0), ("?motion=walk", 1), ("?motion=walk&pose=rest", 1), ("?pose=rest", 0)):
         res = client.get(f"/api/jobs/{job['id']}/character.glb{query}")

@@ -120,7 +120,7 @@ def test_motion_report_and_api(tmp_path, sample_rig):
     bone = report["bones"][7]
     assert bone["name"] == "mixamorig:LeftArm" and bone["parent"] == "mixamorig:LeftShoulder"
     assert len(bone["head"]) == 3 and 0 <= bone["confidence"] <= 1
-    assert {"read", "sample", "network", "weights", "unpose", "write"} <= set(report["timings"])
+    assert {"read", "sample", "network", "stand", "weights", "unpose", "write"} <= set(report["timings"])
     assert isinstance(report["warnings"], list)
     out = tmp_path / "walk.glb"
     assert main(["rig", str(SAMPLE), "-o", str(out), "--motion", "walk"]) == 0
