@@ -32,6 +32,9 @@ NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints
 NOT_BIPED_INSIDE = 0.3
 MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height
 TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
+UP_TURNS = QUARTER_TURNS[QUARTER_TURNS[:, 1, 1] < 0.5]  # (20, 3, 3) the quarter turns that move the up axis; the
+                        # four about it (facing) are not searched: the weights' entropy barely tells a character
+                        # facing away from one facing +Z (25 upright characters: 0.02-0.5 nats, once the wrong way)
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character
 
@@ -194,19 +197,16 @@ def stood_up(character, samples: np.ndarray, normals: np.ndarray, pred: Predicti
     turned another way up, else None.
 
     The blend weights are sure (low entropy) of a character standing as the network was trained and unsure of one
-    lying down, upside down or facing sideways: of the 24 quarter-turn orientations files come in, the one with the
-    surest weights is tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no
-    stance warning and is surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads
-    as a doubtful biped). Half the samples serve the search."""
+    lying down or upside down: of the 20 quarter turns that move the up axis, the one with the surest weights is
+    tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no stance warning and is
+    surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped). Half the samples serve the search."""
     warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
     if not warnings and as_is >= BODY_UNSURE:
         return None
-    entropy = predictor.entropy(samples[::2], normals[::2], QUARTER_TURNS)      # (24,)
-    none = int(np.argmin(rotation_angle(QUARTER_TURNS)))
-    best = int(np.argmin(entropy))
-    if best == none or entropy[best] > entropy[none] - TURN_MARGIN:
+    entropy = predictor.entropy(samples[::2], normals[::2], np.concatenate([np.eye(3)[None], UP_TURNS]))  # (21,)
+    if entropy[1:].min() > entropy[0] - TURN_MARGIN:
         return None
-    R = QUARTER_TURNS[best]
+    R = UP_TURNS[entropy[1:].argmin()]
     M = transforms.about(R, unit_frame(samples)[0])
     up, up_samples, up_normals = turned(character, M), transforms.apply(M, samples), normals @ R.T
     up_pred = predictor(up_samples, up_normals, points_of(up))

@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from animatable.model.precision import has_fast_bf16
+
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "samples" / "mannequin.glb"
 SIZES = [("1k faces", 1_000), ("8k faces", 8_000), ("10k vertices", -10_000), ("50k faces", 50_000),
@@ -92,7 +94,7 @@ def main() -> None:
         rows.append(row)
         print(row, flush=True)
     lines = ["# `animatable rig` speed and memory", "",
-             "Machine: the project's, 2 CPU cores, no GPU; bf16 autocast; weights `fine_cpu.pt`. Command: "
+             f"Machine: the project's, 2 CPU cores, no GPU; {'bf16 autocast (native)' if has_fast_bf16() else 'fp32 (no native bf16 on this CPU)'}; weights `fine_cpu.pt`. Command: "
              "`.venv/bin/python benchmarks/rig_speed.py`. In-process times are the median of 3 runs after a warm-up; "
              "the command time is one run of `animatable rig IN.glb -o OUT.glb` (Python start, imports, model load, "
              "read, rig, write); peak memory is the max RSS of the process that ran the size (the subprocess command not included).", "",

@@ -58,7 +58,7 @@ def test_viewer_rigs_shows_heat_maps_plays_and_downloads(server, tmp_path):
     assert seen["bones"] == 52 and seen["pose"] == "rest" and seen["poseToggled"] == "input"   # opens in the T-pose
     assert any(s.startswith("network") for s in seen["stages"])
     assert seen["heatLeftArm"] > 10 and seen["heatRightUpLeg"] > 10 and seen["heatLeftArm"] != seen["heatRightUpLeg"]
-    assert seen["clip"] == "walk" and seen["timeAdvanced"] > 0.2 and seen["frames"] > 5
+    assert seen["clip"] == "walk" and seen["timeMoves"] >= 5 and seen["frames"] > 5   # it plays
     assert_valid_gltf(tmp_path / "download.glb")
     assert (tmp_path / "screenshot.png").stat().st_size > 20_000
     shots = ROOT / "out" / "browser"

@@ -1,6 +1,6 @@
 """Mixed precision where the hardware has it: bf16 autocast on GPUs and on CPUs with native bf16 matrix units (AMX or
-AVX-512 BF16), fp32 elsewhere — on an AVX-512 CPU without them bf16 is emulated and ~3.5x slower than fp32
-(benchmarks/precision.py)."""
+AVX-512 BF16), fp32 elsewhere — on an AVX-512 CPU without them bf16 is emulated: ~3.5x slower than fp32
+in a matmul, 2x in a network pass (benchmarks/precision.py)."""
 
 from __future__ import annotations
 

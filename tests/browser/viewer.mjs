@@ -36,9 +36,15 @@ try {
   await page.waitForFunction(() => window.appState.clip !== null, null, { timeout: 60000 });
   seen.clip = await page.evaluate(() => window.appState.clip);
   await page.click('#play');
-  const t0 = await page.evaluate(() => window.appState.time);
-  await page.waitForTimeout(1500);
-  seen.timeAdvanced = (await page.evaluate(() => window.appState.time)) - t0;
+  // The clip loops, so count the polls at which its time moved rather than one difference that may wrap.
+  let last = await page.evaluate(() => window.appState.time);
+  seen.timeMoves = 0;
+  for (let i = 0; i < 10; i++) {
+    await page.waitForTimeout(150);
+    const now = await page.evaluate(() => window.appState.time);
+    if (now !== last) seen.timeMoves += 1;
+    last = now;
+  }
   seen.frames = await page.evaluate(() => window.appState.frames);
   await page.screenshot({ path: `${outdir}/screenshot_walk.png` });
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('#downloads a')]);
