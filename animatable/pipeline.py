@@ -249,7 +249,8 @@ def splats_as_points(splats: Splats) -> Mesh:
 def describe(path: str | Path) -> dict:
     """What a file holds: meshes, vertices, faces, splats, skins, joints, animations, frame."""
     character = read_character(path)
-    info = {"file": str(path), "format": character.frame.format, "up_axis": character.frame.up, "unit": character.frame.unit}
+    info = {"file": str(path), "format": character.frame.format, "up_axis": character.frame.up, "facing": character.frame.facing,
+            "unit": character.frame.unit}
     if isinstance(character, Splats):
         info.update(kind="gaussian splats" if character.is_gaussian else "point cloud", splats=character.n_splats)
         points = character.positions

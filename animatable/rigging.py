@@ -154,14 +154,17 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         clock = now
 
     rng = np.random.default_rng(options.seed)
+    given, turn, angle = character, facing_turn(character), 0.0
+    if character.frame.facing != "+Z":
+        character = turned(character, turn)
     samples, normals = surface_samples(character, predictor.n_points, rng)
     lap("sample")
-    given, turn, angle = character, np.eye(4), 0.0
     pred = predictor(samples, normals, points_of(character))
     lap("network")
     found = stood_up(character, samples, normals, pred, predictor)
     if found is not None:
-        turn, character, samples, normals, pred, angle = found
+        stand, character, samples, normals, pred, angle = found
+        turn = stand @ turn
     lap("stand")
     back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
     skeleton = predictor.skeleton
@@ -214,6 +217,14 @@ def stood_up(character, samples: np.ndarray, normals: np.ndarray, pred: Predicti
     if warnings or body < max(BODY_UNSURE, as_is):
         return None
     return M, up, up_samples, up_normals, up_pred, float(rotation_angle(R))
+
+
+def facing_turn(character: Mesh | Splats) -> np.ndarray:
+    """(4, 4) the turn that makes the character face +Z as the network was trained: a half turn about the up axis
+    through its centre for a file whose convention is to face -Z (VRM 0.x), else the identity."""
+    if character.frame.facing == "+Z":
+        return np.eye(4)
+    return transforms.about(np.diag([-1.0, 1.0, -1.0]), unit_frame(points_of(character))[0])
 
 
 def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:
@@ -301,7 +312,7 @@ def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, b
             warnings.append(f"the rig is uncertain overall (confidence {body:.2f}); check it before use")
         warnings += [f"{r} uncertain (confidence {c:.2f})" for r, c in regions.items() if c < REGION_UNSURE]
     return {"input": character.frame.path, "kind": "splats" if isinstance(character, Splats) else "mesh",
-            "vertices": int(len(points_of(character))), "unit": character.frame.unit, "up_axis": character.frame.up,
+            "vertices": int(len(points_of(character))), "unit": character.frame.unit, "up_axis": character.frame.up, "facing": character.frame.facing,
             "skeleton": skeleton.name, "confidence": round(body, 3), "bones": bones, "regions": {r: round(c, 3) for r, c in regions.items()},
             "warnings": warnings}
 

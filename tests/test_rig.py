@@ -355,3 +355,26 @@ def test_one_stray_vertex_does_not_lift_the_rest_character():
     _, rest = _rest_rig(mesh, s, s.heads, s.tails, R, weights, np.eye(4))
     assert rest.vertices[-1, 1] < body[:, 1].min() - 0.1                     # the stray fell below the floor
     assert abs(rest.vertices[:-1, 1].min() - body[:, 1].min()) < 0.005       # the body stays on its floor (was 0.2 m off)
+
+
+def test_vrm0_avatar_facing_minus_z_is_rigged_with_its_own_left_and_opens_as_it_faces(tmp_path):
+    """VRM 0.x avatars face -Z by their spec: the rig is made facing +Z and turned back, so the avatar's left hand
+    gets the LeftHand bone (rigged as it stands, a character facing away comes out with left and right swapped)."""
+    import pygltflib
+    src = replace(read_character(SAMPLE), normals=None, rig=None)
+    away = replace(src, vertices=src.vertices * [-1.0, 1.0, -1.0])            # a half turn about Y: faces -Z
+    doc = pygltflib.GLTF2.load(write_glb(tmp_path / "plain.glb", away, None))
+    doc.extensionsUsed = ["VRM"]
+    doc.extensions = {"VRM": {"specVersion": "0.0", "humanoid": {"humanBones": []}}}
+    doc.save_binary(str(tmp_path / "avatar.vrm"))
+    avatar = read_character(tmp_path / "avatar.vrm")
+    assert avatar.frame.facing == "-Z"
+    rigged = animatable.rig(avatar)
+    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
+    height = np.ptp(src.vertices[:, 1])
+    assert posed["mixamorig:LeftHand"][0] < -0.2 * height < 0.2 * height < posed["mixamorig:RightHand"][0]  # its left is -X
+    assert posed["mixamorig:LeftToeBase"][2] < posed["mixamorig:LeftFoot"][2]  # toes point the way it faces
+    assert np.abs(rigged.posed_points() - avatar.vertices).max() < 1e-5 * height  # opens exactly as it stands
+    assert rigged.report["facing"] == "-Z" and rigged.report["turned_deg"] == 0
+    out = rigged.save(tmp_path / "rigged.glb")
+    assert_valid_gltf(out)

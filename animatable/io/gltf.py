@@ -438,7 +438,14 @@ def _assemble(path, gltf, buffers, pieces, rig) -> Mesh:
     fmt = "vrm" if path.suffix.lower() == ".vrm" else "glb" if path.suffix.lower() == ".glb" else "gltf"
     return Mesh(vertices=vertices, faces=faces, parts=tuple(parts), normals=unit_normals(normals),
                 uvs=stacked("uvs", 2, 0.0), colors=stacked("colors", 4, 1.0),
-                materials=tuple(_materials(gltf, buffers)), rig=rig, frame=Frame(str(path), fmt, up="Y", unit="m"))
+                materials=tuple(_materials(gltf, buffers)), rig=rig,
+                frame=Frame(str(path), fmt, up="Y", unit="m", facing=_facing(gltf)))
+
+
+def _facing(gltf) -> str:
+    """VRM 0.x avatars face -Z (the spec's convention, VRM 1.0 turned it to glTF's +Z); everything else +Z."""
+    ext = gltf.extensions or {}
+    return "-Z" if "VRM" in ext and "VRMC_vrm" not in ext else "+Z"
 
 
 def _materials(gltf, buffers: _Buffers) -> list[Material]:

@@ -58,6 +58,7 @@ class Frame:
     format: str                     # "glb", "gltf", "vrm", "obj", "stl", "ply", "fbx", "splat-ply", "points-ply"
     up: str = "Y"                   # the file's up axis; vertices here are always Y-up
     unit: str = "unknown"           # "m" for glTF, a guess otherwise ("cm" when the height is 20..500 units)
+    facing: str = "+Z"              # the way the file's character faces: glTF's +Z; VRM 0.x avatars face -Z
 
     @property
     def to_file(self) -> np.ndarray:
