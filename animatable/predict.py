@@ -102,9 +102,8 @@ class Predictor:
         out = []
         for chunk in np.array_split(rotations, -(-len(rotations) // ENTROPY_BATCH)):
             turned = (points - centre) @ chunk.transpose(0, 2, 1)                   # (r, N, 3)
-            lo, hi = turned.min(1, keepdims=True), turned.max(1, keepdims=True)
-            unit = (turned - (lo + hi) / 2) / np.maximum((hi - lo).max(-1, keepdims=True) / 2, 1e-9)
-            x = torch.as_tensor(unit, dtype=torch.float32)
+            frames = [unit_frame(t) for t in turned]                                # each turn's own unit frame
+            x = torch.as_tensor(np.stack([(t - c) / scale for t, (c, scale) in zip(turned, frames)]), dtype=torch.float32)
             with autocast():
                 latents = m.encoder(x, torch.as_tensor(normals @ chunk.transpose(0, 2, 1), dtype=torch.float32),
                                     idx.expand(len(chunk), -1))                     # (r, M, C)

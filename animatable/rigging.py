@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .data.batches import unit_frame
 from .geometry import kinematics, transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, nearest_rotation, quat_multiply, rotation_angle
-from .data.batches import unit_frame
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, tidy_bones, unposed_points
 from .io import InputError, Mesh, Splats
@@ -155,7 +155,7 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
 
     rng = np.random.default_rng(options.seed)
     given, turn, angle = character, facing_turn(character), 0.0
-    if character.frame.facing != "+Z":
+    if not np.array_equal(turn, np.eye(4)):
         character = turned(character, turn)
     samples, normals = surface_samples(character, predictor.n_points, rng)
     lap("sample")
@@ -202,7 +202,8 @@ def stood_up(character, samples: np.ndarray, normals: np.ndarray, pred: Predicti
     The blend weights are sure (low entropy) of a character standing as the network was trained and unsure of one
     lying down or upside down: of the 20 quarter turns that move the up axis, the one with the surest weights is
     tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no stance warning and is
-    surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped). Half the samples serve the search."""
+    surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped).
+    Half the samples serve the search."""
     warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
     if not warnings and as_is >= BODY_UNSURE:
         return None
@@ -312,7 +313,8 @@ def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, b
             warnings.append(f"the rig is uncertain overall (confidence {body:.2f}); check it before use")
         warnings += [f"{r} uncertain (confidence {c:.2f})" for r, c in regions.items() if c < REGION_UNSURE]
     return {"input": character.frame.path, "kind": "splats" if isinstance(character, Splats) else "mesh",
-            "vertices": int(len(points_of(character))), "unit": character.frame.unit, "up_axis": character.frame.up, "facing": character.frame.facing,
+            "vertices": int(len(points_of(character))), "unit": character.frame.unit, "up_axis": character.frame.up,
+            "facing": character.frame.facing,
             "skeleton": skeleton.name, "confidence": round(body, 3), "bones": bones, "regions": {r: round(c, 3) for r, c in regions.items()},
             "warnings": warnings}
 
