@@ -15,7 +15,7 @@ import torch
 from .data.batches import latent_indices, unit_frame
 from .geometry.dual_quaternions import dq_to_matrix
 from .geometry.joints import joints_from_weights
-from .geometry.sampling import spacing
+from .geometry.sampling import nearest_blend, spacing, spread_subset
 from .geometry.rotations import matrix_to_quat, quat_to_matrix
 from .model.network import Rigger, load_rigger
 from .model.precision import autocast
@@ -31,7 +31,10 @@ READ_OFF_QUERIES = 65536            # joints are read off the weights of at most
 REACH = 0.5                         # a boundary ring's radius may be at most this share of the longer of its two bones
 ENTROPY_QUERIES = 1024              # the turn search scores the weights' entropy at this many samples
 ENTROPY_BATCH = 8                   # turns encoded together
-MIRRORED_WEIGHT_QUERIES = 65536     # above this many vertices, weights come from the unmirrored pass only
+# Weights are decoded at most at this many queries (each with its mirror image); the others blend their 4 nearest
+# decoded ones. Decoding all of 24k surface points instead changes the weight error on held-out synthetic
+# characters by 0.0003, at 8,192 by 0.0015 (benchmarks/weight_queries.py), and bounds time and memory at 1M faces.
+DECODED_QUERIES = 16384
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,12 +134,14 @@ class Predictor:
         return new, tails
 
     def _weights(self, q_unit: np.ndarray, latents: torch.Tensor) -> np.ndarray:
-        """(Q, K) weights at unit-frame queries (Q, 3), averaged with the mirror image's up to
-        MIRRORED_WEIGHT_QUERIES (beyond it the direct pass alone keeps memory bounded)."""
-        pair = len(q_unit) <= MIRRORED_WEIGHT_QUERIES
-        qs = torch.as_tensor(np.stack([q_unit, q_unit @ MIRROR]) if pair else q_unit[None], dtype=torch.float32)
-        w = self.model.weights(qs, latents[: len(qs)]).float().softmax(-1).numpy()  # (1 or 2, Q, K)
-        return (0.5 * (w[0] + w[1][:, self.mirror]) if pair else w[0]).astype(np.float32)
+        """(Q, K) weights at unit-frame queries (Q, 3), each averaged with the mirror image's: decoded at up to
+        DECODED_QUERIES of them, blended from those at the rest."""
+        anchors = spread_subset(len(q_unit), DECODED_QUERIES)
+        a = q_unit[anchors]
+        qs = torch.as_tensor(np.stack([a, a @ MIRROR]), dtype=torch.float32)
+        w = self.model.weights(qs, latents).float().softmax(-1).numpy()           # (2, A, K)
+        w = (0.5 * (w[0] + w[1][:, self.mirror])).astype(np.float32)
+        return w if len(anchors) == len(q_unit) else nearest_blend(a, w, q_unit)
 
 
 class Predictors:

@@ -378,3 +378,22 @@ def test_vrm0_avatar_facing_minus_z_is_rigged_with_its_own_left_and_opens_as_it_
     assert rigged.report["facing"] == "-Z" and rigged.report["turned_deg"] == 0
     out = rigged.save(tmp_path / "rigged.glb")
     assert_valid_gltf(out)
+
+
+def test_weights_beyond_the_decode_budget_blend_from_decoded_vertices(monkeypatch):
+    import animatable.predict as predict
+    from animatable.geometry.sampling import spread_subset
+    from animatable.rigging import surface_samples
+
+    mesh = read_character(SAMPLE)
+    predictor = predict.Predictor.load()
+    samples, normals = surface_samples(mesh, predictor.n_points, np.random.default_rng(0))
+    full = predictor(samples, normals, mesh.vertices).weights
+    monkeypatch.setattr(predict, "DECODED_QUERIES", 2048)
+    part = predictor(samples, normals, mesh.vertices).weights
+    decoded = spread_subset(len(mesh.vertices), 2048)
+    assert len(mesh.vertices) > 2 * 2048
+    assert np.allclose(part[decoded], full[decoded], atol=1e-4)             # decoded vertices: the network's own
+    error = 0.5 * np.abs(part - full).sum(1)                                # the rest: close to their own decode
+    assert error.mean() < 0.05 and np.quantile(error, 0.99) < 0.4       # measured 0.034 and 0.27 (1 in 6.5 decoded)
+    assert np.allclose(part.sum(1), 1, atol=1e-5)

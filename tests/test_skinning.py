@@ -88,3 +88,19 @@ def test_joints_from_weights_sit_at_the_centre_of_the_weight_boundary():
     tight = joints_from_weights(points, weights, np.array([-1, 0, 1]), given, np.ones(3, bool), np.full(3, 0.2))
     assert np.array_equal(tight, given)                                     # a ring wider (0.3) than its reach: not a joint
     assert np.array_equal(kept, given)                                      # a bone not to read keeps its own
+
+
+def test_nearest_blend_keeps_anchor_values_and_interpolates_between():
+    from animatable.geometry.sampling import nearest_blend, spread_subset
+
+    anchors = np.array([[0.0, 0, 0], [1, 0, 0], [5, 0, 0], [9, 0, 0]])
+    values = np.eye(4, dtype=np.float32)                                   # one weight column per anchor
+    points = np.array([[1.0, 0, 0], [0.5, 0, 0], [0.25, 0, 0]])
+    out = nearest_blend(anchors, values, points, k=2)
+    assert np.allclose(out[0], [0, 1, 0, 0])                               # on an anchor: its own value
+    assert np.allclose(out[1], [0.5, 0.5, 0, 0])                           # halfway: the mean
+    assert np.allclose(out[2], [0.75, 0.25, 0, 0])                         # inverse distance: 3x nearer, 3x weight
+    assert np.allclose(out.sum(1), 1)
+    pick = spread_subset(1000, 100)
+    assert len(np.unique(pick)) == 100 and (np.diff(pick) > 0).all() and np.array_equal(pick, spread_subset(1000, 100))
+    assert np.array_equal(spread_subset(50, 100), np.arange(50))

@@ -46,3 +46,27 @@ def spacing(tree, points: np.ndarray, n: int = 4096) -> float:
     """Median distance from a point to its nearest neighbour, over the first ``n`` of ``points`` (N, 3), with
     ``tree`` a scipy cKDTree built on them."""
     return float(np.median(tree.query(points[:n], k=2)[0][:, 1]))
+
+
+def nearest_blend(anchors: np.ndarray, values: np.ndarray, points: np.ndarray, k: int = 4) -> np.ndarray:
+    """Values (P, C) float32 at points (P, 3) blended from the values (A, C) at their k nearest anchors (A, 3) by
+    inverse distance: an anchor's own value where a point lies on it. One (P, C) array at a time, so P can be millions."""
+    import torch
+    from scipy.spatial import cKDTree
+
+    dist, idx = cKDTree(anchors).query(points, k, workers=-1)                 # (P, k)
+    share = 1.0 / np.maximum(dist, 1e-12)
+    share = torch.as_tensor(share / share.sum(1, keepdims=True), dtype=torch.float32)
+    v, idx = torch.as_tensor(np.asarray(values, np.float32)), torch.as_tensor(idx)
+    out = torch.zeros(len(points), values.shape[1])
+    for j in range(k):
+        out.addcmul_(v.index_select(0, idx[:, j]), share[:, j, None])
+    return out.numpy()
+
+
+def spread_subset(n: int, m: int, seed: int = 0) -> np.ndarray:
+    """Sorted indices of m of n items (all of them when n <= m), drawn at random with a fixed seed: on a mesh's
+    vertices it follows the vertex density, so detailed parts keep more."""
+    if n <= m:
+        return np.arange(n)
+    return np.sort(np.random.default_rng(seed).choice(n, m, replace=False))

@@ -19,7 +19,7 @@ class WeightDecoder(nn.Module):
         self.cross = Block(cfg.dim, cfg.n_heads, cross=True)
         self.head = MLP(cfg.dim, out=cfg.n_bones)
 
-    def forward(self, queries: Tensor, latents: Tensor, chunk: int = 16384) -> Tensor:
+    def forward(self, queries: Tensor, latents: Tensor, chunk: int = 2048) -> Tensor:
         """Query points (B, Q, 3), latents (B, M, C) -> weight logits (B, Q, K)."""
         out = [self.head(self.cross(self.embed(q), latents)) for q in queries.split(chunk, dim=1)]
         return torch.cat(out, 1)
