@@ -17,7 +17,7 @@ from .data.batches import unit_frame
 from .geometry import kinematics, transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, nearest_rotation, quat_multiply, rotation_angle
 from .geometry.sampling import face_normals, sample_surface
-from .geometry.unposing import pose_to_rest, rest_bones, tidy_bones, unposed_points
+from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, tidy_bones, unposed_points
 from .io import InputError, Mesh, Splats
 from .predict import Prediction, Predictor
 from .rigs import Rig, rig_from_bones
@@ -35,6 +35,9 @@ TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much
 UP_TURNS = QUARTER_TURNS[QUARTER_TURNS[:, 1, 1] < 0.5]  # (20, 3, 3) the quarter turns that move the up axis; the
                         # four about it (facing) are not searched: the weights' entropy barely tells a character
                         # facing away from one facing +Z (25 upright characters: 0.02-0.5 nats, once the wrong way)
+STRETCHED = 0.15        # unposing that stretches more of the surface than this (by 1.5x) warns: on the dev set a
+                        # good rig stretches <= 0.10 of it from random poses, a misplaced skeleton 0.17-0.27
+MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character
 
@@ -189,6 +192,12 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         rig, rest_character = _rest_rig(character, skeleton, heads, tails, to_rest, weights, back)
     lap("unpose")
     report = build_report(character, skeleton, heads, tails, spread, samples, back)
+    if not options.keep_pose:
+        stretch = stretched_share(points_of(given), points_of(rest_character), edges_of(given, rng))
+        report["stretched"] = round(stretch, 3)
+        if stretch > STRETCHED:
+            report["warnings"].append(f"the T-pose stretches {100 * stretch:.0f}% of the surface by more than 1.5x: the "
+                                      "skeleton is likely misplaced; check the rig (--keep-pose binds it as it stands)")
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(angle, 1),
                   timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
@@ -237,6 +246,22 @@ def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:
         return replace(character, positions=transforms.apply(M, character.positions), rotations=rotations,
                        normals=turn(character.normals))
     return replace(character, vertices=transforms.apply(M, character.vertices), normals=turn(character.normals))
+
+
+def edges_of(character: Mesh | Splats, rng: np.random.Generator) -> np.ndarray:
+    """(E, 2) vertex pairs that sample the surface's connections: a mesh's triangle edges (of up to MAX_EDGES / 3
+    faces), else each of up to MAX_EDGES / 4 points with its 4 nearest neighbours."""
+    if isinstance(character, Mesh) and len(character.faces):
+        faces = character.faces
+        if 3 * len(faces) > MAX_EDGES:
+            faces = faces[rng.choice(len(faces), MAX_EDGES // 3, replace=False)]
+        return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    from scipy.spatial import cKDTree
+
+    points = points_of(character)
+    pick = rng.choice(len(points), min(len(points), MAX_EDGES // 4), replace=False)
+    near = cKDTree(points).query(points[pick], 5)[1][:, 1:]                  # (P, 4) nearest others
+    return np.stack([np.repeat(pick, 4), near.ravel()], 1)
 
 
 def t_pose_bones(skeleton: Skeleton) -> np.ndarray:

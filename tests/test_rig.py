@@ -397,3 +397,24 @@ def test_weights_beyond_the_decode_budget_blend_from_decoded_vertices(monkeypatc
     error = 0.5 * np.abs(part - full).sum(1)                                # the rest: close to their own decode
     assert error.mean() < 0.05 and np.quantile(error, 0.99) < 0.4       # measured 0.034 and 0.27 (1 in 6.5 decoded)
     assert np.allclose(part.sum(1), 1, atol=1e-5)
+
+
+def test_stretched_share_counts_edge_length_stretched_beyond_the_factor():
+    from animatable.geometry.unposing import stretched_share
+
+    before = np.array([[0.0, 0, 0], [1, 0, 0], [1, 3, 0]])                  # edges of length 1 and 3
+    edges = np.array([[0, 1], [1, 2]])
+    assert stretched_share(before, before * 7.0, edges) == 1.0              # uniform scale 7: all of it
+    after = before.copy()
+    after[2] = [1, 1.5, 0]                                                   # the long edge halved
+    assert stretched_share(before, after, edges) == pytest.approx(0.75)
+    assert stretched_share(before, after, edges, factor=2.5) == 0.0
+
+
+def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
+    _, report = sample_rig
+    assert report["stretched"] < 0.05 and not any("stretches" in w for w in report["warnings"])
+    src = shared_file("characters", "humanoid", "quaternius_platformer_character.glb")  # chibi: head half its height
+    result = animatable.rig(replace(read_character(src), rig=None))
+    assert result.report["stretched"] > 0.15
+    assert any("skeleton is likely misplaced" in w for w in result.report["warnings"])

@@ -99,3 +99,14 @@ def inverse_3x3(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     cof = np.stack([np.cross(a1, a2), np.cross(a2, a0), np.cross(a0, a1)], axis=2)  # columns: inverse * det
     det = np.einsum("vi,vi->v", a0, cof[:, :, 0])
     return cof / np.where(np.abs(det) > 1e-12, det, np.inf)[:, None, None], det
+
+
+def stretched_share(before: np.ndarray, after: np.ndarray, edges: np.ndarray, factor: float = 1.5) -> float:
+    """Share of the total length of edges (E, 2) between points (V, 3) ``before`` whose length ``after`` (V, 3) grew
+    or shrank by more than ``factor``: near 0 where unposing bends limbs at their joints, large where a misplaced
+    skeleton drags the surface apart."""
+    a = np.linalg.norm(before[edges[:, 0]] - before[edges[:, 1]], axis=1)
+    b = np.linalg.norm(after[edges[:, 0]] - after[edges[:, 1]], axis=1)
+    ok = a > 0
+    off = np.abs(np.log(np.maximum(b[ok], 1e-30) / a[ok])) > np.log(factor)
+    return float(a[ok][off].sum() / max(a[ok].sum(), 1e-30))
