@@ -31,7 +31,7 @@ CASES = {
     "truncated.glb": (SAMPLE.read_bytes()[:5000], "corrupt GLB"),
     "badjson.glb": (glb_with("{nope"), "corrupt glTF JSON"),
     "v1.glb": (struct.pack("<4sII", b"glTF", 1, 12), "version 1"),
-    "draco.glb": (glb_with('{"asset": {"version": "2.0"}, "extensionsRequired": ["KHR_draco_mesh_compression"]}'), "Draco"),
+    "meshopt.glb": (glb_with('{"asset": {"version": "2.0"}, "extensionsRequired": ["EXT_meshopt_compression"]}'), "meshopt"),
     "nofaces.obj": ("v 0 0 0\nv 1 0 0\nv 0 1 0\n", "no faces"),
     "nan.obj": ("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n", "NaN or infinite"),
     "huge.obj": ("v 0 0 0\nv 1e9 0 0\nv 0 1 0\nf 1 2 3\n", "absurd size"),

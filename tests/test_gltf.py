@@ -1,4 +1,5 @@
 import io
+from pathlib import Path
 
 import numpy as np
 import pygltflib
@@ -14,6 +15,8 @@ from animatable.motion import retarget
 from animatable.skeleton import unreal_names
 
 from conftest import assert_valid_gltf, shared_glob
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def png_bytes(color=(200, 30, 30)) -> bytes:
@@ -142,3 +145,57 @@ def test_real_bind_positions_match_the_dev_set_meta():
             if joint["name"] in rig.names:
                 got = rig.heads[rig.names.index(joint["name"])]
                 assert np.allclose(got, joint["bind_position"], atol=1e-4 * meta["height"]), (src.name, joint["name"])
+
+
+def draco_glb(path, vertices, faces, uvs):
+    """A GLB whose one primitive is Draco-compressed (KHR_draco_mesh_compression), vertex order preserved."""
+    import DracoPy
+
+    blob = DracoPy.encode(vertices, faces.astype(np.uint32), quantization_bits=16, tex_coord=uvs, preserve_order=True)
+    ids = {a["attribute_type"]: a["unique_id"] for a in DracoPy.decode(blob).attributes}  # 0 position, 3 tex coord
+    blob += b"\0" * (-len(blob) % 4)
+    acc = lambda kind, n, **kw: pygltflib.Accessor(componentType=5126, count=n, type=kind, byteOffset=None, **kw)
+    doc = pygltflib.GLTF2(
+        asset=pygltflib.Asset(version="2.0"), scene=0, scenes=[pygltflib.Scene(nodes=[0])], nodes=[pygltflib.Node(mesh=0)],
+        extensionsUsed=["KHR_draco_mesh_compression"], extensionsRequired=["KHR_draco_mesh_compression"],
+        buffers=[pygltflib.Buffer(byteLength=len(blob))], bufferViews=[pygltflib.BufferView(buffer=0, byteLength=len(blob))],
+        accessors=[acc("VEC3", len(vertices), min=vertices.min(0).tolist(), max=vertices.max(0).tolist()),
+                   acc("VEC2", len(vertices)), pygltflib.Accessor(componentType=5125, count=faces.size, type="SCALAR", byteOffset=None)],
+        meshes=[pygltflib.Mesh(primitives=[pygltflib.Primitive(
+            attributes=pygltflib.Attributes(POSITION=0, TEXCOORD_0=1), indices=2,
+            extensions={"KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": ids[0], "TEXCOORD_0": ids[3]}}})])])
+    doc.set_binary_blob(blob)
+    doc.save_binary(str(path))
+    return path
+
+
+def test_draco_compressed_glb_reads_and_rigs(tmp_path):
+    from animatable.cli import main
+
+    sample = read_character(ROOT / "samples" / "mannequin.glb")
+    uvs = np.random.default_rng(0).random((sample.n_verts, 2))
+    src = draco_glb(tmp_path / "draco.glb", sample.vertices, sample.faces, uvs)
+    assert_valid_gltf(src)                                                   # the validator agrees it is a Draco glTF
+    mesh = read_character(src)
+    span = np.ptp(sample.vertices, axis=0).max()
+    assert mesh.n_verts == sample.n_verts and np.array_equal(mesh.faces, sample.faces)
+    assert np.abs(mesh.vertices - sample.vertices).max() < 1e-4 * span      # 16-bit quantisation
+    assert np.abs(mesh.uvs - uvs).max() < 1e-3
+    out = tmp_path / "rigged.glb"
+    assert main(["rig", str(src), "-o", str(out), "-q"]) == 0
+    assert_valid_gltf(out)
+    assert read_character(out).n_verts == sample.n_verts
+
+
+def test_corrupt_draco_data_is_one_line_error(tmp_path):
+    from animatable.io import InputError
+
+    sample = read_character(ROOT / "samples" / "mannequin.glb")
+    src = draco_glb(tmp_path / "draco.glb", sample.vertices, sample.faces, np.zeros((sample.n_verts, 2)))
+    doc = pygltflib.GLTF2().load_binary(str(src))
+    blob = bytearray(doc.binary_blob())
+    blob[8:] = bytes(len(blob) - 8)                                          # keep the header, zero the rest
+    doc.set_binary_blob(bytes(blob))
+    doc.save_binary(str(tmp_path / "broken.glb"))
+    with pytest.raises(InputError, match="broken.glb: corrupt Draco data"):
+        read_character(tmp_path / "broken.glb")

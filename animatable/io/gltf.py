@@ -18,8 +18,8 @@ from .mesh import Frame, Material, Mesh, Part, Texture, checked_vertices, unit_n
 
 COMPONENT_DTYPES = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
 TYPE_SIZES = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
-UNSUPPORTED = {"KHR_draco_mesh_compression": "Draco compression", "EXT_meshopt_compression": "meshopt compression",
-               "KHR_mesh_quantization": "quantised attributes"}
+UNSUPPORTED = {"EXT_meshopt_compression": "meshopt compression", "KHR_mesh_quantization": "quantised attributes"}
+DRACO = "KHR_draco_mesh_compression"
 GLB_MAGIC, JSON_CHUNK, BIN_CHUNK = b"glTF", 0x4E4F534A, 0x004E4942
 
 
@@ -89,6 +89,7 @@ class _Buffers:
 
     def __init__(self, path: Path, gltf: _Json, blob: bytes | None):
         self.path, self.gltf, self.blob, self._cache = path, gltf, blob, {}
+        self._decoded: dict[int, np.ndarray] = {}                          # accessor -> its Draco-decoded data
 
     def buffer(self, index: int) -> bytes:
         if index not in self._cache:
@@ -114,11 +115,37 @@ class _Buffers:
             raise InputError(f"{self.path}: corrupt glTF (bufferView {index} runs past its buffer)")
         return data[start: start + view.byteLength]
 
+    def decode_draco(self, prim, name: str) -> None:
+        """Decode a KHR_draco_mesh_compression primitive: its attribute and index accessors then read the decoded
+        data (vertex order as the file defines it)."""
+        import DracoPy
+
+        ext = prim.extensions[DRACO]
+        try:
+            mesh = DracoPy.decode(self.view_bytes(ext["bufferView"]))
+        except (RuntimeError, ValueError, TypeError, KeyError, DracoPy.FileTypeException) as err:
+            raise InputError(f"{self.path}: corrupt Draco data in primitive {name} ({str(err)[:80] or type(err).__name__})") from None
+        by_id = {a["unique_id"]: np.asarray(a["data"]) for a in mesh.attributes}
+        wanted = [(getattr(prim.attributes, semantic), uid) for semantic, uid in ext.get("attributes", {}).items()]
+        if prim.indices is not None:
+            wanted.append((prim.indices, "indices"))
+            by_id["indices"] = np.asarray(getattr(mesh, "faces", np.zeros(0)), np.int64).reshape(-1)
+        for index, uid in wanted:
+            if index is None or uid not in by_id:
+                continue
+            acc = self.gltf.accessors[index]
+            if by_id[uid].size != acc.count * TYPE_SIZES[acc.type]:
+                raise InputError(f"{self.path}: corrupt Draco data in primitive {name} (accessor {index} wants "
+                                 f"{acc.count} items, the decoded attribute has {len(by_id[uid])})")
+            self._decoded[index] = by_id[uid]
+
     def accessor(self, index: int) -> np.ndarray:
         """Accessor `index` as an (count, n) or (count,) array, normalised integers mapped to [0, 1] / [-1, 1]."""
         acc = self.gltf.accessors[index]
         dtype, width = np.dtype(COMPONENT_DTYPES[acc.componentType]), TYPE_SIZES[acc.type]
-        if acc.bufferView is None:
+        if index in self._decoded:
+            out = self._decoded[index].reshape(acc.count, width)
+        elif acc.bufferView is None:
             out = np.zeros((acc.count, width), dtype)
         else:
             raw = self.view_bytes(acc.bufferView)
@@ -199,6 +226,8 @@ def _primitive(path, buffers: _Buffers, prim, world: np.ndarray, name: str):
         return None
     if prim.extensions and set(prim.extensions) & set(UNSUPPORTED):
         raise InputError(f"{path}: primitive {name} uses {', '.join(set(prim.extensions) & set(UNSUPPORTED))}, which is not supported")
+    if prim.extensions and DRACO in prim.extensions:
+        buffers.decode_draco(prim, name)
     v = buffers.accessor(attrs.POSITION).astype(np.float64)
     count = len(v)
     if mode == 0:
