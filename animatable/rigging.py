@@ -38,6 +38,8 @@ UP_TURNS = QUARTER_TURNS[QUARTER_TURNS[:, 1, 1] < 0.5]  # (20, 3, 3) the quarter
 STRETCHED = 0.15        # unposing that stretches more of the surface than this (by 1.5x) warns: on the dev set a
                         # good rig stretches <= 0.10 of it from random poses, a misplaced skeleton 0.17-0.27
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
+SURE_FACING = 0.075     # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
+FACING_MARGIN = 0.04    # the half-turned reading's toes must reach this much further forward to be taken
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character
 
@@ -168,6 +170,10 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     if found is not None:
         stand, character, samples, normals, pred, angle = found
         turn = stand @ turn
+    around = turned_around(character, samples, normals, pred, predictor)
+    if around is not None:
+        half, character, samples, normals, pred = around
+        turn = half @ turn
     lap("stand")
     back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
     skeleton = predictor.skeleton
@@ -199,7 +205,7 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
             report["warnings"].append(f"the T-pose stretches {100 * stretch:.0f}% of the surface by more than 1.5x: the "
                                       "skeleton is likely misplaced; check the rig (--keep-pose binds it as it stands)")
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(angle, 1),
-                  timings=timings)
+                  turned_around=around is not None, timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
 
 
@@ -227,6 +233,46 @@ def stood_up(character, samples: np.ndarray, normals: np.ndarray, pred: Predicti
     if warnings or body < max(BODY_UNSURE, as_is):
         return None
     return M, up, up_samples, up_normals, up_pred, float(rotation_angle(R))
+
+
+def toe_reach(pred: Prediction, points: np.ndarray, skeleton: Skeleton) -> float:
+    """How far forward (+Z) the toe bones' weights reach beyond the ankles, as a share of the height: the mean over
+    both feet of the toe-weighted centroid of the points (Q, 3) (where ``pred`` has weights) less the foot's head."""
+    height = float(np.ptp(points[:, 1])) or 1.0
+    reach = []
+    for side in ("Left", "Right"):
+        toe, foot = skeleton.index(f"mixamorig:{side}ToeBase"), skeleton.index(f"mixamorig:{side}Foot")
+        w = pred.weights[:, toe]
+        reach.append((w @ points[:, 2] / max(float(w.sum()), 1e-9) - pred.heads[foot, 2]) / height)
+    return float(np.mean(reach))
+
+
+def mean_entropy(pred: Prediction) -> float:
+    """Mean entropy (nats) of the blend weights over the queries: low where the network is sure of the character."""
+    w = pred.weights
+    return float(-(w * np.log(np.maximum(w, 1e-9))).sum(1).mean())
+
+
+def turned_around(character, samples: np.ndarray, normals: np.ndarray, pred: Prediction, predictor: Predictor):
+    """(half turn (4, 4), turned character, samples, normals, prediction) for a character that faces away (-Z), else
+    None. A character facing away still reads confidently, as its mirror image; but the toe bones' weights follow
+    the feet, which point the way the character faces: where they reach less than SURE_FACING forward, the
+    character is read again turned half round the up axis, and kept so if its toes reach FACING_MARGIN further and
+    its weights are surer (lower mean entropy: the network is surer of a character facing the way it was trained,
+    by a small margin but consistently; benchmarks/results/facing.md). Skeletons without toes are left as they are."""
+    s = predictor.skeleton
+    if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
+        return None
+    reach = toe_reach(pred, points_of(character), s)
+    if reach >= SURE_FACING:
+        return None
+    R = np.diag([-1.0, 1.0, -1.0])
+    M = transforms.about(R, unit_frame(samples)[0])
+    back, back_samples, back_normals = turned(character, M), transforms.apply(M, samples), normals @ R.T
+    back_pred = predictor(back_samples, back_normals, points_of(back))
+    if toe_reach(back_pred, points_of(back), s) < reach + FACING_MARGIN or mean_entropy(back_pred) >= mean_entropy(pred):
+        return None
+    return M, back, back_samples, back_normals, back_pred
 
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:

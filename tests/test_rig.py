@@ -357,27 +357,50 @@ def test_one_stray_vertex_does_not_lift_the_rest_character():
     assert abs(rest.vertices[:-1, 1].min() - body[:, 1].min()) < 0.005       # the body stays on its floor (was 0.2 m off)
 
 
-def test_vrm0_avatar_facing_minus_z_is_rigged_with_its_own_left_and_opens_as_it_faces(tmp_path):
-    """VRM 0.x avatars face -Z by their spec: the rig is made facing +Z and turned back, so the avatar's left hand
-    gets the LeftHand bone (rigged as it stands, a character facing away comes out with left and right swapped)."""
-    import pygltflib
+def facing_away_copy(tmp_path) -> tuple[Path, np.ndarray]:
+    """A plain GLB of the sample turned half round the up axis (facing -Z), and its vertices."""
     src = replace(read_character(SAMPLE), normals=None, rig=None)
-    away = replace(src, vertices=src.vertices * [-1.0, 1.0, -1.0])            # a half turn about Y: faces -Z
-    doc = pygltflib.GLTF2.load(write_glb(tmp_path / "plain.glb", away, None))
+    away = replace(src, vertices=src.vertices * [-1.0, 1.0, -1.0])
+    return write_glb(tmp_path / "away.glb", away, None), away.vertices
+
+
+def assert_rigged_facing_minus_z(rigged, vertices, tmp_path):
+    """The character's own left hand gets LeftHand (-X when it faces -Z), its toes point -Z, the file opens
+    exactly as it stands and validates."""
+    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
+    height = np.ptp(vertices[:, 1])
+    assert posed["mixamorig:LeftHand"][0] < -0.2 * height < 0.2 * height < posed["mixamorig:RightHand"][0]
+    assert posed["mixamorig:LeftToeBase"][2] < posed["mixamorig:LeftFoot"][2]
+    assert np.abs(rigged.posed_points() - vertices).max() < 1e-5 * height
+    assert rigged.report["turned_deg"] == 0
+    assert_valid_gltf(rigged.save(tmp_path / "rigged.glb"))
+
+
+def test_vrm0_avatar_facing_minus_z_is_rigged_with_its_own_left_and_opens_as_it_faces(tmp_path):
+    """VRM 0.x avatars face -Z by their spec: the rig is made facing +Z and turned back."""
+    import pygltflib
+
+    plain, vertices = facing_away_copy(tmp_path)
+    doc = pygltflib.GLTF2.load(plain)
     doc.extensionsUsed = ["VRM"]
     doc.extensions = {"VRM": {"specVersion": "0.0", "humanoid": {"humanBones": []}}}
     doc.save_binary(str(tmp_path / "avatar.vrm"))
     avatar = read_character(tmp_path / "avatar.vrm")
     assert avatar.frame.facing == "-Z"
     rigged = animatable.rig(avatar)
-    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
-    height = np.ptp(src.vertices[:, 1])
-    assert posed["mixamorig:LeftHand"][0] < -0.2 * height < 0.2 * height < posed["mixamorig:RightHand"][0]  # its left is -X
-    assert posed["mixamorig:LeftToeBase"][2] < posed["mixamorig:LeftFoot"][2]  # toes point the way it faces
-    assert np.abs(rigged.posed_points() - avatar.vertices).max() < 1e-5 * height  # opens exactly as it stands
-    assert rigged.report["facing"] == "-Z" and rigged.report["turned_deg"] == 0
-    out = rigged.save(tmp_path / "rigged.glb")
-    assert_valid_gltf(out)
+    assert rigged.report["facing"] == "-Z" and not rigged.report["turned_around"]  # the spec said it: no search
+    assert_rigged_facing_minus_z(rigged, vertices, tmp_path)
+
+
+def test_a_plain_file_facing_away_is_turned_round_by_its_toes(tmp_path, sample_rig):
+    """A file that says nothing of its facing, facing -Z: the toes' weights reach backwards, so the character is read
+    again turned round and rigged with its own left (as it stands, left and right came out swapped)."""
+    _, report = sample_rig
+    assert report["turned_around"] is False                                  # the sample as it comes faces +Z
+    path, vertices = facing_away_copy(tmp_path)
+    rigged = animatable.rig(path)
+    assert rigged.report["facing"] == "+Z" and rigged.report["turned_around"]
+    assert_rigged_facing_minus_z(rigged, vertices, tmp_path)
 
 
 def test_weights_beyond_the_decode_budget_blend_from_decoded_vertices(monkeypatch):

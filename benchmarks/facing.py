@@ -1,0 +1,78 @@
+"""Which way does a character face? `rigging.turned_around` on held-out synthetic characters (posed, read as splats
+from their surface samples) and on the dev set's real humanoids (rest inputs, through `animatable.rig`), each as it
+comes (facing +Z) and turned half round the up axis (facing away): how many facing away are turned round, and how
+many facing +Z are wrongly turned.
+
+    .venv/bin/python benchmarks/facing.py [--synthetic 32] [--seed 30000]     # writes benchmarks/results/facing.md
+
+The thresholds (`rigging.SURE_FACING`, `rigging.FACING_MARGIN`) were chosen on the dev set's rest inputs; the
+synthetic seed 30,000 had not been looked at for them.
+"""
+
+import argparse
+import platform
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import animatable
+from animatable.data.shards import AnnySource, sample_at
+from animatable.data.synthetic import SampleConfig
+from animatable.io import Frame, Splats, read_character
+from animatable.predict import Predictor
+from animatable.rigging import mean_entropy, turned_around
+
+HERE = Path(__file__).resolve().parent
+HALF = np.diag([-1.0, 1.0, -1.0])
+
+
+def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple[bool, float]:
+    """(turned round, mean weight entropy as it comes) for the sample turned by R (3, 3)."""
+    points, normals = sample["points"].astype(np.float64) @ R.T, sample["normals"].astype(np.float64) @ R.T
+    character = Splats(positions=points, frame=Frame("sample", "points-ply"))
+    pred = predictor(points, normals, points)
+    return turned_around(character, points, normals, pred, predictor) is not None, mean_entropy(pred)
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--synthetic", type=int, default=32)
+    parser.add_argument("--seed", type=int, default=30_000)
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    predictor = Predictor.load()
+    rows, surer = [], 0
+    source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
+    for i in range(args.synthetic):
+        s = sample_at(source, args.seed, i, cfg)
+        (away, away_entropy), (wrong, entropy) = synthetic_turned(predictor, s, HALF), synthetic_turned(predictor, s, np.eye(3))
+        rows.append(("synthetic", f"#{i}", away, wrong))
+        surer += entropy < away_entropy
+    for path in sorted(args.data.glob("*.glb")) if args.data.exists() else []:
+        mesh = replace(read_character(path), rig=None)
+        away = animatable.rig(replace(mesh, vertices=mesh.vertices @ HALF.T, normals=None)).report["turned_around"]
+        rows.append(("real", path.stem, away, animatable.rig(mesh).report["turned_around"]))
+    lines = ["# Facing away", "",
+             f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/facing.py "
+             f"--synthetic {args.synthetic} --seed {args.seed}`. Synthetic: held-out posed characters read as splats "
+             "(their 4,096 surface samples); real: the dev set's humanoids as rest inputs through `animatable.rig`. "
+             "Facing away: the input turned half round the up axis.", "",
+             "| set | character | facing away: turned round | facing +Z: wrongly turned |", "|---|---|---|---|"]
+    lines += [f"| real | {name} | {'yes' if away else 'no'} | {'yes' if wrong else 'no'} |"
+              for kind, name, away, wrong in rows if kind == "real"]
+    for kind in ("synthetic", "real"):
+        sel = [r for r in rows if r[0] == kind]
+        if sel:
+            lines.append(f"| **{kind}, {len(sel)}** | | **{sum(r[2] for r in sel)} of {len(sel)}** | "
+                         f"**{sum(r[3] for r in sel)} of {len(sel)}** |")
+    lines += ["", f"Mean weight entropy lower facing +Z than facing away: {surer} of {args.synthetic} synthetic characters."]
+    out = HERE / "results" / "facing.md"
+    out.write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
