@@ -256,15 +256,16 @@ def mean_entropy(pred: Prediction) -> float:
 def turned_around(character, samples: np.ndarray, normals: np.ndarray, pred: Prediction, predictor: Predictor):
     """(half turn (4, 4), turned character, samples, normals, prediction) for a character that faces away (-Z), else
     None. A character facing away still reads confidently, as its mirror image; but the toe bones' weights follow
-    the feet, which point the way the character faces: where they reach less than SURE_FACING forward, the
-    character is read again turned half round the up axis, and kept so if its toes reach FACING_MARGIN further and
+    the feet, which point the way the character faces: where they reach less than SURE_FACING forward and the
+    reading is sure (an unsure one is wrong for other reasons, and a posed knight read unsurely was turned round
+    wrongly by the other two tests), the character is read again turned half round the up axis, and kept so if its toes reach FACING_MARGIN further and
     its weights are surer (lower mean entropy: the network is surer of a character facing the way it was trained,
     by a small margin but consistently; benchmarks/results/facing.md). Skeletons without toes are left as they are."""
     s = predictor.skeleton
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
     reach = toe_reach(pred, points_of(character), s)
-    if reach >= SURE_FACING:
+    if reach >= SURE_FACING or body_confidence(pred.spread, samples, s) < BODY_UNSURE:
         return None
     R = np.diag([-1.0, 1.0, -1.0])
     M = transforms.about(R, unit_frame(samples)[0])
