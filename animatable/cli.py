@@ -178,6 +178,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def stance_note(report: dict) -> str:
+    """What the rig did to read the character the way it stands ("" when nothing): stood up, turned round."""
+    done = ([f"stood up ({report['turned_deg']:.0f}°)"] if report.get("turned_deg") else []) + \
+           (["turned round (it faced away)"] if report.get("turned_around") else [])
+    return "".join(f"; {d}" for d in done)
+
+
 def _rig(args: argparse.Namespace) -> int:
     from .rigging import RigOptions
 
@@ -196,7 +203,8 @@ def _rig(args: argparse.Namespace) -> int:
     for line in result.report["warnings"]:
         print(f"animatable: warning: {line}", file=sys.stderr)
     seconds = sum(result.report["timings"].values())
-    print(f"wrote {args.output} ({len(result.rig.names)} bones, {result.report['vertices']} vertices, {seconds:.2f} s)")
+    print(f"wrote {args.output} ({len(result.rig.names)} bones, {result.report['vertices']} vertices, {seconds:.2f} s"
+          f"{stance_note(result.report)})")
     return 0
 
 

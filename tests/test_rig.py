@@ -392,7 +392,7 @@ def test_vrm0_avatar_facing_minus_z_is_rigged_with_its_own_left_and_opens_as_it_
     assert_rigged_facing_minus_z(rigged, vertices, tmp_path)
 
 
-def test_a_plain_file_facing_away_is_turned_round_by_its_toes(tmp_path, sample_rig):
+def test_a_plain_file_facing_away_is_turned_round_by_its_toes(tmp_path, sample_rig, capsys):
     """A file that says nothing of its facing, facing -Z: the toes' weights reach backwards, so the character is read
     again turned round and rigged with its own left (as it stands, left and right came out swapped)."""
     _, report = sample_rig
@@ -401,6 +401,8 @@ def test_a_plain_file_facing_away_is_turned_round_by_its_toes(tmp_path, sample_r
     rigged = animatable.rig(path)
     assert rigged.report["facing"] == "+Z" and rigged.report["turned_around"]
     assert_rigged_facing_minus_z(rigged, vertices, tmp_path)
+    assert main(["rig", str(path), "-o", str(tmp_path / "cli.glb")]) == 0
+    assert "; turned round (it faced away))" in capsys.readouterr().out      # the CLI says what it did
 
 
 def test_weights_beyond_the_decode_budget_blend_from_decoded_vertices(monkeypatch):
