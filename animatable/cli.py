@@ -36,7 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
     rig.add_argument("--motion", "-m", default=None, help="also carry this motion: a BVH file or a built-in name (animatable motions)")
     rig.add_argument("--report", nargs="?", const="", default=None, metavar="JSON",
                      help="write a JSON report (bones, confidence, warnings, timings); without a path, next to each output")
-    rig.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    rig.add_argument("--quiet", "-q", action="store_true", help="no progress bar (stages of one file, files of a batch)")
 
     sub.add_parser("motions", help="list the built-in motions")
 
@@ -198,8 +198,21 @@ def _rig(args: argparse.Namespace) -> int:
             print(f"animatable: failed: {err}", file=sys.stderr)
         print(f"rigged {len(written)} of {len(inputs)} files into {args.output}" + (f"; {len(failed)} failed" if failed else ""))
         return 1 if failed else 0
+    from tqdm import tqdm
+
+    from .rigging import STAGES
+
     report = None if args.report is None else Path(args.report or args.output.with_suffix(".report.json"))
-    result = pipeline.rig_file(args.input, args.output, args.skeleton, options, args.motion, args.pose, report)
+    stages = ["read", *STAGES, "write"]
+    with tqdm(total=len(stages), desc=Path(args.input).name, unit="stage", postfix=stages[0], disable=args.quiet,
+              leave=False, mininterval=0) as bar:
+        def step(done):                                                     # show the stage now running
+            later = stages[stages.index(done) + 1:]
+            bar.set_postfix_str(later[0] if later else "done", refresh=False)
+            bar.update()
+
+        result = pipeline.rig_file(args.input, args.output, args.skeleton, options, args.motion, args.pose, report,
+                                   progress=step)
     for line in result.report["warnings"]:
         print(f"animatable: warning: {line}", file=sys.stderr)
     seconds = sum(result.report["timings"].values())

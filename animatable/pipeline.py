@@ -107,8 +107,10 @@ _MODELS = None
 
 
 def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "standard", options=None,
-             motion: str | Path | None = None, pose: str = "input", report: str | Path | None = None, models=None):
-    """Rig one file end to end and write it (see `rigging.rig_character`); returns the RiggedCharacter."""
+             motion: str | Path | None = None, pose: str = "input", report: str | Path | None = None, models=None,
+             progress=None):
+    """Rig one file end to end and write it (see `rigging.rig_character`); returns the RiggedCharacter.
+    ``progress`` is told each stage's name as it ends: "read", the rig's `rigging.STAGES`, "write"."""
     import json
     import time
 
@@ -118,7 +120,9 @@ def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "stan
     start = time.perf_counter()
     character = read_character(input)
     read_s = time.perf_counter() - start
-    result = rig_source(character, skeleton, options, models)
+    if progress is not None:
+        progress("read")
+    result = rig_source(character, skeleton, options, models, progress)
     if motion is not None:
         try:
             result = result.animate(load_motion(motion))
@@ -126,6 +130,8 @@ def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "stan
             raise InputError(f"{motion}: {err}") from None
     start = time.perf_counter()
     result.save(output, pose)
+    if progress is not None:
+        progress("write")
     result.report["timings"] = {"read": round(read_s, 4), **result.report["timings"], "write": round(time.perf_counter() - start, 4)}
     result.report["output"] = str(output)
     if report is not None:
@@ -133,7 +139,7 @@ def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "stan
     return result
 
 
-def rig_source(source, skeleton: str | Path = "standard", options=None, models=None):
+def rig_source(source, skeleton: str | Path = "standard", options=None, models=None, progress=None):
     """The Python API behind `animatable.rig`: a file path, a Mesh or Splats, (vertices, faces) arrays, or an
     (N, 3) point array (Y-up, facing +Z) -> RiggedCharacter."""
     from .rigging import RigOptions, rig_character
@@ -144,7 +150,7 @@ def rig_source(source, skeleton: str | Path = "standard", options=None, models=N
         character = source
     else:
         character = _arrays_character(source)
-    return rig_character(character, load_predictor(skeleton, models), options or RigOptions())
+    return rig_character(character, load_predictor(skeleton, models), options or RigOptions(), progress)
 
 
 def _arrays_character(source) -> Mesh | Splats:

@@ -8,6 +8,7 @@ default pose is the input's, so skinned vertices equal the input's (see `geometr
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -147,8 +148,13 @@ def floaters(points: np.ndarray, k: int = 8) -> np.ndarray:
     return (d > np.median(d) + 8 * mad) | (r > 2 * np.quantile(r, 0.9))
 
 
-def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions()) -> RiggedCharacter:
-    """The whole rig of one character read from a file (see `io.read_character`)."""
+STAGES = ("sample", "network", "stand", "weights", "unpose")   # rig_character's stages, timed in the report
+
+
+def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
+                  progress: Callable[[str], None] | None = None) -> RiggedCharacter:
+    """The whole rig of one character read from a file (see `io.read_character`); ``progress`` is told the name
+    of each stage (`STAGES`) as it ends."""
     timings = {}
     clock = time.perf_counter()
 
@@ -157,6 +163,8 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         now = time.perf_counter()
         timings[name] = round(now - clock, 4)
         clock = now
+        if progress is not None:
+            progress(name)
 
     rng = np.random.default_rng(options.seed)
     given, turn, angle = character, facing_turn(character), 0.0

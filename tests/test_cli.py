@@ -53,3 +53,12 @@ def test_preview_png(tmp_path):
     from PIL import Image
     image = np.asarray(Image.open(out).convert("L"))
     assert image.shape[1] > 3 * 150 and (image < 200).mean() > 0.02             # three figures were drawn
+
+
+def test_rig_shows_its_stages_unless_quiet(tmp_path, capsys):
+    sample = ROOT / "samples" / "mannequin.glb"
+    assert main(["rig", str(sample), "-o", str(tmp_path / "a.glb")]) == 0
+    err = capsys.readouterr().err
+    assert "7/7" in err and all(stage in err for stage in ("read", "network", "unpose", "write", "done"))
+    assert main(["rig", str(sample), "-o", str(tmp_path / "b.glb"), "-q"]) == 0
+    assert "stage" not in capsys.readouterr().err
