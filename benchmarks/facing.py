@@ -1,11 +1,11 @@
-"""Which way does a character face? `rigging.turned_around` on held-out synthetic characters (posed, read as splats
+"""Which way does a character face? `orientation.turned_around` on held-out synthetic characters (posed, read as splats
 from their surface samples) and on the dev set's real humanoids (rest inputs, through `animatable.rig`), each as it
 comes (facing +Z) and turned half round the up axis (facing away): how many facing away are turned round, and how
 many facing +Z are wrongly turned.
 
     .venv/bin/python benchmarks/facing.py [--synthetic 32] [--seed 30000]     # writes benchmarks/results/facing.md
 
-The thresholds (`rigging.SURE_FACING`, `rigging.FACING_MARGIN`) were chosen on the dev set's rest inputs; the
+The thresholds (`orientation.SURE_FACING`, `orientation.FACING_MARGIN`) were chosen on the dev set's rest inputs; the
 synthetic seed 30,000 had not been looked at for them.
 """
 
@@ -22,7 +22,7 @@ from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig
 from animatable.io import Frame, Splats, read_character
 from animatable.predict import Predictor
-from animatable.rigging import mean_entropy, turned_around
+from animatable.orientation import mean_entropy, turned_around
 
 HERE = Path(__file__).resolve().parent
 HALF = np.diag([-1.0, 1.0, -1.0])

@@ -1,4 +1,4 @@
-"""Which way up is a character? The turn search (`rigging.stood_up`: the quarter-turn orientation whose blend
+"""Which way up is a character? The turn search (`orientation.stood_up`: the quarter-turn orientation whose blend
 weights the fine stage is surest of) on held-out synthetic characters and on the dev set's real humanoids, each
 posed (seeded random pose at half the joint limits) and turned the way files come (one of the 24 quarter-turn
 orientations, jittered up to 20 degrees); also whether it leaves characters that already stand upright alone.
@@ -6,7 +6,7 @@ orientations, jittered up to 20 degrees); also whether it leaves characters that
     .venv/bin/python benchmarks/standing_turn.py [--synthetic 32] [--seed 30000] [--data ../shared/data/characters/humanoid]
 
 Right way up: the input turned by the search lies within 45 degrees of upright and facing +Z (its nearest quarter
-turn is none). The margins (`rigging.SURE`, `rigging.TURN_MARGIN`) were chosen on synthetic seed 20,000 (16) and the
+turn is none). The margins (`orientation.TURN_MARGIN`, `confidence.BODY_UNSURE`) were chosen on synthetic seed 20,000 (16) and the
 dev set; the default seed 30,000 is fresh.
 """
 
@@ -25,7 +25,7 @@ from animatable.data.synthetic import SampleConfig, posed_sample
 from animatable.geometry.rotations import nearest_quarter_turn
 from animatable.io import Frame, Splats, read_character
 from animatable.predict import Predictor
-from animatable.rigging import stood_up
+from animatable.orientation import stood_up
 
 HERE = Path(__file__).resolve().parent
 

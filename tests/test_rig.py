@@ -194,7 +194,8 @@ def knows_up(up: np.ndarray, gap: float = 1.0):
 
 
 def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_needed():
-    from animatable.rigging import TURN_MARGIN, rig_character
+    from animatable.orientation import TURN_MARGIN
+    from animatable.rigging import rig_character
     src = replace(read_character(SAMPLE), normals=None, rig=None)
     lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back, head towards +Z
     lying = replace(src, vertices=src.vertices @ lay.T)

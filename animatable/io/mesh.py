@@ -82,6 +82,11 @@ class Mesh:
     def n_verts(self) -> int:
         return len(self.vertices)
 
+    @property
+    def points(self) -> np.ndarray:
+        """(V, 3) the positions that get weights: the vertices."""
+        return self.vertices
+
     def with_rig(self, rig: Rig | None) -> "Mesh":
         return replace(self, rig=rig)
 

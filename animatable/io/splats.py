@@ -42,6 +42,11 @@ class Splats:
         return len(self.positions)
 
     @property
+    def points(self) -> np.ndarray:
+        """(N, 3) the positions that get weights: the splat centres."""
+        return self.positions
+
+    @property
     def is_gaussian(self) -> bool:
         return self.rotations is not None
 
