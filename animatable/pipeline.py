@@ -14,7 +14,7 @@ from .io.gltf_export import write_glb
 from .io.mesh import Frame, Part
 from .io.splats import posed, write_rigged_splats
 from .motion import Motion, retarget
-from .rigs import Rig
+from .rigs import Clip, Rig
 
 OUTPUT_SUFFIXES = (".glb", ".fbx", ".ply")
 SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"

@@ -3,7 +3,6 @@ import struct
 import subprocess
 import sys
 
-import numpy as np
 import pytest
 
 from animatable.cli import main

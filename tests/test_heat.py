@@ -1,5 +1,4 @@
 import numpy as np
-import pytest
 import trimesh
 
 from animatable.cli import main
@@ -37,7 +36,6 @@ def test_two_bone_cylinder_blends_smoothly_and_symmetrically():
     assert W[x < 0.3, 0].min() > 0.95 and W[x > 1.7, 1].min() > 0.95         # each end belongs to its bone
     mid = np.abs(x - 1) < 0.03
     assert np.allclose(W[mid, 0], 0.5, atol=0.08)                              # the joint is shared evenly
-    order = np.argsort(x)
     ring_mean = np.array([W[np.abs(x - c) < 0.03, 1].mean() for c in np.linspace(0.1, 1.9, 19)])
     assert (np.diff(ring_mean) >= -1e-6).all()                                 # monotone along the limb: smooth, no bumps
     again = heat_weights(v, f, HEADS, TAILS).weights

@@ -5,7 +5,7 @@ from animatable.data.motions import walk_cycle
 from animatable.geometry import kinematics
 from animatable.geometry.rotations import axis_angle_to_matrix, matrix_to_quat
 from animatable.io import InputError
-from animatable.io.bvh import bvh_text, read_bvh, write_bvh
+from animatable.io.bvh import read_bvh, write_bvh
 from animatable.motion import Motion, retarget
 from animatable.rigs import rig_from_bones
 

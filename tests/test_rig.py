@@ -34,7 +34,7 @@ def posed_copy(path: Path, out: Path, arms_down: float = 0.9, knee: float = 0.0)
     rig = character.rig
     local = rig.rest_local().copy()
     std = rig.standard_names()
-    for name, aa in ((f"LeftArm", [0, 0, -arms_down]), ("RightArm", [0, 0, arms_down]), ("LeftLeg", [knee, 0, 0])):
+    for name, aa in (("LeftArm", [0, 0, -arms_down]), ("RightArm", [0, 0, arms_down]), ("LeftLeg", [knee, 0, 0])):
         k = std.index(f"mixamorig:{name}")
         local[k] = local[k] @ transforms.compose(axis_angle_to_matrix(np.array(aa, float)))
     moved = rig.deform(character.vertices, local)

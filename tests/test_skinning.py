@@ -2,7 +2,7 @@ import numpy as np
 import torch
 
 from animatable.geometry import kinematics
-from animatable.geometry.rotations import axis_angle_to_matrix, matrix_to_quat, quat_to_matrix
+from animatable.geometry.rotations import axis_angle_to_matrix, quat_to_matrix
 from animatable.geometry.skinning import dual_quaternion_blend, linear_blend, posed_splats
 from animatable.geometry.transforms import compose
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from animatable.data.bodies import Body, random_bone_scales, stylised, t_posed
+from animatable.data.bodies import Body, random_bone_scales, stylised
 from animatable.data.poses import joint_limits, mirrored_pose, random_pose
 from animatable.data.synthetic import SampleConfig, pose_transforms, posed_sample
 from animatable.geometry import transforms
@@ -148,7 +148,7 @@ def test_dev_set_characters_load_with_masks():
 
 
 def test_accessories_keep_ground_truth_exact(body):
-    from animatable.data.accessories import CLOTHES, chain_tubes, clothing_shell, decimated, dressed, hat, prop, with_holes
+    from animatable.data.accessories import chain_tubes, clothing_shell, decimated, dressed, hat, prop, with_holes
     from animatable.skeleton import load_skeleton
     rng = np.random.default_rng(7)
     shirt = clothing_shell(body, "coat", 0.02)

@@ -11,7 +11,6 @@ import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..io.read import INPUT_SUFFIXES
 
 
 class Busy(Exception):

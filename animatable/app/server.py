@@ -17,8 +17,9 @@ from starlette.responses import FileResponse, JSONResponse
 from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
+from ..io.read import INPUT_SUFFIXES
 from .assets import have_assets
-from .jobs import INPUT_SUFFIXES, Busy, Job, JobQueue
+from .jobs import Busy, Job, JobQueue
 
 STATIC = Path(__file__).parent / "static"
 JOB_ID = re.compile(r"^[0-9a-f]{32}$")

@@ -418,7 +418,7 @@ def _clip(gltf, buffers: _Buffers, anim, nodes, world, parent) -> Clip | None:
     keyed = [(c, buffers.accessor(anim.samplers[c.sampler].input).astype(np.float64)) for c in channels]
     times = np.unique(np.concatenate([t for _, t in keyed]))
     rest = [node_local(gltf.nodes[n]) for n in nodes]
-    T, K = len(times), len(nodes)
+    T = len(times)
     trans = np.tile(np.stack([r[:3, 3] for r in rest]), (T, 1, 1))
     rots = np.tile(matrix_to_quat(np.stack([r[:3, :3] / np.linalg.norm(r[:3, :3], axis=0) for r in rest])), (T, 1, 1))
     for c, t in keyed:

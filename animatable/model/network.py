@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-from torch import Tensor, nn
+from torch import nn
 
 from ..geometry.dual_quaternions import dq_apply
 from ..skeleton import Skeleton

@@ -83,7 +83,7 @@ def _solve(points, faces, normals, heads, tails, active, options):
     """Weights (N, K) on the solve points and warnings."""
     import robust_laplacian
 
-    V, K = len(points), len(heads)
+    V = len(points)
     if faces is not None:
         L, M = robust_laplacian.mesh_laplacian(points, faces)
         L = L + _coupling(points, faces)
