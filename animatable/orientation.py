@@ -13,7 +13,7 @@ from .data.batches import unit_frame
 from .geometry import transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle
 from .io import Mesh, Splats
-from .predict import Prediction, Predictor
+from .predict import Prediction, Predictor, mean_entropy
 from .skeleton import Skeleton
 
 TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
@@ -63,12 +63,6 @@ def toe_reach(pred: Prediction, points: np.ndarray, skeleton: Skeleton) -> float
     return float(np.mean(reach))
 
 
-def mean_entropy(pred: Prediction) -> float:
-    """Mean entropy (nats) of the blend weights over the queries: low where the network is sure of the character."""
-    w = pred.weights
-    return float(-(w * np.log(np.maximum(w, 1e-9))).sum(1).mean())
-
-
 def turned_around(character, samples: np.ndarray, normals: np.ndarray, pred: Prediction, predictor: Predictor):
     """(half turn (4, 4), turned character, samples, normals, prediction) for a character that faces away (-Z), else
     None. A character facing away still reads confidently, as its mirror image; but the toe bones' weights follow
@@ -87,7 +81,8 @@ def turned_around(character, samples: np.ndarray, normals: np.ndarray, pred: Pre
     M = transforms.about(R, unit_frame(samples)[0])
     back, back_samples, back_normals = turned(character, M), transforms.apply(M, samples), normals @ R.T
     back_pred = predictor(back_samples, back_normals, back.points)
-    if toe_reach(back_pred, back.points, s) < reach + FACING_MARGIN or mean_entropy(back_pred) >= mean_entropy(pred):
+    further = toe_reach(back_pred, back.points, s) >= reach + FACING_MARGIN
+    if not further or mean_entropy(back_pred.weights) >= mean_entropy(pred.weights):
         return None
     return M, back, back_samples, back_normals, back_pred
 

@@ -111,7 +111,7 @@ class Predictor:
                 latents = m.encoder(x, torch.as_tensor(normals @ chunk.transpose(0, 2, 1), dtype=torch.float32),
                                     idx.expand(len(chunk), -1))                     # (r, M, C)
                 w = m.weights(x[:, pick], latents).float().softmax(-1)              # (r, Q, K)
-            out.append((-(w * (w + 1e-9).log()).sum(-1).mean(-1)).numpy())
+            out.append(mean_entropy(w.numpy()))
         return np.concatenate(out)
 
     def _read_off(self, points: np.ndarray, queries: np.ndarray, weights: np.ndarray, heads: np.ndarray,
@@ -164,6 +164,11 @@ class Predictors:
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]
+
+
+def mean_entropy(weights: np.ndarray) -> np.ndarray | float:
+    """Mean entropy (nats) over the queries of blend weights (..., Q, K) -> (...): low where the network is sure."""
+    return -(weights * np.log(np.maximum(weights, 1e-9))).sum(-1).mean(-1)
 
 
 def mean_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:

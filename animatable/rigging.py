@@ -28,6 +28,7 @@ from .skinning.heat import pruned
 
 STRETCHED = 0.15        # unposing that stretches more of the surface than this (by 1.5x) warns: on the dev set a
                         # good rig stretches <= 0.10 of it from random poses, a misplaced skeleton 0.17-0.27
+                        # (benchmarks/results/stretch.md)
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character

@@ -21,8 +21,8 @@ import animatable
 from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig
 from animatable.io import Frame, Splats, read_character
-from animatable.predict import Predictor
-from animatable.orientation import mean_entropy, turned_around
+from animatable.predict import Predictor, mean_entropy
+from animatable.orientation import turned_around
 
 HERE = Path(__file__).resolve().parent
 HALF = np.diag([-1.0, 1.0, -1.0])
@@ -33,7 +33,7 @@ def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple
     points, normals = sample["points"].astype(np.float64) @ R.T, sample["normals"].astype(np.float64) @ R.T
     character = Splats(positions=points, frame=Frame("sample", "points-ply"))
     pred = predictor(points, normals, points)
-    return turned_around(character, points, normals, pred, predictor) is not None, mean_entropy(pred)
+    return turned_around(character, points, normals, pred, predictor) is not None, float(mean_entropy(pred.weights))
 
 
 def main():

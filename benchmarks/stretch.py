@@ -1,0 +1,53 @@
+"""How much of the surface unposing stretches (`report["stretched"]`: the share of edge length that grows or shrinks
+by more than 1.5x from the input to the rest character), on the dev set's humanoids as rest inputs and posed by a
+seeded random pose at half the joint limits — what the warning's threshold (`rigging.STRETCHED`) was set on.
+
+    .venv/bin/python benchmarks/stretch.py        # writes benchmarks/results/stretch.md
+"""
+
+import argparse
+import platform
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from animatable.data.poses import random_pose
+from animatable.data.real import standard_body
+from animatable.data.synthetic import pose_transforms
+from animatable.geometry.skinning import linear_blend
+from animatable.io import read_character
+from animatable.predict import Predictor
+from animatable.rigging import STRETCHED, RigOptions, rig_character
+
+HERE = Path(__file__).resolve().parent
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    predictor, rng = Predictor.load(), np.random.default_rng(0)
+    lines = ["# Stretch of the surface by unposing", "",
+             f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/stretch.py`. "
+             f"Share of edge length stretched or shrunk by more than 1.5x; the warning fires above {STRETCHED}.", "",
+             "| character | rest input | posed input |", "|---|---|---|"]
+    for path in sorted(args.data.glob("*.glb")):
+        mesh = read_character(path)
+        try:
+            body, _ = standard_body(mesh, predictor.skeleton)
+        except ValueError:                                                  # no hips joint: not comparable
+            continue
+        bare = replace(mesh, rig=None)
+        M = pose_transforms(body, random_pose(body.skeleton, rng, intensity=0.5))
+        posed = replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
+        stretched = [rig_character(c, predictor, RigOptions()).report["stretched"] for c in (bare, posed)]
+        lines.append(f"| {path.stem} | {stretched[0]:.3f} | {stretched[1]:.3f} |")
+        print(lines[-1], flush=True)
+    (HERE / "results" / "stretch.md").write_text("\n".join(lines) + "\n")
+
+
+if __name__ == "__main__":
+    main()
