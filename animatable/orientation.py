@@ -4,7 +4,7 @@ are turned that way before rigging and the rig is turned back (`rigging.rig_char
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -16,39 +16,72 @@ from .io import Mesh, Splats
 from .predict import Prediction, Predictor, mean_entropy
 from .skeleton import Skeleton
 
+HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis
 TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
-UP_TURNS = QUARTER_TURNS[QUARTER_TURNS[:, 1, 1] < 0.5]  # (20, 3, 3) the quarter turns that move the up axis; the
-                        # four about it are not searched: the weights' entropy barely tells a character facing away
-                        # from one facing +Z (25 upright characters: 0.02-0.5 nats, once the wrong way); the toes do
-                        # (`turned_around`)
+# The 22 quarter turns the search tries: all but the identity and the half turn about the up axis, whose
+# weights' entropy barely tells a character facing away from one facing +Z (25 upright characters: 0.02-0.5 nats,
+# once the wrong way); the toes do (`turned_around`). A quarter turn about the up axis stands a sideways character
+# facing +Z or -Z; `turned_around` then settles which.
+SEARCHED_TURNS = QUARTER_TURNS[~np.isclose(np.trace(QUARTER_TURNS, axis1=1, axis2=2), 3)
+                               & ~np.all(np.isclose(QUARTER_TURNS, HALF_TURN), axis=(1, 2))]
 SURE_FACING = 0.075     # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
 FACING_MARGIN = 0.04    # the half-turned reading's toes must reach this much further forward to be taken
 
 
-def stood_up(character, samples: np.ndarray, normals: np.ndarray, pred: Prediction, predictor: Predictor):
-    """(turn (4, 4), turned character, samples, normals, prediction, angle) when a character the fine stage cannot
-    read well as it stands (``pred`` warns — lying, upside down, not a biped — or is unsure overall) reads well
-    turned another way up, else None.
+@dataclass(frozen=True, eq=False)
+class Reading:
+    """A character as the network read it, in the frame it was read in."""
+    character: Mesh | Splats
+    samples: np.ndarray                 # (N, 3) surface samples the network saw
+    normals: np.ndarray                 # (N, 3)
+    pred: Prediction
+    turn: np.ndarray = field(default_factory=lambda: np.eye(4))  # (4, 4) rigid turn: input frame -> this one
+    angle: float = 0.0                  # degrees the turn search stood it up by
+    around: bool = False                # turned half round: it faced away
+
+    def turned(self, M: np.ndarray, predictor: Predictor, **changes) -> "Reading":
+        """This reading's character turned by the rigid M (4, 4) about its own frame, and read again."""
+        R = M[:3, :3]
+        character, samples, normals = turned(self.character, M), transforms.apply(M, self.samples), self.normals @ R.T
+        return replace(self, character=character, samples=samples, normals=normals, turn=M @ self.turn,
+                       pred=predictor(samples, normals, character.points), **changes)
+
+
+def settled(reading: Reading, predictor: Predictor) -> Reading:
+    """The reading after the turn search (`stood_up`) and the facing check (`turned_around`), each where it applies."""
+    reading = stood_up(reading, predictor) or reading
+    return turned_around(reading, predictor) or reading
+
+
+def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
+    """The reading turned (and read again) when a character the fine stage cannot
+    read well as it stands (``pred`` warns — lying, upside down, sideways, not a biped — or is unsure overall, or
+    the shape is deeper than wide) reads well turned another way, else None.
 
     The blend weights are sure (low entropy) of a character standing as the network was trained and unsure of one
-    lying down or upside down: of the 20 quarter turns that move the up axis, the one with the surest weights is
+    lying down, upside down or sideways: of SEARCHED_TURNS, the one with the surest weights is
     tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no stance warning and is
     surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped).
     Half the samples serve the search."""
+    character, samples, normals, pred = reading.character, reading.samples, reading.normals, reading.pred
     warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
-    if not warnings and as_is >= BODY_UNSURE:
+    if not warnings and as_is >= BODY_UNSURE and not deeper_than_wide(samples):
         return None
-    entropy = predictor.entropy(samples[::2], normals[::2], np.concatenate([np.eye(3)[None], UP_TURNS]))  # (21,)
+    entropy = predictor.entropy(samples[::2], normals[::2], np.concatenate([np.eye(3)[None], SEARCHED_TURNS]))  # (23,)
     if entropy[1:].min() > entropy[0] - TURN_MARGIN:
         return None
-    R = UP_TURNS[entropy[1:].argmin()]
-    M = transforms.about(R, unit_frame(samples)[0])
-    up, up_samples, up_normals = turned(character, M), transforms.apply(M, samples), normals @ R.T
-    up_pred = predictor(up_samples, up_normals, up.points)
-    warnings, body, _ = stance_warnings(up, predictor.skeleton, up_pred.heads, up_pred.spread, up_samples)
-    if warnings or body < max(BODY_UNSURE, as_is):
-        return None
-    return M, up, up_samples, up_normals, up_pred, float(rotation_angle(R))
+    R = SEARCHED_TURNS[entropy[1:].argmin()]
+    up = reading.turned(transforms.about(R, unit_frame(samples)[0]), predictor, angle=float(rotation_angle(R)))
+    warnings, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
+    return None if warnings or body < max(BODY_UNSURE, as_is) else up
+
+
+def deeper_than_wide(points: np.ndarray) -> bool:
+    """Whether the points (N, 3) reach further along Z (front to back) than along X (side to side), between their
+    2nd and 98th percentiles: a sign of a character standing sideways (facing ±X), which can read surely enough
+    to raise no warning."""
+    lo, hi = np.quantile(points, [0.02, 0.98], axis=0)
+    return bool(hi[2] - lo[2] > hi[0] - lo[0])
 
 
 def toe_reach(pred: Prediction, points: np.ndarray, skeleton: Skeleton) -> float:
@@ -63,28 +96,22 @@ def toe_reach(pred: Prediction, points: np.ndarray, skeleton: Skeleton) -> float
     return float(np.mean(reach))
 
 
-def turned_around(character, samples: np.ndarray, normals: np.ndarray, pred: Prediction, predictor: Predictor):
-    """(half turn (4, 4), turned character, samples, normals, prediction) for a character that faces away (-Z), else
-    None. A character facing away still reads confidently, as its mirror image; but the toe bones' weights follow
+def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
+    """The reading turned half round (and read again) for a character that faces away (-Z), else None. A character facing away still reads confidently, as its mirror image; but the toe bones' weights follow
     the feet, which point the way the character faces: where they reach less than SURE_FACING forward and the
     reading is sure (an unsure one is wrong for other reasons, and a posed knight read unsurely was turned round
     wrongly by the other two tests), the character is read again turned half round the up axis, and kept so if its toes reach FACING_MARGIN further and
     its weights are surer (lower mean entropy: the network is surer of a character facing the way it was trained,
     by a small margin but consistently; benchmarks/results/facing.md). Skeletons without toes are left as they are."""
-    s = predictor.skeleton
+    s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
-    reach = toe_reach(pred, character.points, s)
-    if reach >= SURE_FACING or body_confidence(pred.spread, samples, s) < BODY_UNSURE:
+    reach = toe_reach(pred, reading.character.points, s)
+    if reach >= SURE_FACING or body_confidence(pred.spread, reading.samples, s) < BODY_UNSURE:
         return None
-    R = np.diag([-1.0, 1.0, -1.0])
-    M = transforms.about(R, unit_frame(samples)[0])
-    back, back_samples, back_normals = turned(character, M), transforms.apply(M, samples), normals @ R.T
-    back_pred = predictor(back_samples, back_normals, back.points)
-    further = toe_reach(back_pred, back.points, s) >= reach + FACING_MARGIN
-    if not further or mean_entropy(back_pred.weights) >= mean_entropy(pred.weights):
-        return None
-    return M, back, back_samples, back_normals, back_pred
+    back = reading.turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
+    further = toe_reach(back.pred, back.character.points, s) >= reach + FACING_MARGIN
+    return back if further and mean_entropy(back.pred.weights) < mean_entropy(pred.weights) else None
 
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:
@@ -92,7 +119,7 @@ def facing_turn(character: Mesh | Splats) -> np.ndarray:
     through its centre for a file whose convention is to face -Z (VRM 0.x), else the identity."""
     if character.frame.facing == "+Z":
         return np.eye(4)
-    return transforms.about(np.diag([-1.0, 1.0, -1.0]), unit_frame(character.points)[0])
+    return transforms.about(HALF_TURN, unit_frame(character.points)[0])
 
 
 def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:

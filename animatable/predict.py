@@ -1,8 +1,10 @@
 """The learned stage: surface samples of one character -> bones, pose-to-rest rotations and blend weights, in the
 input's own frame. The shape is encoded once; its mirror image rides in the same batch, and the two answers are
 averaged (left and right swapped back) — their disagreement per bone is the confidence the report gives. Where
-weights are asked for, each limb, neck, head and finger joint moves to the centroid of its parent's and its own
-weight boundary on the query points (`geometry.joints`; MODEL_CARD.md has the measurements)."""
+weights are asked for, they are decoded at up to DECODED_QUERIES of the query points; there each limb, neck, head
+and finger joint moves to the centroid of its parent's and its own weight boundary (`geometry.joints`;
+MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on the bones so placed
+(`skinning.proximity`), and every other query point blends its nearest decoded ones."""
 
 from __future__ import annotations
 
@@ -20,6 +22,7 @@ from .geometry.rotations import matrix_to_quat, quat_to_matrix
 from .model.network import Rigger, load_rigger
 from .model.precision import autocast
 from .skeleton import Skeleton, load_skeleton
+from .skinning.proximity import with_proximity
 
 WEIGHTS = Path(__file__).parent / "weights" / "fine_cpu.pt"
 SHIPPED = {"standard": WEIGHTS, "ears-tail": Path(__file__).parent / "weights" / "fine_ears_tail.pt"}  # fine stage by skeleton
@@ -27,13 +30,12 @@ MIRROR = np.diag([-1.0, 1.0, 1.0])
 # Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine
 # and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over.
 NETWORK_JOINTS = ("Hips", "Spine", "Spine1", "Spine2", "LeftShoulder", "RightShoulder")
-READ_OFF_QUERIES = 65536            # joints are read off the weights of at most this many queries
 REACH = 0.5                         # a boundary ring's radius may be at most this share of the longer of its two bones
 ENTROPY_QUERIES = 1024              # the turn search scores the weights' entropy at this many samples
 ENTROPY_BATCH = 8                   # turns encoded together
 # Weights are decoded at most at this many queries (each with its mirror image); the others blend their 4 nearest
 # decoded ones. Decoding all of 24k surface points instead changes the weight error on held-out synthetic
-# characters by 0.0003, at 8,192 by 0.0015 (benchmarks/weight_queries.py), and bounds time and memory at 1M faces.
+# characters by 0.0002, at 8,192 by 0.0022 (benchmarks/weight_queries.py), and bounds time and memory at 1M faces.
 DECODED_QUERIES = 16384
 
 
@@ -75,11 +77,12 @@ class Predictor:
         both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
         idx = latent_indices(unit, self.model.cfg.n_latents)
         batch_normals = np.stack([normals, normals @ MIRROR])
+        anchors = None if queries is None else spread_subset(len(queries), DECODED_QUERIES)  # (A,) decoded queries
         with autocast():
             latents = m.encoder(torch.as_tensor(both, dtype=torch.float32), torch.as_tensor(batch_normals, dtype=torch.float32),
                                 torch.as_tensor(np.stack([idx, idx])))                  # (2, M, C)
             joints, dq = m.structure.decode(m.bones(latents))                          # (2, K, 6), (2, K, 8)
-            weights = None if queries is None else self._weights((queries - centre) / scale, latents)
+            weights = None if queries is None else self._weights((queries[anchors] - centre) / scale, latents)  # (A, K)
         joints = joints.float().numpy()
         R = dq_to_matrix(dq.float().double()).numpy()[..., :3, :3]                 # (2, K, 3, 3), unit frame
         back = joints[1][self.mirror].reshape(-1, 2, 3) @ MIRROR                   # mirrored answer, sides swapped back
@@ -88,8 +91,10 @@ class Predictor:
         bones = 0.5 * (direct + back) * scale + centre                             # (K, 2, 3)
         heads, tails, regressed = bones[:, 0], bones[:, 1], None
         if weights is not None:
-            regressed = heads
-            heads, tails = self._read_off(points, queries, weights, heads, tails)
+            regressed, at = heads, queries[anchors]
+            heads, tails = self._read_off(points, at, weights, heads, tails)
+            weights = with_proximity(weights, at, heads, tails)
+            weights = weights if len(anchors) == len(queries) else nearest_blend(at, weights, queries)
         return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R[0], R_back), regressed=regressed,
                           weights=weights, spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
 
@@ -116,15 +121,14 @@ class Predictor:
 
     def _read_off(self, points: np.ndarray, queries: np.ndarray, weights: np.ndarray, heads: np.ndarray,
                   tails: np.ndarray):
-        """Heads and tails (K, 3) with the joints read off the weights at (up to READ_OFF_QUERIES of) the queries
-        that lie on the sampled surface (points (N, 3)), so floaters do not pull them: a bone's tail is its connected
-        child's new head, other tails move with their own head."""
+        """Heads and tails (K, 3) with the joints read off the weights (Q, K) at the queries (Q, 3) that lie on the
+        sampled surface (points (N, 3)), so floaters do not pull them: a bone's tail is its connected child's new
+        head, other tails move with their own head."""
         from scipy.spatial import cKDTree
 
         s = self.skeleton
-        pick = np.linspace(0, len(queries) - 1, min(len(queries), READ_OFF_QUERIES)).round().astype(int)
         tree = cKDTree(points)
-        pick = pick[tree.query(queries[pick], distance_upper_bound=4 * spacing(tree, points))[0] < np.inf]
+        pick = np.flatnonzero(tree.query(queries, distance_upper_bound=4 * spacing(tree, points))[0] < np.inf)
         length = np.linalg.norm(tails - heads, axis=1)                           # (K,) predicted bone lengths
         reach = np.maximum(length, np.where(s.parents >= 0, length[np.maximum(s.parents, 0)], 0.0))
         new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, self.read_off, REACH * reach)
@@ -134,14 +138,10 @@ class Predictor:
         return new, tails
 
     def _weights(self, q_unit: np.ndarray, latents: torch.Tensor) -> np.ndarray:
-        """(Q, K) weights at unit-frame queries (Q, 3), each averaged with the mirror image's: decoded at up to
-        DECODED_QUERIES of them, blended from those at the rest."""
-        anchors = spread_subset(len(q_unit), DECODED_QUERIES)
-        a = q_unit[anchors]
-        qs = torch.as_tensor(np.stack([a, a @ MIRROR]), dtype=torch.float32)
-        w = self.model.weights(qs, latents).float().softmax(-1).numpy()           # (2, A, K)
-        w = (0.5 * (w[0] + w[1][:, self.mirror])).astype(np.float32)
-        return w if len(anchors) == len(q_unit) else nearest_blend(a, w, q_unit)
+        """(Q, K) network weights at unit-frame queries (Q, 3), each averaged with the mirror image's."""
+        qs = torch.as_tensor(np.stack([q_unit, q_unit @ MIRROR]), dtype=torch.float32)
+        w = self.model.weights(qs, latents).float().softmax(-1).numpy()           # (2, Q, K)
+        return (0.5 * (w[0] + w[1][:, self.mirror])).astype(np.float32)
 
 
 class Predictors:

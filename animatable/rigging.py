@@ -20,7 +20,7 @@ from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, tidy_bones, unposed_points
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
 from .io import Mesh, Splats
-from .orientation import facing_turn, stood_up, turned, turned_around
+from .orientation import Reading, facing_turn, settled, turned
 from .predict import Prediction, Predictor
 from .rigs import Rig, rig_from_bones
 from .skeleton import Skeleton
@@ -152,23 +152,17 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
             progress(name)
 
     rng = np.random.default_rng(options.seed)
-    given, turn, angle = character, facing_turn(character), 0.0
+    given, turn = character, facing_turn(character)
     if not np.array_equal(turn, np.eye(4)):
         character = turned(character, turn)
     samples, normals = surface_samples(character, predictor.n_points, rng)
     lap("sample")
-    pred = predictor(samples, normals, character.points)
+    reading = Reading(character, samples, normals, predictor(samples, normals, character.points), turn=turn)
     lap("network")
-    found = stood_up(character, samples, normals, pred, predictor)
-    if found is not None:
-        stand, character, samples, normals, pred, angle = found
-        turn = stand @ turn
-    around = turned_around(character, samples, normals, pred, predictor)
-    if around is not None:
-        half, character, samples, normals, pred = around
-        turn = half @ turn
+    reading = settled(reading, predictor)
+    character, samples, pred = reading.character, reading.samples, reading.pred
     lap("stand")
-    back = transforms.rigid_inverse(turn)                                   # standing frame -> input frame
+    back = transforms.rigid_inverse(reading.turn)                                   # standing frame -> input frame
     skeleton = predictor.skeleton
     weights = pred.weights if options.weights == "learned" else _heat(character, pred, skeleton, options.influences)
     lap("weights")
@@ -197,8 +191,8 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         if stretch > STRETCHED:
             report["warnings"].append(f"the T-pose stretches {100 * stretch:.0f}% of the surface by more than 1.5x: the "
                                       "skeleton is likely misplaced; check the rig (--keep-pose binds it as it stands)")
-    report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(angle, 1),
-                  turned_around=around is not None, timings=timings)
+    report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(reading.angle, 1),
+                  turned_around=reading.around, timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
 
 

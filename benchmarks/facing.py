@@ -22,10 +22,9 @@ from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig
 from animatable.io import Frame, Splats, read_character
 from animatable.predict import Predictor, mean_entropy
-from animatable.orientation import turned_around
+from animatable.orientation import HALF_TURN as HALF, Reading, turned_around
 
 HERE = Path(__file__).resolve().parent
-HALF = np.diag([-1.0, 1.0, -1.0])
 
 
 def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple[bool, float]:
@@ -33,7 +32,7 @@ def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple
     points, normals = sample["points"].astype(np.float64) @ R.T, sample["normals"].astype(np.float64) @ R.T
     character = Splats(positions=points, frame=Frame("sample", "points-ply"))
     pred = predictor(points, normals, points)
-    return turned_around(character, points, normals, pred, predictor) is not None, float(mean_entropy(pred.weights))
+    return turned_around(Reading(character, points, normals, pred), predictor) is not None, float(mean_entropy(pred.weights))
 
 
 def main():

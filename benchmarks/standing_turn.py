@@ -25,7 +25,7 @@ from animatable.data.synthetic import SampleConfig, posed_sample
 from animatable.geometry.rotations import nearest_quarter_turn
 from animatable.io import Frame, Splats, read_character
 from animatable.predict import Predictor
-from animatable.orientation import stood_up
+from animatable.orientation import Reading, stood_up
 
 HERE = Path(__file__).resolve().parent
 
@@ -36,9 +36,9 @@ def stands(predictor: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, flo
     points, normals = sample["points"].astype(np.float64) @ T.T, sample["normals"].astype(np.float64) @ T.T
     start = time.perf_counter()
     character = Splats(positions=points, frame=Frame("sample", "points-ply"))
-    found = stood_up(character, points, normals, predictor(points, normals, points), predictor)
+    found = stood_up(Reading(character, points, normals, predictor(points, normals, points)), predictor)
     seconds = time.perf_counter() - start
-    R, angle = (np.eye(3), 0.0) if found is None else (found[0][:3, :3], found[5])
+    R, angle = (np.eye(3), 0.0) if found is None else (found.turn[:3, :3], found.angle)
     return bool(np.array_equal(nearest_quarter_turn(R @ T)[0], np.eye(3))), angle, seconds
 
 

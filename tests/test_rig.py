@@ -208,13 +208,15 @@ def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_nee
 
 
 def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_path):
-    """The shipped fine stage finds which way up the sample is; the rig stands up, the file opens as the input lies."""
+    """The shipped fine stage finds which way up the sample is (or which way round, standing sideways); the rig
+    stands up facing +Z with the character's own left, the file opens as the input lies."""
     from animatable.predict import Predictor
     from animatable.rigging import rig_character
     src = read_character(SAMPLE)
     predictor = Predictor.load()
     height = np.ptp(src.vertices[:, 1])
-    for turn, angle in (((np.pi / 2, 0, 0), 90), ((0, 0, np.pi), 180)):     # on its back (head towards +Z); upside down
+    # on its back (head towards +Z); upside down; standing, facing +X and -X
+    for turn, angle in (((np.pi / 2, 0, 0), 90), ((0, 0, np.pi), 180), ((0, np.pi / 2, 0), 90), ((0, -np.pi / 2, 0), 90)):
         R = axis_angle_to_matrix(np.array(turn))
         lying = replace(src, vertices=src.vertices @ R.T, normals=None, rig=None)
         rigged = rig_character(lying, predictor)
@@ -228,6 +230,7 @@ def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_
         posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
         up = R[:, 1]                                                          # the input's up
         assert (posed["mixamorig:Head"] - posed["mixamorig:LeftFoot"]) @ up > 0.6 * height  # posed bones lie like the mesh
+        assert (posed["mixamorig:LeftHand"] - posed["mixamorig:RightHand"]) @ R[:, 0] > 0.5 * height  # its own left
     assert_valid_gltf(rigged.save(tmp_path / "upside_down.glb"))
     assert rig_character(replace(src, rig=None), predictor).report["turned_deg"] == 0  # an upright input stays
 
@@ -414,14 +417,18 @@ def test_weights_beyond_the_decode_budget_blend_from_decoded_vertices(monkeypatc
     mesh = read_character(SAMPLE)
     predictor = predict.Predictor.load()
     samples, normals = surface_samples(mesh, predictor.n_points, np.random.default_rng(0))
-    full = predictor(samples, normals, mesh.vertices).weights
+    full = predictor(samples, normals, mesh.vertices)
     monkeypatch.setattr(predict, "DECODED_QUERIES", 2048)
-    part = predictor(samples, normals, mesh.vertices).weights
+    part = predictor(samples, normals, mesh.vertices)
     decoded = spread_subset(len(mesh.vertices), 2048)
     assert len(mesh.vertices) > 2 * 2048
-    assert np.allclose(part[decoded], full[decoded], atol=1e-4)             # decoded vertices: the network's own
-    error = 0.5 * np.abs(part - full).sum(1)                                # the rest: close to their own decode
-    assert error.mean() < 0.05 and np.quantile(error, 0.99) < 0.4       # measured 0.034 and 0.27 (1 in 6.5 decoded)
+    height = np.ptp(mesh.vertices[:, 1])
+    # joints read off 2,048 decoded vertices instead of all 13,380 (measured: 1.3 % of the height at most)
+    assert np.abs(part.heads - full.heads).max() < 0.02 * height
+    error = 0.5 * np.abs(part.weights - full.weights).sum(1)
+    assert error[decoded].mean() < 0.03                                     # measured 0.016: the network's own
+    assert error.mean() < 0.08 and np.quantile(error, 0.99) < 0.5           # measured 0.054 and 0.42 (1 in 6.5 decoded)
+    part = part.weights
     assert np.allclose(part.sum(1), 1, atol=1e-5)
 
 

@@ -104,3 +104,28 @@ def test_nearest_blend_keeps_anchor_values_and_interpolates_between():
     pick = spread_subset(1000, 100)
     assert len(np.unique(pick)) == 100 and (np.diff(pick) > 0).all() and np.array_equal(pick, spread_subset(1000, 100))
     assert np.array_equal(spread_subset(50, 100), np.arange(50))
+
+
+def test_proximity_weights_fall_with_distance_and_ignore_scale():
+    from animatable.skinning.proximity import POWER, proximity_weights
+
+    heads = np.array([[0.0, 0, 0], [0, 1, 0]])                          # two bones end to end up the y axis
+    tails = np.array([[0.0, 1, 0], [0, 2, 0]])
+    points = np.array([[0.5, 0.5, 0], [0.5, 1.5, 0], [1.0, 1.0, 0]])   # beside the first, the second, the joint
+    W = proximity_weights(points, heads, tails)
+    d = np.array([[0.5, np.hypot(0.5, 0.5)], [np.hypot(0.5, 0.5), 0.5], [1.0, 1.0]])
+    want = d ** -POWER / (d ** -POWER).sum(1, keepdims=True)             # the closed form
+    assert np.allclose(W, want, atol=1e-6)
+    assert np.allclose(proximity_weights(100 * points, 100 * heads, 100 * tails), W, atol=1e-6)
+
+
+def test_with_proximity_cuts_leaks_to_far_bones_but_keeps_a_sure_one():
+    from animatable.skinning.proximity import with_proximity
+
+    heads = np.array([[0.0, 0, 0], [0, 1, 0], [0, 5, 0]])
+    tails = np.array([[0.0, 1, 0], [0, 2, 0], [0, 6, 0]])
+    point = np.array([[0.1, 0.5, 0]])                                   # on the first bone, far from the third
+    leaky = with_proximity(np.array([[0.6, 0.2, 0.2]]), point, heads, tails)
+    assert leaky[0, 0] > 0.85 and leaky[0, 2] < 0.02 and np.isclose(leaky.sum(), 1)
+    sure = with_proximity(np.array([[0.0, 0.0, 1.0]]), point, heads, tails)
+    assert np.allclose(sure, [[0, 0, 1]])                              # the floor lets the network's only bone through

@@ -1,0 +1,98 @@
+"""The nearness prior the learned weights are multiplied by (`skinning.proximity`): weight error without it and
+at each power and floor, on held-out synthetic characters and the dev set's humanoids (rest and posed inputs, their
+own vertices, bones they lack rolled up), as `benchmarks/validate_real.py` makes them. The prior is applied here
+to the blended weights at every vertex; `animatable rig` applies it at the decoded vertices before blending (the
+same for meshes within `predict.DECODED_QUERIES`).
+
+    .venv/bin/python benchmarks/proximity_prior.py --synthetic 16     # writes benchmarks/results/proximity_prior.md
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import torch
+
+import animatable.predict as predict
+from animatable.eval.metrics import weight_error
+from animatable.eval.real import rolled_up
+from animatable.skinning import proximity
+
+ROOT = Path(__file__).resolve().parent.parent
+POWERS = (2, 3, 4, 6)
+FLOORS = (0.01, 0.02, 0.05)
+
+
+def dev_cases(predictor, data: Path) -> list[dict]:
+    """Raw network weights, predicted bones and true weights of every dev-set input."""
+    from animatable.data.poses import random_pose
+    from animatable.data.real import real_bodies
+    from animatable.data.synthetic import SampleConfig, posed_sample
+
+    rng, cases = np.random.default_rng(0), []                            # as evaluate_real draws its poses
+    for body, mask in real_bodies(data):
+        for kind in ("rest", "posed"):
+            R = random_pose(body.skeleton, rng, intensity=0.0 if kind == "rest" else 0.5)
+            s = posed_sample(body, R, rng, SampleConfig(n_points=predictor.n_points, n_queries=len(body.vertices)), mask)
+            order = np.argsort(s["query_index"])
+            points = s["query_points"][order].astype(np.float64)
+            p = predictor(s["points"], s["normals"], points)
+            cases.append({"set": kind, "points": points, "pred": p, "truth": s["query_weights"][order], "mask": mask})
+    return cases
+
+
+def synthetic_cases(predictor, n: int) -> list[dict]:
+    from animatable.data.shards import AnnySource, sample_at
+    from animatable.data.synthetic import SampleConfig
+
+    source, config, cases = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=2048), []
+    for i in range(n):
+        smp = sample_at(source, 10_000, i, config)
+        points = smp["query_points"].astype(np.float64)
+        p = predictor(smp["points"].astype(np.float64), smp["normals"].astype(np.float64), points)
+        cases.append({"set": "synthetic", "points": points, "pred": p, "truth": smp["query_weights"], "mask": smp["bone_mask"]})
+    return cases
+
+
+def errors(cases, skeleton, power=None, floor=None) -> dict[str, float]:
+    """Mean weight error per set, without the prior (power None) or with it."""
+    out = {}
+    for c in cases:
+        p, W = c["pred"], c["pred"].weights
+        if power is not None:
+            W = W * (proximity.proximity_weights(c["points"], p.heads, p.tails, power) + floor)
+            W = W / W.sum(1, keepdims=True)
+        out.setdefault(c["set"], []).append(weight_error(rolled_up(W, skeleton, c["mask"]), c["truth"]))
+    return {k: float(np.mean(v)) for k, v in out.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--synthetic", type=int, default=16)
+    parser.add_argument("--data", type=Path, default=ROOT.parent / "shared/data/characters/humanoid")
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    predict.with_proximity = lambda weights, *_: weights                  # the network's own weights
+    predictor = predict.Predictor.load()
+    cases = synthetic_cases(predictor, args.synthetic) + (dev_cases(predictor, args.data) if args.data.exists() else [])
+    sets = [s for s in ("rest", "posed", "synthetic") if any(c["set"] == s for c in cases)]
+    lines = ["# Nearness prior on the learned weights", "",
+             f"Machine: the project's, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/proximity_prior.py "
+             f"--synthetic {args.synthetic}`. Weight error: mean over vertices of ½·Σ|w − w_true| (dev set: "
+             f"`{args.data.name}`, rest and posed inputs; synthetic: held-out seed 10,000, 2,048 query points each). "
+             f"Shipped: power {proximity.POWER}, floor {proximity.FLOOR}.", "",
+             "| prior | " + " | ".join(f"{s} weight error" for s in sets) + " |", "|---|" + "---|" * len(sets)]
+    rows = [("none (the network's weights)", errors(cases, predictor.skeleton))]
+    rows += [(f"power {p}, floor {f}", errors(cases, predictor.skeleton, p, f)) for p in POWERS for f in FLOORS]
+    for label, e in rows:
+        lines.append(f"| {label} | " + " | ".join(f"{e[s]:.4f}" for s in sets) + " |")
+        print(lines[-1], flush=True)
+    out = ROOT / "benchmarks" / "results" / "proximity_prior.md"
+    out.write_text("\n".join(lines) + "\n")
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
