@@ -25,7 +25,8 @@ TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much
 SEARCHED_TURNS = QUARTER_TURNS[~np.isclose(np.trace(QUARTER_TURNS, axis1=1, axis2=2), 3)
                                & ~np.all(np.isclose(QUARTER_TURNS, HALF_TURN), axis=(1, 2))]
 SURE_FACING = 0.075     # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
-FACING_MARGIN = 0.04    # the half-turned reading's toes must reach this much further forward to be taken
+FACING_SURE = 0.3       # the facing check reads only characters read at least this surely (body confidence)
+FACING_ENTROPY = 1.0    # and whose weights' mean entropy (nats) is below this: weights unsure everywhere say nothing
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,21 +98,26 @@ def toe_reach(pred: Prediction, points: np.ndarray, skeleton: Skeleton) -> float
 
 
 def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
-    """The reading turned half round (and read again) for a character that faces away (-Z), else None. A character facing away still reads confidently, as its mirror image; but the toe bones' weights follow
-    the feet, which point the way the character faces: where they reach less than SURE_FACING forward and the
-    reading is sure (an unsure one is wrong for other reasons, and a posed knight read unsurely was turned round
-    wrongly by the other two tests), the character is read again turned half round the up axis, and kept so if its toes reach FACING_MARGIN further and
-    its weights are surer (lower mean entropy: the network is surer of a character facing the way it was trained,
-    by a small margin but consistently; benchmarks/results/facing.md). Skeletons without toes are left as they are."""
+    """The reading turned half round (and read again) for a character that faces away (-Z), else None.
+
+    A character facing away still reads confidently, as its mirror image; but the toe bones' weights follow the
+    feet, which point the way the character faces, and the network is surer of a character facing the way it was
+    trained. Where the toes reach less than SURE_FACING forward and the reading is sure enough (FACING_SURE and
+    FACING_ENTROPY: an unsure one is wrong for other reasons — a posed knight read at confidence 0.21 was turned
+    round wrongly, and so was the chibi platformer, facing +Z, whose weights' mean entropy is 1.14), the character
+    is read again turned half round the up axis, and kept so if both cues agree: its toes reach further forward and
+    its weights are surer (lower mean entropy). Chosen on synthetic seed 20,000 and the dev set; measured on a fresh
+    seed in benchmarks/results/facing.md. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
     reach = toe_reach(pred, reading.character.points, s)
-    if reach >= SURE_FACING or body_confidence(pred.spread, reading.samples, s) < BODY_UNSURE:
+    entropy = mean_entropy(pred.weights)
+    if reach >= SURE_FACING or body_confidence(pred.spread, reading.samples, s) < FACING_SURE or entropy >= FACING_ENTROPY:
         return None
     back = reading.turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
-    further = toe_reach(back.pred, back.character.points, s) >= reach + FACING_MARGIN
-    return back if further and mean_entropy(back.pred.weights) < mean_entropy(pred.weights) else None
+    further = toe_reach(back.pred, back.character.points, s) > reach
+    return back if further and mean_entropy(back.pred.weights) < entropy else None
 
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:

@@ -451,3 +451,43 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
     result = animatable.rig(replace(read_character(src), rig=None))
     assert result.report["stretched"] > 0.15
     assert any("skeleton is likely misplaced" in w for w in result.report["warnings"])
+
+
+def test_the_facing_check_reads_again_only_sure_readings_whose_toes_fall_short():
+    """The second reading costs a network pass: it is made only where the toes do not reach forward and the first
+    reading is sure, by confidence and by weight entropy (weights unsure everywhere say nothing of the facing)."""
+    from animatable.io import Frame, Splats
+    from animatable.orientation import FACING_ENTROPY, SURE_FACING, Reading, turned_around
+    from animatable.predict import Prediction
+    from animatable.skeleton import load_skeleton
+
+    skeleton = load_skeleton("standard")
+    K = skeleton.n_bones
+    rng = np.random.default_rng(0)
+    points = rng.uniform(-0.5, 0.5, (400, 3)) + [0, 1, 0]                 # 1 unit tall, centred on z = 0
+    character = Splats(positions=points, frame=Frame("cloud", "points-ply"))
+
+    class Counting:
+        skeleton, calls = load_skeleton("standard"), 0
+
+        def __call__(self, samples, normals, queries):
+            Counting.calls += 1
+            return reading.pred                                               # the same reading: not kept
+
+    def reading_with(weights, foot_z):
+        heads = np.zeros((K, 3))
+        heads[[skeleton.index("mixamorig:LeftFoot"), skeleton.index("mixamorig:RightFoot")], 2] = foot_z
+        pred = Prediction(heads=heads, tails=heads + [0, 0.1, 0], to_rest=np.tile(np.eye(3), (K, 1, 1)),
+                          weights=weights, spread=np.zeros(K))
+        return Reading(character, points, np.zeros_like(points), pred)
+
+    toes = np.zeros(K)
+    toes[[skeleton.index("mixamorig:LeftToeBase"), skeleton.index("mixamorig:RightToeBase")]] = 0.5
+    sure = np.tile(toes, (len(points), 1))                                    # entropy ln 2 < FACING_ENTROPY
+    unsure = np.full((len(points), K), 1.0 / K)                               # entropy ln 52 > FACING_ENTROPY
+    assert np.log(2) < FACING_ENTROPY < np.log(K)
+    for weights, foot_z, reads in ((sure, 0.0, 1), (sure, -2 * SURE_FACING, 0), (unsure, 0.0, 0)):
+        reading = reading_with(weights, foot_z)                               # toes reach 0 or 2 x SURE_FACING
+        Counting.calls = 0
+        assert turned_around(reading, Counting()) is None                     # not surer turned: stays
+        assert Counting.calls == reads
