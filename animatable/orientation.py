@@ -12,8 +12,9 @@ from .confidence import BODY_UNSURE, body_confidence, stance_warnings
 from .data.batches import unit_frame
 from .geometry import transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle
+from .geometry.sampling import spread_subset
 from .io import Mesh, Splats
-from .predict import Prediction, Predictor, mean_entropy
+from .predict import DECODED_QUERIES, Prediction, Predictor, mean_entropy
 from .skeleton import Skeleton
 
 HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis
@@ -112,12 +113,15 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
     reach = toe_reach(pred, reading.character.points, s)
-    entropy = mean_entropy(pred.weights)
-    if reach >= SURE_FACING or body_confidence(pred.spread, reading.samples, s) < FACING_SURE or entropy >= FACING_ENTROPY:
+    if reach >= SURE_FACING or body_confidence(pred.spread, reading.samples, s) < FACING_SURE:
+        return None
+    rows = spread_subset(len(pred.weights), DECODED_QUERIES)                 # entropy at the decoded vertices' count
+    entropy = mean_entropy(pred.weights[rows])
+    if entropy >= FACING_ENTROPY:
         return None
     back = reading.turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
     further = toe_reach(back.pred, back.character.points, s) > reach
-    return back if further and mean_entropy(back.pred.weights) < entropy else None
+    return back if further and mean_entropy(back.pred.weights[rows]) < entropy else None
 
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:
