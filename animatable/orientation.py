@@ -41,7 +41,7 @@ class Reading:
     angle: float = 0.0                  # degrees the turn search stood it up by
     around: bool = False                # turned half round: it faced away
 
-    def turned(self, M: np.ndarray, predictor: Predictor, **changes) -> "Reading":
+    def read_turned(self, M: np.ndarray, predictor: Predictor, **changes) -> "Reading":
         """This reading's character turned by the rigid M (4, 4) about its own frame, and read again."""
         R = M[:3, :3]
         character, samples, normals = turned(self.character, M), transforms.apply(M, self.samples), self.normals @ R.T
@@ -73,7 +73,7 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     if entropy[1:].min() > entropy[0] - TURN_MARGIN:
         return None
     R = SEARCHED_TURNS[entropy[1:].argmin()]
-    up = reading.turned(transforms.about(R, unit_frame(samples)[0]), predictor, angle=float(rotation_angle(R)))
+    up = reading.read_turned(transforms.about(R, unit_frame(samples)[0]), predictor, angle=float(rotation_angle(R)))
     warnings, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
     return None if warnings or body < max(BODY_UNSURE, as_is) else up
 
@@ -119,7 +119,7 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     entropy = mean_entropy(pred.weights[rows])
     if entropy >= FACING_ENTROPY:
         return None
-    back = reading.turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
+    back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
     further = toe_reach(back.pred, back.character.points, s) > reach
     return back if further and mean_entropy(back.pred.weights[rows]) < entropy else None
 
