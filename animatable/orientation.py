@@ -38,7 +38,8 @@ class Reading:
     normals: np.ndarray                 # (N, 3)
     pred: Prediction
     turn: np.ndarray = field(default_factory=lambda: np.eye(4))  # (4, 4) rigid turn: input frame -> this one
-    angle: float = 0.0                  # degrees the turn search stood it up by
+    angle: float = 0.0                  # degrees the turn search turned it by
+    sideways: bool = False              # that turn was about the up axis: it stood sideways
     around: bool = False                # turned half round: it faced away
 
     def read_turned(self, M: np.ndarray, predictor: Predictor, **changes) -> "Reading":
@@ -73,7 +74,8 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     if entropy[1:].min() > entropy[0] - TURN_MARGIN:
         return None
     R = SEARCHED_TURNS[entropy[1:].argmin()]
-    up = reading.read_turned(transforms.about(R, unit_frame(samples)[0]), predictor, angle=float(rotation_angle(R)))
+    up = reading.read_turned(transforms.about(R, unit_frame(samples)[0]), predictor, angle=float(rotation_angle(R)),
+                             sideways=bool(np.isclose(R[1, 1], 1.0)))
     warnings, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
     return None if warnings or body < max(BODY_UNSURE, as_is) else up
 

@@ -192,7 +192,7 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
             report["warnings"].append(f"the T-pose stretches {100 * stretch:.0f}% of the surface by more than 1.5x: the "
                                       "skeleton is likely misplaced; check the rig (--keep-pose binds it as it stands)")
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(reading.angle, 1),
-                  turned_around=reading.around, timings=timings)
+                  turned_sideways=reading.sideways, turned_around=reading.around, timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
 
 

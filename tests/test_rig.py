@@ -221,6 +221,7 @@ def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_
         lying = replace(src, vertices=src.vertices @ R.T, normals=None, rig=None)
         rigged = rig_character(lying, predictor)
         assert rigged.report["turned_deg"] == pytest.approx(angle)
+        assert rigged.report["turned_sideways"] == (turn[1] != 0)             # about the up axis: it stood sideways
         assert not any("upright" in w for w in rigged.report["warnings"])
         assert np.abs(rigged.posed_points() - lying.vertices).max() < 1e-5 * height  # opens exactly as the input lies
         rest = dict(zip(rigged.rig.names, rigged.heads))
@@ -231,8 +232,11 @@ def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_
         up = R[:, 1]                                                          # the input's up
         assert (posed["mixamorig:Head"] - posed["mixamorig:LeftFoot"]) @ up > 0.6 * height  # posed bones lie like the mesh
         assert (posed["mixamorig:LeftHand"] - posed["mixamorig:RightHand"]) @ R[:, 0] > 0.5 * height  # its own left
-    assert_valid_gltf(rigged.save(tmp_path / "upside_down.glb"))
+    assert_valid_gltf(rigged.save(tmp_path / "sideways.glb"))
     assert rig_character(replace(src, rig=None), predictor).report["turned_deg"] == 0  # an upright input stays
+    from animatable.cli import stance_note
+    assert stance_note(rigged.report) == "; turned to face forward (90°)"     # what the CLI's last line says
+    assert stance_note({"turned_deg": 180.0, "turned_sideways": False}) == "; stood up (180°)"
 
 
 def test_a_lying_character_no_turn_reads_better_is_flagged():
