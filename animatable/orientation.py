@@ -51,9 +51,10 @@ class Reading:
 
 
 def settled(reading: Reading, predictor: Predictor) -> Reading:
-    """The reading after the turn search (`stood_up`) and the facing check (`turned_around`), each where it applies."""
+    """The reading after the turn search (`stood_up`) and the facing check (`turned_around`), each where it applies
+    (not both half turns: the search may have turned it round already)."""
     reading = stood_up(reading, predictor) or reading
-    return turned_around(reading, predictor) or reading
+    return reading if reading.around else turned_around(reading, predictor) or reading
 
 
 def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
@@ -62,7 +63,8 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     the shape is deeper than wide) reads well turned another way, else None.
 
     The blend weights are sure (low entropy) of a character standing as the network was trained and unsure of one
-    lying down, upside down or sideways: of SEARCHED_TURNS, the one with the surest weights is
+    lying down, upside down or sideways: of SEARCHED_TURNS (and the half turn about the up axis where the reading
+    warns: a character facing away that reads badly, not only as its mirror image), the one with the surest weights is
     tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no stance warning and is
     surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped).
     Half the samples serve the search."""
@@ -70,12 +72,15 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
     if not warnings and as_is >= BODY_UNSURE and not deeper_than_wide(samples):
         return None
-    entropy = predictor.entropy(samples[::2], normals[::2], np.concatenate([np.eye(3)[None], SEARCHED_TURNS]))  # (23,)
+    turns = np.concatenate([SEARCHED_TURNS, HALF_TURN[None]]) if warnings else SEARCHED_TURNS
+    entropy = predictor.entropy(samples[::2], normals[::2], np.concatenate([np.eye(3)[None], turns]))  # (1 + T,)
     if entropy[1:].min() > entropy[0] - TURN_MARGIN:
         return None
-    R = SEARCHED_TURNS[entropy[1:].argmin()]
-    up = reading.read_turned(transforms.about(R, unit_frame(samples)[0]), predictor, angle=float(rotation_angle(R)),
-                             sideways=bool(np.isclose(R[1, 1], 1.0)))
+    R = turns[entropy[1:].argmin()]
+    around = bool(np.allclose(R, HALF_TURN))                                   # it faced away: no stand-up angle
+    up = reading.read_turned(transforms.about(R, unit_frame(samples)[0]), predictor, around=around,
+                             angle=0.0 if around else float(rotation_angle(R)),
+                             sideways=bool(np.isclose(R[1, 1], 1.0)) and not around)
     warnings, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
     return None if warnings or body < max(BODY_UNSURE, as_is) else up
 

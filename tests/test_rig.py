@@ -495,3 +495,19 @@ def test_the_facing_check_reads_again_only_sure_readings_whose_toes_fall_short()
         Counting.calls = 0
         assert turned_around(reading, Counting()) is None                     # not surer turned: stays
         assert Counting.calls == reads
+
+
+def test_a_character_facing_away_that_reads_badly_is_turned_round_by_the_search():
+    """The dev set's cyberpunk character facing -Z reads at confidence 0.04 with a stance warning (not only as its
+    mirror image), so the facing check passes it by; the turn search, where a reading warns, also tries the half
+    turn about the up axis, and rigs it facing +Z with its own left."""
+    from conftest import shared_glob
+
+    (path,) = shared_glob("characters/humanoid/quaternius_cyberpunk_character.glb")
+    mesh = replace(read_character(path), rig=None, normals=None)
+    away = replace(mesh, vertices=mesh.vertices * [-1.0, 1.0, -1.0])
+    rigged = animatable.rig(away)
+    assert rigged.report["turned_around"] and rigged.report["turned_deg"] == 0
+    assert not any("does not look like a humanoid" in w for w in rigged.report["warnings"])
+    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
+    assert posed["mixamorig:LeftHand"][0] < posed["mixamorig:RightHand"][0]  # its own left is -X when it faces -Z
