@@ -1,12 +1,14 @@
 """Which way does a character face? `orientation.turned_around` on held-out synthetic characters (posed, read as splats
 from their surface samples) and on the dev set's real humanoids (rest inputs, through `animatable.rig`), each as it
 comes (facing +Z) and turned half round the up axis (facing away): how many facing away are turned round, and how
-many facing +Z are wrongly turned.
+many facing +Z are wrongly turned. Also standing sideways (a quarter turn about the up axis, facing +X or -X, one
+each in turn): how many end up rigged facing +Z (synthetic: `orientation.settled`; real: the character's own left
+hand on its left).
 
     .venv/bin/python benchmarks/facing.py [--synthetic 32] [--seed 30000]     # writes benchmarks/results/facing.md
 
-The thresholds (`orientation.SURE_FACING`, `orientation.FACING_MARGIN`) were chosen on the dev set's rest inputs; the
-synthetic seed 30,000 had not been looked at for them.
+The gates (`orientation.SURE_FACING`, `FACING_SURE`, `FACING_ENTROPY`) were chosen on synthetic seed 20,000 and the
+dev set's rest inputs; the synthetic seed 30,000 had not been looked at for them.
 """
 
 import argparse
@@ -22,7 +24,8 @@ from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig
 from animatable.io import Frame, Splats, read_character
 from animatable.predict import Predictor, mean_entropy
-from animatable.orientation import HALF_TURN as HALF, Reading, turned_around
+from animatable.geometry.rotations import axis_angle_to_matrix, nearest_quarter_turn
+from animatable.orientation import HALF_TURN as HALF, Reading, settled, turned_around
 
 HERE = Path(__file__).resolve().parent
 
@@ -33,6 +36,26 @@ def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple
     character = Splats(positions=points, frame=Frame("sample", "points-ply"))
     pred = predictor(points, normals, points)
     return turned_around(Reading(character, points, normals, pred), predictor) is not None, float(mean_entropy(pred.weights))
+
+
+def sideways(i: int) -> np.ndarray:
+    """(3, 3) a quarter turn about the up axis: facing +X for even i, -X for odd."""
+    return axis_angle_to_matrix(np.array([0.0, np.pi / 2 if i % 2 == 0 else -np.pi / 2, 0.0]))
+
+
+def synthetic_sideways(predictor: Predictor, sample: dict, R: np.ndarray) -> bool:
+    """Whether the sample turned by R (3, 3) is read facing +Z after the turn search and the facing check."""
+    points, normals = sample["points"].astype(np.float64) @ R.T, sample["normals"].astype(np.float64) @ R.T
+    reading = Reading(Splats(positions=points, frame=Frame("sample", "points-ply")), points, normals,
+                      predictor(points, normals, points))
+    return bool(np.array_equal(nearest_quarter_turn(settled(reading, predictor).turn[:3, :3] @ R)[0], np.eye(3)))
+
+
+def real_sideways(mesh, R: np.ndarray) -> bool:
+    """Whether the mesh turned by R (3, 3) is rigged with its own left hand on its left."""
+    rigged = animatable.rig(replace(mesh, vertices=mesh.vertices @ R.T, normals=None))
+    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
+    return bool((posed["mixamorig:LeftHand"] - posed["mixamorig:RightHand"]) @ R[:, 0] > 0)
 
 
 def main():
@@ -48,25 +71,28 @@ def main():
     for i in range(args.synthetic):
         s = sample_at(source, args.seed, i, cfg)
         (away, away_entropy), (wrong, entropy) = synthetic_turned(predictor, s, HALF), synthetic_turned(predictor, s, np.eye(3))
-        rows.append(("synthetic", f"#{i}", away, wrong))
+        rows.append(("synthetic", f"#{i}", away, wrong, synthetic_sideways(predictor, s, sideways(i))))
         surer += entropy < away_entropy
-    for path in sorted(args.data.glob("*.glb")) if args.data.exists() else []:
+    for i, path in enumerate(sorted(args.data.glob("*.glb")) if args.data.exists() else []):
         mesh = replace(read_character(path), rig=None)
         away = animatable.rig(replace(mesh, vertices=mesh.vertices @ HALF.T, normals=None)).report["turned_around"]
-        rows.append(("real", path.stem, away, animatable.rig(mesh).report["turned_around"]))
+        rows.append(("real", path.stem, away, animatable.rig(mesh).report["turned_around"], real_sideways(mesh, sideways(i))))
     lines = ["# Facing away", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/facing.py "
              f"--synthetic {args.synthetic} --seed {args.seed}`. Synthetic: held-out posed characters read as splats "
              "(their 4,096 surface samples); real: the dev set's humanoids as rest inputs through `animatable.rig`. "
-             "Facing away: the input turned half round the up axis.", "",
-             "| set | character | facing away: turned round | facing +Z: wrongly turned |", "|---|---|---|---|"]
-    lines += [f"| real | {name} | {'yes' if away else 'no'} | {'yes' if wrong else 'no'} |"
-              for kind, name, away, wrong in rows if kind == "real"]
+             "Facing away: the input turned half round the up axis. Sideways: a quarter turn about it (facing +X for "
+             "even rows, -X for odd), rigged facing +Z afterwards.", "",
+             "| set | character | facing away: turned round | facing +Z: wrongly turned | sideways: faces +Z |",
+             "|---|---|---|---|---|"]
+    yes = lambda b: "yes" if b else "no"
+    lines += [f"| real | {name} | {yes(away)} | {yes(wrong)} | {yes(side)} |"
+              for kind, name, away, wrong, side in rows if kind == "real"]
     for kind in ("synthetic", "real"):
         sel = [r for r in rows if r[0] == kind]
         if sel:
-            lines.append(f"| **{kind}, {len(sel)}** | | **{sum(r[2] for r in sel)} of {len(sel)}** | "
-                         f"**{sum(r[3] for r in sel)} of {len(sel)}** |")
+            lines.append(f"| **{kind}, {len(sel)}** | | " + " | ".join(f"**{sum(r[c] for r in sel)} of {len(sel)}**"
+                                                                      for c in (2, 3, 4)) + " |")
     lines += ["", f"Mean weight entropy lower facing +Z than facing away: {surer} of {args.synthetic} synthetic characters."]
     out = HERE / "results" / "facing.md"
     out.write_text("\n".join(lines) + "\n")
