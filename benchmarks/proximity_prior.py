@@ -26,21 +26,11 @@ FLOORS = (0.01, 0.02, 0.05)
 
 
 def dev_cases(predictor, data: Path) -> list[dict]:
-    """Raw network weights, predicted bones and true weights of every dev-set input."""
-    from animatable.data.poses import random_pose
-    from animatable.data.real import real_bodies
-    from animatable.data.synthetic import SampleConfig, posed_sample
+    """Raw network weights, predicted bones and true weights of every dev-set input (as `eval.real.evaluate_real`)."""
+    from animatable.eval.real import real_inputs
 
-    rng, cases = np.random.default_rng(0), []                            # as evaluate_real draws its poses
-    for body, mask in real_bodies(data):
-        for kind in ("rest", "posed"):
-            R = random_pose(body.skeleton, rng, intensity=0.0 if kind == "rest" else 0.5)
-            s = posed_sample(body, R, rng, SampleConfig(n_points=predictor.n_points, n_queries=len(body.vertices)), mask)
-            order = np.argsort(s["query_index"])
-            points = s["query_points"][order].astype(np.float64)
-            p = predictor(s["points"], s["normals"], points)
-            cases.append({"set": kind, "points": points, "pred": p, "truth": s["query_weights"][order], "mask": mask})
-    return cases
+    return [{"set": kind, "points": points, "pred": predictor(s["points"], s["normals"], points), "truth": truth,
+             "mask": mask} for _, mask, kind, s, points, truth in real_inputs(data, predictor.n_points)]
 
 
 def synthetic_cases(predictor, n: int) -> list[dict]:
@@ -68,6 +58,22 @@ def errors(cases, skeleton, power=None, floor=None) -> dict[str, float]:
     return {k: float(np.mean(v)) for k, v in out.items()}
 
 
+def prior_seconds(n: int = 10_000, k: int = 52) -> float:
+    """Median seconds of the prior on n points and k bones (5 runs after a warm-up)."""
+    import time
+
+    rng = np.random.default_rng(0)
+    points, heads, tails = rng.random((n, 3)), rng.random((k, 3)), rng.random((k, 3))
+    weights = np.full((n, k), 1.0 / k, np.float32)
+    proximity.with_proximity(weights, points, heads, tails)
+    runs = []
+    for _ in range(5):
+        start = time.perf_counter()
+        proximity.with_proximity(weights, points, heads, tails)
+        runs.append(time.perf_counter() - start)
+    return float(np.median(runs))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--synthetic", type=int, default=16)
@@ -89,6 +95,8 @@ def main() -> None:
     for label, e in rows:
         lines.append(f"| {label} | " + " | ".join(f"{e[s]:.4f}" for s in sets) + " |")
         print(lines[-1], flush=True)
+    lines += ["", f"Time: {prior_seconds():.3f} s for the prior on 10,000 points and 52 bones (median of 5)."]
+    print(lines[-1])
     out = ROOT / "benchmarks" / "results" / "proximity_prior.md"
     out.write_text("\n".join(lines) + "\n")
     print(f"wrote {out}")

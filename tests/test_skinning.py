@@ -129,3 +129,15 @@ def test_with_proximity_cuts_leaks_to_far_bones_but_keeps_a_sure_one():
     assert leaky[0, 0] > 0.85 and leaky[0, 2] < 0.02 and np.isclose(leaky.sum(), 1)
     sure = with_proximity(np.array([[0.0, 0.0, 1.0]]), point, heads, tails)
     assert np.allclose(sure, [[0, 0, 1]])                              # the floor lets the network's only bone through
+
+
+def test_segment_distances_match_the_closest_points_far_from_the_origin():
+    from animatable.geometry.segments import closest_on_segments, segment_distances2
+
+    rng = np.random.default_rng(0)
+    heads = rng.uniform(-1, 1, (6, 3)) + 500.0                          # far out: float32 must keep its digits
+    tails = heads + rng.uniform(-0.5, 0.5, (6, 3))
+    tails[0] = heads[0]                                                 # a zero-length segment is its head
+    points = rng.uniform(-2, 2, (200, 3)) + 500.0
+    want = closest_on_segments(points, heads, tails)[1]
+    assert np.allclose(np.sqrt(segment_distances2(points, heads, tails)), want, atol=1e-3)

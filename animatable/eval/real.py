@@ -24,28 +24,34 @@ def rolled_up(weights: np.ndarray, skeleton, mask: np.ndarray) -> np.ndarray:
     return out
 
 
-def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0, heat: bool = True) -> list[dict]:
-    """Per character and input kind (rest, posed): mean bone-head error (% of height), learned weight error and
-    (with ``heat``) bone-heat weight error on the predicted skeleton, both on the character's vertices. ``bodies``:
-    a folder of rigged characters, or what `data.real.real_bodies` read from one."""
+def real_inputs(bodies: str | Path | list, n_points: int, seed: int = 0):
+    """Each rigged character as a rest and a posed input (seeded random pose at half the joint limits): yields
+    (body, bone mask, kind, sample with ``n_points`` surface samples, its vertices (V, 3) in mesh order, their true
+    weights (V, K)). ``bodies``: a folder of rigged characters, or what `data.real.real_bodies` read from one."""
     rng = np.random.default_rng(seed)
-    skeleton = predictor.skeleton
-    rows = []
     for body, mask in real_bodies(bodies) if isinstance(bodies, (str, Path)) else bodies:
-        height = np.ptp(body.vertices[:, 1])
         for kind in ("rest", "posed"):
             R = random_pose(body.skeleton, rng, intensity=0.0 if kind == "rest" else 0.5)
-            s = posed_sample(body, R, rng, SampleConfig(n_points=predictor.n_points, n_queries=len(body.vertices)), mask)
+            s = posed_sample(body, R, rng, SampleConfig(n_points=n_points, n_queries=len(body.vertices)), mask)
             order = np.argsort(s["query_index"])                            # every vertex, back in mesh order
-            vertices, truth = s["query_points"][order].astype(np.float64), s["query_weights"][order]
-            p = predictor(s["points"], s["normals"], vertices)
-            err = np.linalg.norm(p.heads - s["heads"], axis=1)[mask].mean()
-            row = {"character": Path(body.info["source"]).stem, "input": kind, "bones": int(mask.sum()),
-                   "joint_err_pct": float(100 * err / height)}
-            if p.weights is not None:                                       # the coarse stage has none
-                row["weight_err"] = weight_error(rolled_up(p.weights, skeleton, mask), truth)
-            if heat:
-                W = heat_weights(vertices, body.faces, p.heads, p.tails, options=HeatOptions()).weights
-                row["heat_weight_err"] = weight_error(rolled_up(W, skeleton, mask), truth)
-            rows.append(row)
+            yield body, mask, kind, s, s["query_points"][order].astype(np.float64), s["query_weights"][order]
+
+
+def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0, heat: bool = True) -> list[dict]:
+    """Per character and input kind (rest, posed): mean bone-head error (% of height), learned weight error and
+    (with ``heat``) bone-heat weight error on the predicted skeleton, both on the character's vertices (`real_inputs`)."""
+    skeleton = predictor.skeleton
+    rows = []
+    for body, mask, kind, s, vertices, truth in real_inputs(bodies, predictor.n_points, seed):
+        height = np.ptp(body.vertices[:, 1])
+        p = predictor(s["points"], s["normals"], vertices)
+        err = np.linalg.norm(p.heads - s["heads"], axis=1)[mask].mean()
+        row = {"character": Path(body.info["source"]).stem, "input": kind, "bones": int(mask.sum()),
+               "joint_err_pct": float(100 * err / height)}
+        if p.weights is not None:                                           # the coarse stage has none
+            row["weight_err"] = weight_error(rolled_up(p.weights, skeleton, mask), truth)
+        if heat:
+            W = heat_weights(vertices, body.faces, p.heads, p.tails, options=HeatOptions()).weights
+            row["heat_weight_err"] = weight_error(rolled_up(W, skeleton, mask), truth)
+        rows.append(row)
     return rows

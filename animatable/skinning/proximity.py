@@ -5,7 +5,8 @@ knows which body part a point belongs to but leaks weight to bones far away; the
 from __future__ import annotations
 
 import numpy as np
-import torch
+
+from ..geometry.segments import segment_distances2
 
 POWER = 3               # share ∝ distance^-POWER
 FLOOR = 0.02            # the prior's least share: a far bone the network is sure of still gets through
@@ -16,17 +17,11 @@ FLOOR = 0.02            # the prior's least share: a far bone the network is sur
 def proximity_weights(points: np.ndarray, heads: np.ndarray, tails: np.ndarray, power: float = POWER) -> np.ndarray:
     """(N, K) float32 rows summing to 1 for points (N, 3) and bone segments heads -> tails (K, 3):
     distance^-power, distances clamped below at 0.1 % of the skeleton's extent."""
-    o = heads.mean(0)                                                       # centred: float32 keeps its digits
-    p, h = (torch.as_tensor(a - o, dtype=torch.float32) for a in (points, heads))  # (N, 3), (K, 3)
-    d = torch.as_tensor(tails - heads, dtype=torch.float32)                 # (K, 3)
-    length2 = (d * d).sum(1)                                                # (K,)
-    along = p @ d.T - (h * d).sum(1)                                        # (N, K) (p - h) . d
-    t = (along / torch.where(length2 > 0, length2, 1.0)).clamp(0.0, 1.0)   # closest point's parameter
-    dist2 = torch.cdist(p, h).square() - 2 * t * along + t * t * length2   # |p - h - t d|^2
+    dist2 = segment_distances2(points, heads, tails)                       # (N, K)
     floor = 1e-3 * np.ptp(np.concatenate([heads, tails]), axis=0).max()
-    d2 = dist2.clamp(min=floor * floor)                                     # (N, K)
-    near = (d2.amin(1, keepdim=True) / d2) ** (power / 2)                   # (N, K), <= 1
-    return (near / near.sum(1, keepdim=True)).numpy()
+    d2 = np.maximum(dist2, floor * floor)
+    near = (d2.min(1, keepdims=True) / d2) ** (power / 2)                   # (N, K), <= 1
+    return (near / near.sum(1, keepdims=True)).astype(np.float32)
 
 
 def with_proximity(weights: np.ndarray, points: np.ndarray, heads: np.ndarray, tails: np.ndarray,
