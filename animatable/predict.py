@@ -34,9 +34,10 @@ REACH = 0.5                         # a boundary ring's radius may be at most th
 ENTROPY_QUERIES = 1024              # the turn search scores the weights' entropy at this many samples
 ENTROPY_BATCH = 8                   # turns encoded together
 # Weights are decoded at most at this many queries (each with its mirror image); the others blend their 4 nearest
-# decoded ones. Decoding all of 24k surface points instead changes the weight error on held-out synthetic
-# characters by 0.0002, at 8,192 by 0.0022 (benchmarks/weight_queries.py), and bounds time and memory at 1M faces.
-DECODED_QUERIES = 16384
+# decoded ones. Against decoding all of 24k surface points, the weight error of held-out synthetic characters rises
+# 0.0045 at 4,096 (0.0022 at 8,192), the dev set's 0.0008 (benchmarks/weight_queries.py); its joints, read off the
+# decoded ones, do not move (benchmarks/validate_real.py); and a 10k-vertex mesh rigs in 0.6 s instead of 1.0 s.
+DECODED_QUERIES = 4096
 
 
 @dataclass(frozen=True, eq=False)

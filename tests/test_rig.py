@@ -421,6 +421,7 @@ def test_weights_beyond_the_decode_budget_blend_from_decoded_vertices(monkeypatc
     mesh = read_character(SAMPLE)
     predictor = predict.Predictor.load()
     samples, normals = surface_samples(mesh, predictor.n_points, np.random.default_rng(0))
+    monkeypatch.setattr(predict, "DECODED_QUERIES", len(mesh.vertices))
     full = predictor(samples, normals, mesh.vertices)
     monkeypatch.setattr(predict, "DECODED_QUERIES", 2048)
     part = predictor(samples, normals, mesh.vertices)

@@ -48,6 +48,7 @@ class Block(nn.Module):
         self.mlp = MLP(dim)
 
     def forward(self, x: Tensor, ctx: Tensor | None = None, mask: Tensor | None = None) -> Tensor:
-        ctx = None if self.norm_ctx is None else self.norm_ctx(ctx)
+        """A self-attention block given ctx treats it as the whole sequence x belongs to (normalised as x is)."""
+        ctx = None if ctx is None else (self.norm_ctx or self.norm_x)(ctx)
         x = x + self.attn(self.norm_x(x), ctx, mask)
         return x + self.mlp(self.norm_mlp(x))

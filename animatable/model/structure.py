@@ -35,10 +35,7 @@ class StructureAwareTransformer(nn.Module):
     def forward(self, tokens: Tensor, parent_attrs: Tensor) -> tuple[Tensor, Tensor]:
         """Bone tokens (B, K, C) and every bone's own attributes (B, K, 14) (ground truth or predictions; only the
         parents' are used) -> joints (B, K, 6) and unit dual quaternions (B, K, 8)."""
-        par = self.parents.clamp(min=0)
-        latent = self.attr_embed(parent_attrs[:, par])                              # (B, K, C) parent's latent
-        latent = torch.where((self.parents < 0)[None, :, None], self.no_parent.to(latent.dtype), latent)
-        x = tokens + latent
+        x = tokens + self.parent_latent(parent_attrs, torch.arange(len(self.parents)))  # (B, K, C)
         for layer in self.layers:
             x = layer(x, mask=self.mask)
         joints = self.joint_head(x)                                                 # (B, K, 6)
@@ -46,16 +43,26 @@ class StructureAwareTransformer(nn.Module):
 
     @torch.no_grad()
     def decode(self, tokens: Tensor) -> tuple[Tensor, Tensor]:
-        """Level-by-level inference: after pass l the bones of level <= l are final."""
+        """Level-by-level inference: pass l decodes only the bones of level l, whose parents are final by then; a
+        bone attends to its ancestors' and its own inputs to each layer, kept from their passes — the same answer as
+        running every bone each pass, at a tenth of the work."""
         B, K, _ = tokens.shape
-        attrs = tokens.new_zeros(B, K, N_ATTR)
-        joints = dq = None
+        out = tokens.new_zeros(B, K, N_ATTR, dtype=torch.float32)                   # (B, K, 14) final attributes
+        inputs = [torch.zeros_like(tokens) for _ in self.layers]                    # each layer's input, per bone
         for level in range(int(self.levels.max()) + 1):
-            joints, dq = self(tokens, attrs)
-            done = (self.levels == level)[None, :, None]
-            attrs = torch.where(done, torch.cat([joints, dq], -1).to(attrs.dtype), attrs)
-        return joints, dq
+            idx = torch.nonzero(self.levels == level)[:, 0]                          # (k,) bones of this level
+            x = tokens[:, idx] + self.parent_latent(out, idx)                       # (B, k, C)
+            for layer, seen in zip(self.layers, inputs):
+                seen[:, idx] = x
+                x = layer(x, seen, mask=self.mask[idx])                             # ancestors and self only
+            out[:, idx] = torch.cat([self.joint_head(x), unit_dual_quaternion(self.pose_head(x))], -1).to(out.dtype)
+        return out[..., :6], out[..., 6:]
 
+    def parent_latent(self, attrs: Tensor, idx: Tensor) -> Tensor:
+        """(B, k, C) the latent of the parent's attributes (B, K, 14) for bones ``idx`` (k,); roots get ``no_parent``."""
+        parents = self.parents[idx]
+        latent = self.attr_embed(attrs[:, parents.clamp(min=0)])
+        return torch.where((parents < 0)[None, :, None], self.no_parent.to(latent.dtype), latent)
 
 def unit_dual_quaternion(raw: Tensor) -> Tensor:
     """(..., 8) raw outputs -> unit dual quaternions: real part normalised, dual part made orthogonal to it."""
