@@ -20,6 +20,7 @@ import httpx
 import uvicorn
 
 from animatable.app.server import create_app
+from tables import write_results
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = (ROOT / "samples" / "mannequin.glb").read_bytes()
@@ -69,9 +70,7 @@ def main() -> None:
              "| clients | completed | errors | told busy (429) and retried | wall time (s) | peak memory after warm-up (MB) | peak memory after the load (MB) |",
              "|---|---|---|---|---|---|---|",
              f"| {args.clients} | {done} | {args.clients - done} | {sum(r['retries'] > 0 for r in results)} | {wall:.1f} | {before:.0f} | {after:.0f} |"]
-    out = ROOT / "benchmarks" / "results" / "app_load.md"
-    out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_results("app_load", lines)
 
 
 if __name__ == "__main__":

@@ -26,6 +26,7 @@ from animatable.io import Frame, Splats, read_character
 from animatable.predict import Predictor, mean_entropy
 from animatable.geometry.rotations import axis_angle_to_matrix, nearest_quarter_turn
 from animatable.orientation import HALF_TURN as HALF, Reading, settled, turned_around
+from tables import write_results
 
 HERE = Path(__file__).resolve().parent
 
@@ -94,9 +95,7 @@ def main():
             lines.append(f"| **{kind}, {len(sel)}** | | " + " | ".join(f"**{sum(r[c] for r in sel)} of {len(sel)}**"
                                                                       for c in (2, 3, 4)) + " |")
     lines += ["", f"Mean weight entropy lower facing +Z than facing away: {surer} of {args.synthetic} synthetic characters."]
-    out = HERE / "results" / "facing.md"
-    out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_results("facing", lines)
 
 
 if __name__ == "__main__":

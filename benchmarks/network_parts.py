@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import platform
 import time
-from pathlib import Path
 
 import torch
 
 from animatable.model.precision import autocast, has_fast_bf16
 from animatable.predict import DECODED_QUERIES, Predictor
+from tables import write_results
 
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def median_seconds(f, repeats: int = 9) -> float:
@@ -53,9 +52,7 @@ def main() -> None:
              "| part | ms |", "|---|---|"]
     lines += [f"| {name} | {1000 * s:.0f} |" for name, s in seconds.items()]
     lines.append(f"| **total** | **{1000 * sum(seconds.values()):.0f}** |")
-    out = ROOT / "benchmarks" / "results" / "network_parts.md"
-    out.write_text("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_results("network_parts", lines)
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ import animatable.predict as predict
 from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
 from animatable.skinning import proximity
+from tables import write_results
 
 ROOT = Path(__file__).resolve().parent.parent
 POWERS = (2, 3, 4, 6)
@@ -97,9 +98,7 @@ def main() -> None:
         print(lines[-1], flush=True)
     lines += ["", f"Time: {prior_seconds():.3f} s for the prior on 10,000 points and 52 bones (median of 5)."]
     print(lines[-1])
-    out = ROOT / "benchmarks" / "results" / "proximity_prior.md"
-    out.write_text("\n".join(lines) + "\n")
-    print(f"wrote {out}")
+    write_results("proximity_prior", lines)
 
 
 if __name__ == "__main__":

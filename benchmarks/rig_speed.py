@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from animatable.model.precision import has_fast_bf16
+from tables import write_results
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "samples" / "mannequin.glb"
@@ -103,9 +104,7 @@ def main() -> None:
     for r in rows:
         lines.append(f"| {r['size']} | {r['vertices']:,} | {r['faces']:,} | {r['rig_s']:.3f} | {r['sample']:.3f} | {r['network']:.3f} | "
                      f"{r['weights']:.3f} | {r['unpose']:.3f} | {r['write_s']:.3f} | {r['command_s']:.2f} | {r['peak_rss_gb']:.2f} |")
-    out = ROOT / "benchmarks" / "results" / "rig_speed.md"
-    out.write_text("\n".join(lines) + "\n")
-    print(f"wrote {out}")
+    write_results("rig_speed", lines)
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@ from animatable.geometry.skinning import linear_blend
 from animatable.io import read_character
 from animatable.predict import Predictor
 from animatable.rigging import STRETCHED, RigOptions, rig_character
+from tables import write_results
 
 HERE = Path(__file__).resolve().parent
 
@@ -46,7 +47,7 @@ def main():
         stretched = [rig_character(c, predictor, RigOptions()).report["stretched"] for c in (bare, posed)]
         lines.append(f"| {path.stem} | {stretched[0]:.3f} | {stretched[1]:.3f} |")
         print(lines[-1], flush=True)
-    (HERE / "results" / "stretch.md").write_text("\n".join(lines) + "\n")
+    write_results("stretch", lines)
 
 
 if __name__ == "__main__":

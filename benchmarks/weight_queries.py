@@ -17,6 +17,7 @@ import torch
 
 import animatable.predict as predict
 from animatable.model.precision import has_fast_bf16
+from tables import write_results
 
 ROOT = Path(__file__).resolve().parent.parent
 BUDGETS = (None, 16384, 8192, 4096, 2048)          # None: every query decoded
@@ -67,9 +68,7 @@ def main() -> None:
         real = real_error(predictor, args.data) if args.data.exists() else {"rest": float("nan"), "posed": float("nan")}
         lines.append(f"| {'all' if budget is None else f'{budget:,}'} | {syn:.4f} | {seconds:.2f} | {real['rest']:.4f} | {real['posed']:.4f} |")
         print(lines[-1], flush=True)
-    out = ROOT / "benchmarks" / "results" / "weight_queries.md"
-    out.write_text("\n".join(lines) + "\n")
-    print(f"wrote {out}")
+    write_results("weight_queries", lines)
 
 
 if __name__ == "__main__":
