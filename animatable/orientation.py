@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .confidence import BODY_UNSURE, body_confidence, stance_warnings
+from .confidence import BODY_UNSURE, stance_warnings
 from .data.batches import unit_frame
 from .geometry import transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle
@@ -25,10 +25,7 @@ TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much
 # facing +Z or -Z; `turned_around` then settles which.
 SEARCHED_TURNS = QUARTER_TURNS[~np.isclose(np.trace(QUARTER_TURNS, axis1=1, axis2=2), 3)
                                & ~np.all(np.isclose(QUARTER_TURNS, HALF_TURN), axis=(1, 2))]
-SURE_FACING = 0.075     # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
-FACING_SURE = 0.3       # the facing check reads only characters read at least this surely (body confidence)
-FACING_ENTROPY = 1.0    # and whose weights' mean entropy (nats) is below this: weights unsure everywhere say nothing
-
+SURE_FACING = 0.12      # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
 
 @dataclass(frozen=True, eq=False)
 class Reading:
@@ -108,28 +105,28 @@ def toe_reach(pred: Prediction, points: np.ndarray, skeleton: Skeleton) -> float
 def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     """The reading turned half round (and read again) for a character that faces away (-Z), else None.
 
-    A character facing away still reads confidently, as its mirror image; but the toe bones' weights follow the
-    feet, which point the way the character faces, and the network is surer of a character facing the way it was
-    trained. Where the toes reach less than SURE_FACING forward and the reading is sure enough (FACING_SURE and
-    FACING_ENTROPY: an unsure one is wrong for other reasons — a posed knight read at confidence 0.21 was turned
-    round wrongly, and so was the chibi platformer, facing +Z, whose weights' mean entropy is 1.14), the character
-    is read again turned half round the up axis, and kept so if both cues agree: its toes reach further forward and
-    its weights are surer (lower mean entropy). Chosen on synthetic seed 20,000 and the dev set; measured on a fresh
+    A character facing away still reads confidently, as its mirror image; but the network is surer of a character
+    facing the way it was trained, and the toe bones' weights follow the feet, which point the way the character
+    faces. Three cues must agree, cheapest first: the toes reach less than SURE_FACING forward; the weights'
+    entropy at half the samples (`Predictor.entropy`, ~0.1 s) is lower turned half round than as it is; and the
+    full reading turned half round has toes reaching further forward and a lower mean weight entropy at the decoded
+    vertices. On synthetic seed 20,000 and the dev set's rest inputs (where the rule was chosen) no cue alone
+    was right every time — the entropy at half the samples was wrong for 2 of 32 synthetic characters and the
+    witch, the toes for the platformer — and the three together turned none facing +Z round; measured on a fresh
     seed in benchmarks/results/facing.md. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
     reach = toe_reach(pred, reading.character.points, s)
-    if reach >= SURE_FACING or body_confidence(pred.spread, reading.samples, s) < FACING_SURE:
+    if reach >= SURE_FACING:
         return None
-    rows = spread_subset(len(pred.weights), DECODED_QUERIES)                 # entropy at the decoded vertices' count
-    entropy = mean_entropy(pred.weights[rows])
-    if entropy >= FACING_ENTROPY:
+    as_is, half = predictor.entropy(reading.samples[::2], reading.normals[::2], np.stack([np.eye(3), HALF_TURN]))
+    if half >= as_is:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
+    rows = spread_subset(len(pred.weights), DECODED_QUERIES)                 # entropy at the decoded vertices
     further = toe_reach(back.pred, back.character.points, s) > reach
-    return back if further and mean_entropy(back.pred.weights[rows]) < entropy else None
-
+    return back if further and mean_entropy(back.pred.weights[rows]) < mean_entropy(pred.weights[rows]) else None
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:
     """(4, 4) the turn that makes the character face +Z as the network was trained: a half turn about the up axis

@@ -458,11 +458,12 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
     assert any("skeleton is likely misplaced" in w for w in result.report["warnings"])
 
 
-def test_the_facing_check_reads_again_only_sure_readings_whose_toes_fall_short():
-    """The second reading costs a network pass: it is made only where the toes do not reach forward and the first
-    reading is sure, by confidence and by weight entropy (weights unsure everywhere say nothing of the facing)."""
+def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_faces_away():
+    """The second reading costs a network pass: it is made only where the toes do not reach forward and the weights
+    at half the samples are surer turned half round; it is kept only where its toes reach further forward and its
+    weights are surer still."""
     from animatable.io import Frame, Splats
-    from animatable.orientation import FACING_ENTROPY, SURE_FACING, Reading, turned_around
+    from animatable.orientation import SURE_FACING, Reading, turned_around
     from animatable.predict import Prediction
     from animatable.skeleton import load_skeleton
 
@@ -471,31 +472,46 @@ def test_the_facing_check_reads_again_only_sure_readings_whose_toes_fall_short()
     rng = np.random.default_rng(0)
     points = rng.uniform(-0.5, 0.5, (400, 3)) + [0, 1, 0]                 # 1 unit tall, centred on z = 0
     character = Splats(positions=points, frame=Frame("cloud", "points-ply"))
+    feet = [skeleton.index("mixamorig:LeftFoot"), skeleton.index("mixamorig:RightFoot")]
+    toes = [skeleton.index("mixamorig:LeftToeBase"), skeleton.index("mixamorig:RightToeBase")]
 
-    class Counting:
-        skeleton, calls = load_skeleton("standard"), 0
+    def prediction(foot_z, toe_share):
+        heads = np.zeros((K, 3))
+        heads[feet, 2] = foot_z
+        weights = np.zeros((len(points), K))
+        weights[:, toes] = toe_share                                          # the rest on the hips
+        weights[:, 0] = 1 - 2 * toe_share
+        return Prediction(heads=heads, tails=heads + [0, 0.1, 0], to_rest=np.tile(np.eye(3), (K, 1, 1)),
+                          weights=weights, spread=np.zeros(K))
+
+    class Fake:
+        skeleton = load_skeleton("standard")
+
+        def __init__(self, quick, again):
+            self.quick, self.again, self.reads, self.quick_reads = quick, again, 0, 0
+
+        def entropy(self, samples, normals, rotations):
+            self.quick_reads += 1
+            return np.array(self.quick)                                       # [as it is, half turned]
 
         def __call__(self, samples, normals, queries):
-            Counting.calls += 1
-            return reading.pred                                               # the same reading: not kept
+            self.reads += 1
+            return self.again
 
-    def reading_with(weights, foot_z):
-        heads = np.zeros((K, 3))
-        heads[[skeleton.index("mixamorig:LeftFoot"), skeleton.index("mixamorig:RightFoot")], 2] = foot_z
-        pred = Prediction(heads=heads, tails=heads + [0, 0.1, 0], to_rest=np.tile(np.eye(3), (K, 1, 1)),
-                          weights=weights, spread=np.zeros(K))
-        return Reading(character, points, np.zeros_like(points), pred)
-
-    toes = np.zeros(K)
-    toes[[skeleton.index("mixamorig:LeftToeBase"), skeleton.index("mixamorig:RightToeBase")]] = 0.5
-    sure = np.tile(toes, (len(points), 1))                                    # entropy ln 2 < FACING_ENTROPY
-    unsure = np.full((len(points), K), 1.0 / K)                               # entropy ln 52 > FACING_ENTROPY
-    assert np.log(2) < FACING_ENTROPY < np.log(K)
-    for weights, foot_z, reads in ((sure, 0.0, 1), (sure, -2 * SURE_FACING, 0), (unsure, 0.0, 0)):
-        reading = reading_with(weights, foot_z)                               # toes reach 0 or 2 x SURE_FACING
-        Counting.calls = 0
-        assert turned_around(reading, Counting()) is None                     # not surer turned: stays
-        assert Counting.calls == reads
+    first = Reading(character, points, np.zeros_like(points), prediction(0.0, 0.25))  # toes reach 0, entropy 1.04
+    further_and_surer = prediction(-0.5, 0.5)                                  # toes reach 0.5, entropy ln 2
+    cases = [(first, [1.0, 0.5], further_and_surer, 1, True),
+             (first, [1.0, 0.5], prediction(0.2, 0.5), 1, False),              # surer, toes short of the first
+             (first, [1.0, 0.5], prediction(-0.5, 0.25), 1, False),            # toes further, no surer
+             (first, [0.5, 1.0], further_and_surer, 0, False),                 # the quick entropy says +Z
+             (replace(first, pred=prediction(-2 * SURE_FACING, 0.25)), [1.0, 0.5], further_and_surer, 0, False)]
+    for reading, quick, again, reads, kept in cases:
+        fake = Fake(quick, again)
+        back = turned_around(reading, fake)
+        assert (back is not None) == kept and fake.reads == reads
+        assert fake.quick_reads == (0 if reading.pred.heads[feet[0], 2] < 0 else 1)  # toes reaching: no check at all
+        if kept:
+            assert back.around and np.allclose(back.turn[:3, :3], np.diag([-1.0, 1.0, -1.0]))
 
 
 def test_a_character_facing_away_that_reads_badly_is_turned_round_by_the_search():
