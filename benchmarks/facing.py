@@ -7,8 +7,9 @@ hand on its left).
 
     .venv/bin/python benchmarks/facing.py [--synthetic 32] [--seed 30000]     # writes benchmarks/results/facing.md
 
-The gates (`orientation.SURE_FACING`, `FACING_SURE`, `FACING_ENTROPY`) were chosen on synthetic seed 20,000 and the
-dev set's rest inputs; the synthetic seed 30,000 had not been looked at for them.
+The rule (`orientation.turned_around`: toes short of SURE_FACING, the quick entropy lower turned round, the second
+reading's toes further and entropy lower) was chosen on synthetic seed 20,000 and the dev set's rest inputs; the
+synthetic seed 30,000 had not been looked at for it.
 """
 
 import argparse
