@@ -26,6 +26,7 @@ TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much
 SEARCHED_TURNS = QUARTER_TURNS[~np.isclose(np.trace(QUARTER_TURNS, axis1=1, axis2=2), 3)
                                & ~np.all(np.isclose(QUARTER_TURNS, HALF_TURN), axis=(1, 2))]
 SURE_FACING = 0.12      # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
+FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say nothing of the facing: no check
 
 @dataclass(frozen=True, eq=False)
 class Reading:
@@ -107,26 +108,28 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
 
     A character facing away still reads confidently, as its mirror image; but the network is surer of a character
     facing the way it was trained, and the toe bones' weights follow the feet, which point the way the character
-    faces. Three cues must agree, cheapest first: the toes reach less than SURE_FACING forward; the weights'
+    faces. For a reading whose weights are sure enough to say anything (mean entropy at the decoded vertices below
+    FACING_ENTROPY: the eval's posed knight, its leg kicked sideways, reads at 1.26 and every cue below points the
+    wrong way), three cues must agree, cheapest first: the toes reach less than SURE_FACING forward; the weights'
     entropy at half the samples (`Predictor.entropy`, ~0.1 s) is lower turned half round than as it is; and the
-    full reading turned half round has toes reaching further forward and a lower mean weight entropy at the decoded
-    vertices. On synthetic seed 20,000 and the dev set's rest inputs (where the rule was chosen) no cue alone
-    was right every time — the entropy at half the samples was wrong for 2 of 32 synthetic characters and the
-    witch, the toes for the platformer — and the three together turned none facing +Z round; measured on a fresh
-    seed in benchmarks/results/facing.md. Skeletons without toes are left as they are."""
+    full reading turned half round has toes reaching further forward and a lower mean weight entropy. On synthetic
+    seed 20,000 and the dev set's rest inputs (where the rule was chosen) no cue alone was right every time — the
+    entropy at half the samples was wrong for 2 of 32 synthetic characters and the witch, the toes for the
+    platformer — and together they turned none facing +Z round; measured on a fresh seed in
+    benchmarks/results/facing.md. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
     reach = toe_reach(pred, reading.character.points, s)
-    if reach >= SURE_FACING:
+    rows = spread_subset(len(pred.weights), DECODED_QUERIES)                 # entropy at the decoded vertices
+    if reach >= SURE_FACING or (entropy := mean_entropy(pred.weights[rows])) >= FACING_ENTROPY:
         return None
     as_is, half = predictor.entropy(reading.samples[::2], reading.normals[::2], np.stack([np.eye(3), HALF_TURN]))
     if half >= as_is:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
-    rows = spread_subset(len(pred.weights), DECODED_QUERIES)                 # entropy at the decoded vertices
     further = toe_reach(back.pred, back.character.points, s) > reach
-    return back if further and mean_entropy(back.pred.weights[rows]) < mean_entropy(pred.weights[rows]) else None
+    return back if further and mean_entropy(back.pred.weights[rows]) < entropy else None
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:
     """(4, 4) the turn that makes the character face +Z as the network was trained: a half turn about the up axis

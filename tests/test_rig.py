@@ -461,10 +461,10 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
 def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_faces_away():
     """The second reading costs a network pass: it is made only where the toes do not reach forward and the weights
     at half the samples are surer turned half round; it is kept only where its toes reach further forward and its
-    weights are surer still."""
+    weights are surer still. Toes reaching forward, or weights unsure everywhere, skip even the quick check."""
     from animatable.io import Frame, Splats
-    from animatable.orientation import SURE_FACING, Reading, turned_around
-    from animatable.predict import Prediction
+    from animatable.orientation import FACING_ENTROPY, SURE_FACING, Reading, turned_around
+    from animatable.predict import Prediction, mean_entropy
     from animatable.skeleton import load_skeleton
 
     skeleton = load_skeleton("standard")
@@ -498,18 +498,21 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
             self.reads += 1
             return self.again
 
-    first = Reading(character, points, np.zeros_like(points), prediction(0.0, 0.25))  # toes reach 0, entropy 1.04
+    first = Reading(character, points, np.zeros_like(points), prediction(0.0, 0.2))   # toes reach 0, entropy 0.95
     further_and_surer = prediction(-0.5, 0.5)                                  # toes reach 0.5, entropy ln 2
+    unsure = replace(first.pred, weights=np.full((len(points), K), 1.0 / K))    # entropy ln 52 > FACING_ENTROPY
     cases = [(first, [1.0, 0.5], further_and_surer, 1, True),
              (first, [1.0, 0.5], prediction(0.2, 0.5), 1, False),              # surer, toes short of the first
              (first, [1.0, 0.5], prediction(-0.5, 0.25), 1, False),            # toes further, no surer
              (first, [0.5, 1.0], further_and_surer, 0, False),                 # the quick entropy says +Z
-             (replace(first, pred=prediction(-2 * SURE_FACING, 0.25)), [1.0, 0.5], further_and_surer, 0, False)]
+             (replace(first, pred=unsure), [1.0, 0.5], further_and_surer, 0, False),  # weights say nothing
+             (replace(first, pred=prediction(-2 * SURE_FACING, 0.2)), [1.0, 0.5], further_and_surer, 0, False)]
+    assert mean_entropy(first.pred.weights) < FACING_ENTROPY < np.log(K)
     for reading, quick, again, reads, kept in cases:
         fake = Fake(quick, again)
         back = turned_around(reading, fake)
         assert (back is not None) == kept and fake.reads == reads
-        assert fake.quick_reads == (0 if reading.pred.heads[feet[0], 2] < 0 else 1)  # toes reaching: no check at all
+        assert fake.quick_reads == (0 if reading.pred.heads[feet[0], 2] < 0 or reading.pred is unsure else 1)
         if kept:
             assert back.around and np.allclose(back.turn[:3, :3], np.diag([-1.0, 1.0, -1.0]))
 
