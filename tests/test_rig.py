@@ -461,7 +461,8 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
 def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_faces_away():
     """The second reading costs a network pass: it is made only where the toes do not reach forward and the weights
     at half the samples are surer turned half round; it is kept only where its toes reach further forward and its
-    weights are surer still. Toes reaching forward, or weights unsure everywhere, skip even the quick check."""
+    weights are surer still. Toes reaching forward, or weights unsure everywhere, skip even the quick check; a quick
+    entropy only a little higher turned round (within QUICK_MARGIN) still reads again."""
     from animatable.io import Frame, Splats
     from animatable.orientation import FACING_ENTROPY, SURE_FACING, Reading, turned_around
     from animatable.predict import Prediction, mean_entropy
@@ -505,6 +506,7 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
              (first, [1.0, 0.5], prediction(0.2, 0.5), 1, False),              # surer, toes short of the first
              (first, [1.0, 0.5], prediction(-0.5, 0.25), 1, False),            # toes further, no surer
              (first, [0.5, 1.0], further_and_surer, 0, False),                 # the quick entropy says +Z
+             (first, [0.5, 0.53], further_and_surer, 1, True),                 # ... not clearly: read again
              (replace(first, pred=unsure), [1.0, 0.5], further_and_surer, 0, False),  # weights say nothing
              (replace(first, pred=prediction(-2 * SURE_FACING, 0.2)), [1.0, 0.5], further_and_surer, 0, False)]
     assert mean_entropy(first.pred.weights) < FACING_ENTROPY < np.log(K)
