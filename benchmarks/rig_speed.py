@@ -2,7 +2,7 @@
 to about 1k, 8k, 10k-vertex, 50k, 100k and 1M faces.
 
 Each size runs in a fresh process, so its peak memory (max RSS) is its own. Reported: in-process rig time (median of
-3 after one warm-up; stages: sample, network, weights, unpose) and write time, and the whole command's wall time
+3 after one warm-up; stages: sample, network, orientation (turn search and facing check), weights, unpose) and write time, and the whole command's wall time
 (`animatable rig FILE -o OUT`: Python start, imports, model load, read, rig, write).
 
     .venv/bin/python benchmarks/rig_speed.py            # writes benchmarks/results/rig_speed.md
@@ -99,10 +99,10 @@ def main() -> None:
              "`.venv/bin/python benchmarks/rig_speed.py`. In-process times are the median of 3 runs after a warm-up; "
              "the command time is one run of `animatable rig IN.glb -o OUT.glb` (Python start, imports, model load, "
              "read, rig, write); peak memory is the max RSS of the process that ran the size (the subprocess command not included).", "",
-             "| mesh | vertices | faces | rig in process (s) | sample | network | weights | unpose | write GLB (s) | whole command (s) | peak memory (GB) |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| mesh | vertices | faces | rig in process (s) | sample | network | orientation | weights | unpose | write GLB (s) | whole command (s) | peak memory (GB) |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        lines.append(f"| {r['size']} | {r['vertices']:,} | {r['faces']:,} | {r['rig_s']:.3f} | {r['sample']:.3f} | {r['network']:.3f} | "
+        lines.append(f"| {r['size']} | {r['vertices']:,} | {r['faces']:,} | {r['rig_s']:.3f} | {r['sample']:.3f} | {r['network']:.3f} | {r['stand']:.3f} | "
                      f"{r['weights']:.3f} | {r['unpose']:.3f} | {r['write_s']:.3f} | {r['command_s']:.2f} | {r['peak_rss_gb']:.2f} |")
     write_results("rig_speed", lines)
 

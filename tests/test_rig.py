@@ -491,7 +491,7 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
         def __init__(self, quick, again):
             self.quick, self.again, self.reads, self.quick_reads = quick, again, 0, 0
 
-        def entropy(self, samples, normals, rotations):
+        def entropy(self, samples, normals, rotations, n_queries=None):
             self.quick_reads += 1
             return np.array(self.quick)                                       # [as it is, half turned]
 
