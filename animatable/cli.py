@@ -142,7 +142,9 @@ def run(args: argparse.Namespace) -> int:
         result = pipeline.evaluate(args.data, args.output, args.synthetic, args.blender, args.weights, command)
         print(f"wrote {result['page']} ({len(result['rows'])} rows)")
     elif args.command == "motions":
-        for name, text in pipeline.DESCRIPTIONS.items():
+        from .data.motions import DESCRIPTIONS
+
+        for name, text in DESCRIPTIONS.items():
             print(f"{name:<12} {text}")
     elif args.command == "animate":
         start = time.perf_counter()

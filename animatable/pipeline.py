@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .data.motions import DESCRIPTIONS, MOTIONS, builtin_motion
+from .data.motions import MOTIONS, builtin_motion
 from .io import InputError, Mesh, Splats, read_character
 from .io.bvh import read_bvh
 from .io.gltf_export import write_glb

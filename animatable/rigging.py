@@ -17,7 +17,7 @@ import numpy as np
 from .geometry import kinematics, transforms
 from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
 from .geometry.sampling import face_normals, sample_surface
-from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, tidy_bones, unposed_points
+from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, surface_edges, tidy_bones, unposed_points
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
 from .io import Mesh, Splats
 from .orientation import Reading, facing_turn, settled, turned
@@ -186,7 +186,8 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     lap("unpose")
     report = build_report(character, skeleton, heads, tails, spread, samples, back)
     if not options.keep_pose:
-        stretch = stretched_share(given.points, rest_character.points, edges_of(given, rng))
+        stretch = stretched_share(given.points, rest_character.points,
+                                  surface_edges(given.points, given.faces if isinstance(given, Mesh) else None, rng, MAX_EDGES))
         report["stretched"] = round(stretch, 3)
         if stretch > STRETCHED:
             report["warnings"].append(f"the T-pose stretches {100 * stretch:.0f}% of the surface by more than 1.5x: the "
@@ -194,22 +195,6 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(reading.angle, 1),
                   turned_sideways=reading.sideways, turned_around=reading.around, timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
-
-
-def edges_of(character: Mesh | Splats, rng: np.random.Generator) -> np.ndarray:
-    """(E, 2) vertex pairs that sample the surface's connections: a mesh's triangle edges (of up to MAX_EDGES / 3
-    faces), else each of up to MAX_EDGES / 4 points with its 4 nearest neighbours."""
-    if isinstance(character, Mesh) and len(character.faces):
-        faces = character.faces
-        if 3 * len(faces) > MAX_EDGES:
-            faces = faces[rng.choice(len(faces), MAX_EDGES // 3, replace=False)]
-        return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
-    from scipy.spatial import cKDTree
-
-    points = character.points
-    pick = rng.choice(len(points), min(len(points), MAX_EDGES // 4), replace=False)
-    near = cKDTree(points).query(points[pick], 5)[1][:, 1:]                  # (P, 4) nearest others
-    return np.stack([np.repeat(pick, 4), near.ravel()], 1)
 
 
 def t_pose_bones(skeleton: Skeleton) -> np.ndarray:

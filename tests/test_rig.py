@@ -449,6 +449,22 @@ def test_stretched_share_counts_edge_length_stretched_beyond_the_factor():
     assert stretched_share(before, after, edges, factor=2.5) == 0.0
 
 
+def test_surface_edges_are_triangle_sides_or_nearest_neighbours_within_the_limit():
+    from animatable.geometry.unposing import surface_edges
+
+    rng = np.random.default_rng(0)
+    faces = np.array([[0, 1, 2], [2, 1, 3]])
+    edges = surface_edges(np.zeros((4, 3)), faces, rng, limit=100)
+    assert sorted(map(tuple, np.sort(edges, 1))) == [(0, 1), (0, 2), (1, 2), (1, 2), (1, 3), (2, 3)]
+    many = rng.integers(0, 50, (1000, 3))
+    assert len(surface_edges(np.zeros((50, 3)), many, rng, limit=300)) == 300    # 100 of the faces, 3 sides each
+    line = np.c_[np.arange(20.0), np.zeros(20), np.zeros(20)]                  # points 1 apart on a line
+    pairs = surface_edges(line, None, rng, limit=40)                            # 10 points, 4 nearest each
+    assert len(pairs) == 40 and len(set(pairs[:, 0])) == 10
+    assert np.abs(line[pairs[:, 0], 0] - line[pairs[:, 1], 0]).max() <= 4    # neighbours, never the point itself
+    assert (pairs[:, 0] != pairs[:, 1]).all()
+
+
 def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
     _, report = sample_rig
     assert report["stretched"] < 0.05 and not any("stretches" in w for w in report["warnings"])

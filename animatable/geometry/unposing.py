@@ -101,6 +101,20 @@ def inverse_3x3(A: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return cof / np.where(np.abs(det) > 1e-12, det, np.inf)[:, None, None], det
 
 
+def surface_edges(points: np.ndarray, faces: np.ndarray | None, rng: np.random.Generator, limit: int) -> np.ndarray:
+    """(E, 2) vertex pairs that sample the surface's connections, E <= limit: the triangle edges of up to limit / 3 of
+    the faces (F, 3), else (no faces: splats, point clouds) each of up to limit / 4 points (N, 3) with its 4 nearest."""
+    if faces is not None and len(faces):
+        if 3 * len(faces) > limit:
+            faces = faces[rng.choice(len(faces), limit // 3, replace=False)]
+        return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    from scipy.spatial import cKDTree
+
+    pick = rng.choice(len(points), min(len(points), limit // 4), replace=False)
+    near = cKDTree(points).query(points[pick], 5)[1][:, 1:]                  # (P, 4) nearest others
+    return np.stack([np.repeat(pick, 4), near.ravel()], 1)
+
+
 def stretched_share(before: np.ndarray, after: np.ndarray, edges: np.ndarray, factor: float = 1.5) -> float:
     """Share of the total length of edges (E, 2) between points (V, 3) ``before`` whose length ``after`` (V, 3) grew
     or shrank by more than ``factor``: near 0 where unposing bends limbs at their joints, large where a misplaced
