@@ -179,15 +179,16 @@ def test_batch_continues_past_failures(tmp_path, capsys):
 
 def knows_up(up: np.ndarray, gap: float = 1.0):
     """The shipped fine stage with a stand-in weight entropy: lowest for the samples turned by ``up`` (3, 3), higher
-    the further a turn leaves them from it; counts the searches."""
+    the further a turn leaves them from it; counts the turn searches (the facing check's quick look at two turns is
+    not one)."""
     from animatable.geometry.rotations import rotation_angle
     from animatable.predict import Predictor
 
     class KnowsUp(Predictor):
         calls = 0
 
-        def entropy(self, points, normals, rotations):
-            KnowsUp.calls += 1
+        def entropy(self, points, normals, rotations, n_queries=None):
+            KnowsUp.calls += len(rotations) > 2
             return 1.0 + gap * rotation_angle(rotations @ up.T) / 180
 
     return KnowsUp(Predictor.load().model)
@@ -246,7 +247,7 @@ def test_a_lying_character_no_turn_reads_better_is_flagged():
     lying = src.vertices @ axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])).T
 
     class Unsure(Predictor):                                                  # no turn reads any better
-        def entropy(self, points, normals, rotations):
+        def entropy(self, points, normals, rotations, n_queries=None):
             return np.full(len(rotations), 2.0)
 
     rigged = rig_character(replace(src, vertices=lying, normals=None), Unsure(Predictor.load().model))
