@@ -43,6 +43,7 @@ class Reading:
     angle: float = 0.0                  # degrees the turn search turned it by
     sideways: bool = False              # that turn was about the up axis: it stood sideways
     around: bool = False                # turned half round: it faced away
+    facing_doubt: bool = False          # read both ways round, the toes and the weights disagreed
 
     def read_turned(self, M: np.ndarray, predictor: Predictor, **changes) -> "Reading":
         """This reading's character turned by the rigid M (4, 4) about its own frame, and read again."""
@@ -108,7 +109,8 @@ def toe_reach(pred: Prediction, points: np.ndarray, skeleton: Skeleton) -> float
 
 
 def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
-    """The reading turned half round (and read again) for a character that faces away (-Z), else None.
+    """The reading turned half round (and read again) for a character that faces away (-Z); the reading marked with
+    ``facing_doubt`` where it was read both ways and the two cues disagreed; else None.
 
     A character facing away still reads confidently, as its mirror image; but the network is surer of a character
     facing the way it was trained, and the toe bones' weights follow the feet, which point the way the character
@@ -120,7 +122,9 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     its toes reach further forward and its weights are surer. On synthetic seed 20,000 and the dev set's rest inputs
     (where the rule was chosen) neither cue alone was right every time (the entropy for 2 of 32 synthetic characters
     and the witch, the toes for the platformer); together they turned none facing +Z round; measured on a fresh seed
-    in benchmarks/results/facing.md. Skeletons without toes are left as they are."""
+    in benchmarks/results/facing.md. Where one cue says it faces away and the other does not, the rig stays as it
+    is and the report warns (on those stored readings: 9 of the 16 characters facing away left mirrored, 5 of 76
+    facing +Z). Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
@@ -133,8 +137,10 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     if half >= as_is + QUICK_MARGIN:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
-    further = toe_reach(back.pred, back.character.points, s) > reach
-    return back if further and mean_entropy(back.pred.weights[rows]) < entropy else None
+    further, surer = toe_reach(back.pred, back.character.points, s) > reach, mean_entropy(back.pred.weights[rows]) < entropy
+    if further and surer:
+        return back
+    return replace(reading, facing_doubt=True) if further or surer else None
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:
     """(4, 4) the turn that makes the character face +Z as the network was trained: a half turn about the up axis

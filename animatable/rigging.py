@@ -30,6 +30,8 @@ STRETCHED = 0.15        # unposing that stretches more of the surface than this 
                         # good rig stretches <= 0.10 of it from random poses, a misplaced skeleton 0.17-0.27
                         # (benchmarks/results/stretch.md)
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
+FACING_DOUBT = ("facing uncertain: its toes and its blend weights disagree on which way it faces; if the rig's left and "
+                "right look swapped, turn the input to face +Z and rig it again")
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character
 
@@ -192,6 +194,8 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         if stretch > STRETCHED:
             report["warnings"].append(f"the T-pose stretches {100 * stretch:.0f}% of the surface by more than 1.5x: the "
                                       "skeleton is likely misplaced; check the rig (--keep-pose binds it as it stands)")
+    if reading.facing_doubt:
+        report["warnings"].append(FACING_DOUBT)
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(reading.angle, 1),
                   turned_sideways=reading.sideways, turned_around=reading.around, timings=timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)

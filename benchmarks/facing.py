@@ -27,17 +27,26 @@ from animatable.io import Frame, Splats, read_character
 from animatable.predict import Predictor, mean_entropy
 from animatable.geometry.rotations import axis_angle_to_matrix, nearest_quarter_turn
 from animatable.orientation import HALF_TURN as HALF, Reading, settled, turned_around
+from animatable.rigging import FACING_DOUBT
 from tables import write_results
 
 HERE = Path(__file__).resolve().parent
 
 
-def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple[bool, float]:
-    """(turned round, mean weight entropy as it comes) for the sample turned by R (3, 3)."""
+def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple[bool, bool, float]:
+    """(turned round, left as it is with a facing warning, mean weight entropy as it comes) for the sample turned by
+    R (3, 3)."""
     points, normals = sample["points"].astype(np.float64) @ R.T, sample["normals"].astype(np.float64) @ R.T
     character = Splats(positions=points, frame=Frame("sample", "points-ply"))
     pred = predictor(points, normals, points)
-    return turned_around(Reading(character, points, normals, pred), predictor) is not None, float(mean_entropy(pred.weights))
+    out = turned_around(Reading(character, points, normals, pred), predictor)
+    return out is not None and out.around, out is not None and out.facing_doubt, float(mean_entropy(pred.weights))
+
+
+def real_turned(character) -> tuple[bool, bool]:
+    """(turned round, facing warning) for a mesh rigged through `animatable.rig`."""
+    report = animatable.rig(character).report
+    return report["turned_around"], FACING_DOUBT in report["warnings"]
 
 
 def sideways(i: int) -> np.ndarray:
@@ -72,29 +81,29 @@ def main():
     source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
     for i in range(args.synthetic):
         s = sample_at(source, args.seed, i, cfg)
-        (away, away_entropy), (wrong, entropy) = synthetic_turned(predictor, s, HALF), synthetic_turned(predictor, s, np.eye(3))
-        rows.append(("synthetic", f"#{i}", away, wrong, synthetic_sideways(predictor, s, sideways(i))))
+        (away, away_doubt, away_entropy), (wrong, doubt, entropy) = synthetic_turned(predictor, s, HALF), synthetic_turned(predictor, s, np.eye(3))
+        rows.append(("synthetic", f"#{i}", away, away_doubt, wrong, doubt, synthetic_sideways(predictor, s, sideways(i))))
         surer += entropy < away_entropy
     for i, path in enumerate(sorted(args.data.glob("*.glb")) if args.data.exists() else []):
         mesh = replace(read_character(path), rig=None)
-        away = animatable.rig(replace(mesh, vertices=mesh.vertices @ HALF.T, normals=None)).report["turned_around"]
-        rows.append(("real", path.stem, away, animatable.rig(mesh).report["turned_around"], real_sideways(mesh, sideways(i))))
+        away = real_turned(replace(mesh, vertices=mesh.vertices @ HALF.T, normals=None))
+        rows.append(("real", path.stem, *away, *real_turned(mesh), real_sideways(mesh, sideways(i))))
     lines = ["# Facing away", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/facing.py "
              f"--synthetic {args.synthetic} --seed {args.seed}`. Synthetic: held-out posed characters read as splats "
              "(their 4,096 surface samples); real: the dev set's humanoids as rest inputs through `animatable.rig`. "
              "Facing away: the input turned half round the up axis. Sideways: a quarter turn about it (facing +X for "
-             "even rows, -X for odd), rigged facing +Z afterwards.", "",
-             "| set | character | facing away: turned round | facing +Z: wrongly turned | sideways: faces +Z |",
-             "|---|---|---|---|---|"]
+             "even rows, -X for odd), rigged facing +Z afterwards. Warned: left as it is with the report's \"facing "
+             "uncertain\" warning.", "",
+             "| set | character | facing away: turned round | facing away: warned | facing +Z: wrongly turned | facing +Z: warned | sideways: faces +Z |",
+             "|---|---|---|---|---|---|---|"]
     yes = lambda b: "yes" if b else "no"
-    lines += [f"| real | {name} | {yes(away)} | {yes(wrong)} | {yes(side)} |"
-              for kind, name, away, wrong, side in rows if kind == "real"]
+    lines += [f"| real | {r[1]} | " + " | ".join(yes(b) for b in r[2:]) + " |" for r in rows if r[0] == "real"]
     for kind in ("synthetic", "real"):
         sel = [r for r in rows if r[0] == kind]
         if sel:
             lines.append(f"| **{kind}, {len(sel)}** | | " + " | ".join(f"**{sum(r[c] for r in sel)} of {len(sel)}**"
-                                                                      for c in (2, 3, 4)) + " |")
+                                                                      for c in (2, 3, 4, 5, 6)) + " |")
     lines += ["", f"Mean weight entropy lower facing +Z than facing away: {surer} of {args.synthetic} synthetic characters."]
     write_results("facing", lines)
 

@@ -477,9 +477,10 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
 
 def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_faces_away():
     """The second reading costs a network pass: it is made only where the toes do not reach forward and the weights
-    at half the samples are surer turned half round; it is kept only where its toes reach further forward and its
-    weights are surer still. Toes reaching forward, or weights unsure everywhere, skip even the quick check; a quick
-    entropy only a little higher turned round (within QUICK_MARGIN) still reads again."""
+    at a quarter of the samples are surer turned half round; it is kept only where its toes reach further forward and
+    its weights are surer still; where just one of the two says so the reading is marked doubtful. Toes reaching
+    forward, or weights unsure everywhere, skip even the quick check; a quick entropy only a little higher turned
+    round (within QUICK_MARGIN) still reads again."""
     from animatable.io import Frame, Splats
     from animatable.orientation import FACING_ENTROPY, SURE_FACING, Reading, turned_around
     from animatable.predict import Prediction, mean_entropy
@@ -520,8 +521,9 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
     further_and_surer = prediction(-0.5, 0.5)                                  # toes reach 0.5, entropy ln 2
     unsure = replace(first.pred, weights=np.full((len(points), K), 1.0 / K))    # entropy ln 52 > FACING_ENTROPY
     cases = [(first, [1.0, 0.5], further_and_surer, 1, True),
-             (first, [1.0, 0.5], prediction(0.2, 0.5), 1, False),              # surer, toes short of the first
-             (first, [1.0, 0.5], prediction(-0.5, 0.25), 1, False),            # toes further, no surer
+             (first, [1.0, 0.5], prediction(0.2, 0.5), 1, "doubt"),            # surer, toes short of the first
+             (first, [1.0, 0.5], prediction(-0.5, 0.25), 1, "doubt"),          # toes further, no surer
+             (first, [1.0, 0.5], prediction(0.2, 0.25), 1, False),             # neither
              (first, [0.5, 1.0], further_and_surer, 0, False),                 # the quick entropy says +Z
              (first, [0.5, 0.53], further_and_surer, 1, True),                 # ... not clearly: read again
              (replace(first, pred=unsure), [1.0, 0.5], further_and_surer, 0, False),  # weights say nothing
@@ -530,10 +532,27 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
     for reading, quick, again, reads, kept in cases:
         fake = Fake(quick, again)
         back = turned_around(reading, fake)
-        assert (back is not None) == kept and fake.reads == reads
+        assert fake.reads == reads
+        assert (back is not None and back.around) == (kept is True)           # turned round
+        assert (back is not None and back.facing_doubt) == (kept == "doubt")  # left as it is, with a warning
+        if kept == "doubt":
+            assert back.pred is reading.pred and np.array_equal(back.turn, reading.turn)
         assert fake.quick_reads == (0 if reading.pred.heads[feet[0], 2] < 0 or reading.pred is unsure else 1)
-        if kept:
-            assert back.around and np.allclose(back.turn[:3, :3], np.diag([-1.0, 1.0, -1.0]))
+        if kept is True:
+            assert np.allclose(back.turn[:3, :3], np.diag([-1.0, 1.0, -1.0]))
+
+
+def test_a_facing_check_whose_cues_disagree_leaves_the_rig_and_warns():
+    """The dev set's witch, facing +Z as she should: read turned half round, her weights are surer but her toes reach
+    less far, so she is left facing +Z (rightly) and the report says the facing is uncertain."""
+    from conftest import shared_glob
+
+    from animatable.rigging import FACING_DOUBT
+
+    (path,) = shared_glob("characters/humanoid/quaternius_modular_witch.glb")
+    rigged = animatable.rig(replace(read_character(path), rig=None))
+    assert not rigged.report["turned_around"] and FACING_DOUBT in rigged.report["warnings"]
+    assert FACING_DOUBT not in animatable.rig(SAMPLE).report["warnings"]
 
 
 def test_a_character_facing_away_that_reads_badly_is_turned_round_by_the_search():
