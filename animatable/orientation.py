@@ -27,8 +27,9 @@ SEARCHED_TURNS = QUARTER_TURNS[~np.isclose(np.trace(QUARTER_TURNS, axis1=1, axis
                                & ~np.all(np.isclose(QUARTER_TURNS, HALF_TURN), axis=(1, 2))]
 SURE_FACING = 0.12      # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
 FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say nothing of the facing: no check
-QUICK_STEP, QUICK_QUERIES = 4, 512   # the quick check reads every 4th sample, weights at 512 of them: as often right
-                        # as every 2nd at 1,024 and 30 % cheaper (benchmarks/results/quick_facing.md)
+QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 4, 512, 128  # the quick check: every 4th sample, weights at 512 of them,
+                        # 128 latents: as often right as every 2nd sample, 1,024 queries and 256 latents, at half the
+                        # time (benchmarks/results/quick_facing.md)
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher and was rightly turned round
 
@@ -117,7 +118,7 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     faces. For a reading whose weights are sure enough to say anything (mean entropy at the decoded vertices below
     FACING_ENTROPY: the eval's posed knight, its leg kicked sideways, reads at 1.26 and every cue below points the
     wrong way) and whose toes reach less than SURE_FACING forward, the character is read again turned half round —
-    unless the weights' entropy at a quarter of the samples (`Predictor.entropy`, ~0.1 s) is clearly lower as it is (by
+    unless the weights' entropy at a quarter of the samples (`Predictor.entropy`, ~0.06 s) is clearly lower as it is (by
     QUICK_MARGIN), which spares most characters facing +Z the second reading — and kept so where both cues agree:
     its toes reach further forward and its weights are surer. On synthetic seed 20,000 and the dev set's rest inputs
     (where the rule was chosen) neither cue alone was right every time (the entropy for 2 of 32 synthetic characters
@@ -133,7 +134,7 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     if reach >= SURE_FACING or (entropy := mean_entropy(pred.weights[rows])) >= FACING_ENTROPY:
         return None
     as_is, half = predictor.entropy(reading.samples[::QUICK_STEP], reading.normals[::QUICK_STEP],
-                                    np.stack([np.eye(3), HALF_TURN]), QUICK_QUERIES)
+                                    np.stack([np.eye(3), HALF_TURN]), n_queries=QUICK_QUERIES, n_latents=QUICK_LATENTS)
     if half >= as_is + QUICK_MARGIN:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)

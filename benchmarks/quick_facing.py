@@ -1,5 +1,5 @@
 """The facing check's quick filter (`orientation.turned_around`, `Predictor.entropy` of the samples as they stand and
-turned half round the up axis): how often its sign is wrong, and its time, at a few sample and query counts, on
+turned half round the up axis): how often its sign is wrong, and its time, at a few sample, query and latent counts, on
 held-out synthetic characters (seeds 20,000 and 30,000, posed, read as splats) and the dev set's humanoids (rest),
 each facing +Z and facing away.
 
@@ -26,7 +26,7 @@ from animatable.rigging import surface_samples
 from tables import write_results
 
 HERE = Path(__file__).resolve().parent
-SETTINGS = ((2, 1024), (4, 512), (4, 1024))      # (every n-th sample, queries)
+SETTINGS = ((2, 1024, 256), (4, 512, 256), (4, 1024, 256), (4, 512, 128))  # (every n-th sample, queries, latents)
 
 
 def main():
@@ -40,9 +40,9 @@ def main():
     wrong, seconds = np.zeros(len(SETTINGS), int), [[] for _ in SETTINGS]
 
     def check(points, normals, away: bool):
-        for j, (step, queries) in enumerate(SETTINGS):
+        for j, (step, queries, latents) in enumerate(SETTINGS):
             start = time.perf_counter()
-            as_is, half = predictor.entropy(points[::step], normals[::step], turns, n_queries=queries)
+            as_is, half = predictor.entropy(points[::step], normals[::step], turns, n_queries=queries, n_latents=latents)
             seconds[j].append(time.perf_counter() - start)
             wrong[j] += (half < as_is) != away
 
@@ -66,9 +66,9 @@ def main():
              f"--synthetic {args.synthetic}`. {n} inputs: {2 * args.synthetic} held-out synthetic characters (seeds 20,000 "
              "and 30,000) and the dev set's humanoids, each facing +Z and facing away. Wrong: the half turn's weights "
              "surer than the input's for one facing +Z, or not for one facing away. Seconds: median per check.", "",
-             "| samples | queries | wrong | s |", "|---|---|---|---|"]
-    lines += [f"| every {step} of {predictor.n_points:,} | {queries:,} | {w} of {n} | {np.median(t):.3f} |"
-              for (step, queries), w, t in zip(SETTINGS, wrong, seconds)]
+             "| samples | queries | latents | wrong | s |", "|---|---|---|---|---|"]
+    lines += [f"| every {step} of {predictor.n_points:,} | {queries:,} | {latents} | {w} of {n} | {np.median(t):.3f} |"
+              for (step, queries, latents), w, t in zip(SETTINGS, wrong, seconds)]
     write_results("quick_facing", lines)
 
 

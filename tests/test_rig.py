@@ -187,7 +187,7 @@ def knows_up(up: np.ndarray, gap: float = 1.0):
     class KnowsUp(Predictor):
         calls = 0
 
-        def entropy(self, points, normals, rotations, n_queries=None):
+        def entropy(self, points, normals, rotations, n_queries=None, n_latents=None):
             KnowsUp.calls += len(rotations) > 2
             return 1.0 + gap * rotation_angle(rotations @ up.T) / 180
 
@@ -247,7 +247,7 @@ def test_a_lying_character_no_turn_reads_better_is_flagged():
     lying = src.vertices @ axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])).T
 
     class Unsure(Predictor):                                                  # no turn reads any better
-        def entropy(self, points, normals, rotations, n_queries=None):
+        def entropy(self, points, normals, rotations, n_queries=None, n_latents=None):
             return np.full(len(rotations), 2.0)
 
     rigged = rig_character(replace(src, vertices=lying, normals=None), Unsure(Predictor.load().model))
@@ -509,7 +509,7 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
         def __init__(self, quick, again):
             self.quick, self.again, self.reads, self.quick_reads = quick, again, 0, 0
 
-        def entropy(self, samples, normals, rotations, n_queries=None):
+        def entropy(self, samples, normals, rotations, n_queries=None, n_latents=None):
             self.quick_reads += 1
             return np.array(self.quick)                                       # [as it is, half turned]
 
