@@ -21,8 +21,8 @@ import torch
 import animatable
 from animatable.io import read_character
 from animatable.skeleton import load_skeleton
+from tables import DEV_SET
 
-HERE = Path(__file__).resolve().parent
 CHAINS = {"LeftEar": (r"ear.*(\.l|_l|left)$|left.*ear", ("LeftEar1", "LeftEar2")),
           "RightEar": (r"ear.*(\.r|_r|right)$|right.*ear", ("RightEar1", "RightEar2")),
           "Tail": (r"tail", ("Tail1", "Tail5"))}
@@ -68,7 +68,7 @@ def synthetic(n: int):
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--synthetic", type=int, default=0)
     args = parser.parse_args()
     torch.set_num_threads(2)

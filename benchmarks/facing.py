@@ -28,9 +28,8 @@ from animatable.predict import Predictor, mean_entropy
 from animatable.geometry.rotations import axis_angle_to_matrix, nearest_quarter_turn
 from animatable.orientation import HALF_TURN as HALF, Reading, settled, turned_around
 from animatable.rigging import FACING_DOUBT
-from tables import write_results
+from tables import DEV_SET, write_results
 
-HERE = Path(__file__).resolve().parent
 
 
 def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple[bool, bool, float]:
@@ -71,7 +70,7 @@ def real_sideways(mesh, R: np.ndarray) -> bool:
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--synthetic", type=int, default=32)
     parser.add_argument("--seed", type=int, default=30_000)
     args = parser.parse_args()

@@ -20,8 +20,8 @@ from animatable.data.real import real_bodies
 from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig, posed_sample
 from animatable.predict import NETWORK_JOINTS, Predictor
+from tables import DEV_SET
 
-HERE = Path(__file__).resolve().parent
 
 
 def groups(skeleton) -> dict[str, np.ndarray]:
@@ -47,7 +47,7 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--weights", type=Path, default=None)
     parser.add_argument("--synthetic", type=int, default=40)
-    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor = Predictor.load(args.weights) if args.weights else Predictor.load()

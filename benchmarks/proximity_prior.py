@@ -19,9 +19,8 @@ import animatable.predict as predict
 from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
 from animatable.skinning import proximity
-from tables import write_results
+from tables import DEV_SET, write_results
 
-ROOT = Path(__file__).resolve().parent.parent
 POWERS = (2, 3, 4, 6)
 FLOORS = (0.01, 0.02, 0.05)
 
@@ -78,7 +77,7 @@ def prior_seconds(n: int = 10_000, k: int = 52) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--synthetic", type=int, default=16)
-    parser.add_argument("--data", type=Path, default=ROOT.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
     predict.with_proximity = lambda weights, *_: weights                  # the network's own weights

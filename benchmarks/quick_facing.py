@@ -23,15 +23,14 @@ from animatable.geometry import transforms
 from animatable.io import read_character
 from animatable.predict import Predictor
 from animatable.rigging import surface_samples
-from tables import write_results
+from tables import DEV_SET, write_results
 
-HERE = Path(__file__).resolve().parent
 SETTINGS = ((2, 1024, 256), (4, 512, 256), (4, 1024, 256), (4, 512, 128))  # (every n-th sample, queries, latents)
 
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--synthetic", type=int, default=32)
     args = parser.parse_args()
     torch.set_num_threads(2)

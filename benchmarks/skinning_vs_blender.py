@@ -21,13 +21,14 @@ from animatable.eval.metrics import deformation_error, test_poses, weight_error
 from animatable.io import read_character
 from animatable.skeleton import mirror_names
 from animatable.skinning.heat import HeatOptions, heat_weights
+from tables import DEV_SET
 
 HERE = Path(__file__).resolve().parent
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--no-blender", action="store_true")
     args = parser.parse_args()
     use_blender = not args.no_blender and shutil.which("blender") is not None

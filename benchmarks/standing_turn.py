@@ -26,8 +26,8 @@ from animatable.geometry.rotations import nearest_quarter_turn
 from animatable.io import Frame, Splats, read_character
 from animatable.predict import Predictor
 from animatable.orientation import Reading, stood_up
+from tables import DEV_SET
 
-HERE = Path(__file__).resolve().parent
 
 
 def stands(predictor: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, float, float]:
@@ -44,7 +44,7 @@ def stands(predictor: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, flo
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--synthetic", type=int, default=32)
     parser.add_argument("--seed", type=int, default=30_000, help="synthetic seed (20,000 chose the margins)")
     args = parser.parse_args()

@@ -20,14 +20,13 @@ from animatable.geometry.skinning import linear_blend
 from animatable.io import read_character
 from animatable.predict import Predictor
 from animatable.rigging import STRETCHED, RigOptions, rig_character
-from tables import write_results
+from tables import DEV_SET, write_results
 
-HERE = Path(__file__).resolve().parent
 
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor, rng = Predictor.load(), np.random.default_rng(0)

@@ -13,14 +13,14 @@ import torch
 
 from animatable.eval.real import evaluate_real
 from animatable.predict import Predictor
+from tables import DEV_SET
 
-HERE = Path(__file__).resolve().parent
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--weights", type=Path, required=True)
-    parser.add_argument("--data", type=Path, default=HERE.parent.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
     rows = evaluate_real(Predictor.load(args.weights), args.data)

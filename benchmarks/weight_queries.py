@@ -17,9 +17,8 @@ import torch
 
 import animatable.predict as predict
 from animatable.model.precision import has_fast_bf16
-from tables import write_results
+from tables import DEV_SET, write_results
 
-ROOT = Path(__file__).resolve().parent.parent
 BUDGETS = (None, 16384, 8192, 4096, 2048)          # None: every query decoded
 N_QUERIES = 24_000
 
@@ -48,7 +47,7 @@ def main() -> None:
 
     parser = argparse.ArgumentParser()
     parser.add_argument("--synthetic", type=int, default=12)
-    parser.add_argument("--data", type=Path, default=ROOT.parent / "shared/data/characters/humanoid")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor = predict.Predictor.load()
