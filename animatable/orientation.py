@@ -31,7 +31,8 @@ QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 4, 512, 128  # the quick check: every
                         # 128 latents: as often right as every 2nd sample, 1,024 queries and 256 latents, at half the
                         # time (benchmarks/results/quick_facing.md)
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
-                        # filters; the eval's zombie, stood up from lying, read 0.02 higher and was rightly turned round
+                        # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
+                        # was rightly turned round by the full reading (docs/evaluation.md's turned row)
 
 @dataclass(frozen=True, eq=False)
 class Reading:
@@ -120,12 +121,11 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     wrong way) and whose toes reach less than SURE_FACING forward, the character is read again turned half round —
     unless the weights' entropy at a quarter of the samples (`Predictor.entropy`, ~0.06 s) is clearly lower as it is (by
     QUICK_MARGIN), which spares most characters facing +Z the second reading — and kept so where both cues agree:
-    its toes reach further forward and its weights are surer. On synthetic seed 20,000 and the dev set's rest inputs
-    (where the rule was chosen) neither cue alone was right every time (the entropy for 2 of 32 synthetic characters
-    and the witch, the toes for the platformer); together they turned none facing +Z round; measured on a fresh seed
-    in benchmarks/results/facing.md. Where one cue says it faces away and the other does not, the rig stays as it
-    is and the report warns (on those stored readings: 9 of the 16 characters facing away left mirrored, 5 of 76
-    facing +Z). Skeletons without toes are left as they are."""
+    its toes reach further forward and its weights are surer. Neither cue alone is right every time (the quick
+    entropy's sign is wrong for 8 of 152 inputs, benchmarks/results/quick_facing.md; the toes for the dev set's
+    platformer). Where one cue says it faces away and the other does not, the rig stays as it is and the report
+    warns. The rule was chosen on synthetic seed 20,000 and the dev set; benchmarks/results/facing.md measures a
+    fresh seed, the warning included. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
