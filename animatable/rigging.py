@@ -13,6 +13,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from .geometry import kinematics, transforms
 from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
@@ -138,10 +139,13 @@ def floaters(points: np.ndarray, k: int = 8) -> np.ndarray:
 STAGES = ("sample", "network", "stand", "weights", "unpose")   # rig_character's stages, timed in the report
 
 
+@threadpool_limits.wrap(limits=1, user_api="blas")
 def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
                   progress: Callable[[str], None] | None = None) -> RiggedCharacter:
     """The whole rig of one character read from a file (see `io.read_character`); ``progress`` is told the name
-    of each stage (`STAGES`) as it ends."""
+    of each stage (`STAGES`) as it ends. numpy's BLAS runs on one thread meanwhile: its threads spin for ~0.1 s after
+    a call, taking the cores from the network's next pass (the facing check's quick look took 0.17 s instead of
+    0.05 after the 10k-vertex sample's main pass)."""
     timings = {}
     clock = time.perf_counter()
 

@@ -65,6 +65,8 @@ class TrainConfig:
     tune: str = "last"              # with extra_bones: "last" (the paper's: the extra queries and the final weight
                                     # layer) or "decoders" (all of the weight, bone and structure decoders; the
                                     # shape encoder stays frozen)
+    chibi: float = 0.0              # share of training characters given chibi proportions (data.bodies.CHIBI_LENGTHS);
+                                    # the validation samples keep the default generator, so runs compare
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
 
@@ -113,7 +115,8 @@ def distributed() -> tuple[int, int, torch.device]:
 def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int = 1):
     """An endless iterator of training batches (torch), generated in ``workers`` background processes; ranks draw
     disjoint samples."""
-    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones)
+    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones,
+                              chibi=cfg.chibi)
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world) if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])
 

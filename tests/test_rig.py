@@ -569,3 +569,19 @@ def test_a_character_facing_away_that_reads_badly_is_turned_round_by_the_search(
     assert not any("does not look like a humanoid" in w for w in rigged.report["warnings"])
     posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
     assert posed["mixamorig:LeftHand"][0] < posed["mixamorig:RightHand"][0]  # its own left is -X when it faces -Z
+
+
+def test_numpy_blas_runs_on_one_thread_while_rigging_and_is_given_back():
+    # numpy's BLAS threads spin after each call and take the cores from the network's next pass (rigging.py)
+    from threadpoolctl import threadpool_info
+
+    from animatable.predict import Predictor
+    from animatable.rigging import rig_character
+
+    blas = lambda: [p["num_threads"] for p in threadpool_info() if p["user_api"] == "blas"]
+    before, seen = blas(), []
+    if not before or max(before) == 1:
+        pytest.skip("numpy's BLAS already runs on one thread here")
+    rig_character(read_character(SAMPLE), Predictor.load(), progress=lambda stage: seen.append(blas()))
+    assert seen and all(threads == [1] * len(before) for threads in seen)
+    assert blas() == before

@@ -71,6 +71,20 @@ def test_stylised_bones_and_mesh_stay_consistent(body):
     assert np.allclose(random_bone_scales(body.skeleton, rng, strength=0.0), 1)
 
 
+def test_chibi_proportions_put_a_big_head_on_short_legs(body):
+    from animatable.data.bodies import on_the_floor
+
+    rng = np.random.default_rng(5)
+    s = body.skeleton
+    def shares(chibi):  # heights of the hips and of the head's base, as shares of the character's height
+        b = on_the_floor(stylised(body, random_bone_scales(s, rng, chibi=chibi)))
+        y = b.heads[[s.index("mixamorig:Hips"), s.index("mixamorig:Head")], 1] - b.vertices[:, 1].min()
+        return y / np.ptp(b.vertices[:, 1])
+    plain, chibi = np.array([shares(False) for _ in range(20)]), np.array([shares(True) for _ in range(20)])
+    assert plain.min(0)[1] > 0.6 and chibi.max(0)[1] < 0.75 and np.median(chibi[:, 1]) < np.median(plain[:, 1]) - 0.15
+    assert np.median(chibi[:, 0]) < np.median(plain[:, 0]) - 0.1
+
+
 def test_symmetric_body_gives_mirrored_ground_truth(body):
     rng = np.random.default_rng(4)
     R = random_pose(body.skeleton, rng)

@@ -97,16 +97,22 @@ BONE_GROUPS = {  # bare bone name -> group whose scale it takes (unlisted bones:
 LENGTHS = {"Head": (0.8, 3.0), "Neck": (0.6, 1.5), "Spine": (0.75, 1.4), "Shoulder": (0.7, 1.6), "Arm": (0.6, 1.5),
            "Hand": (0.6, 1.8), "Leg": (0.55, 1.4), "Foot": (0.6, 1.8)}
 WIDTHS = {"Head": (0.85, 1.3), "Neck": (0.7, 2.0), "Spine": (0.8, 1.7), "Arm": (0.7, 2.2), "Leg": (0.7, 2.0)}  # x length
+# chibi: a head a third to a half of the height on a short body and legs (LENGTHS alone never put the hips below
+# 35 % of the height, the head's base below 65 %)
+CHIBI_LENGTHS = {**LENGTHS, "Head": (2.5, 4.5), "Neck": (0.4, 1.0), "Spine": (0.55, 1.0), "Shoulder": (0.6, 1.2),
+                 "Arm": (0.45, 0.9), "Leg": (0.25, 0.7), "Foot": (0.8, 1.8), "Hand": (0.8, 1.8)}
 
 
-def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: float = 1.0) -> np.ndarray:
+def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: float = 1.0,
+                       chibi: bool = False) -> np.ndarray:
     """(K, 2) per-bone scales along and across each bone for a random cartoon character, symmetric left/right:
-    heads up to 3x (chibi), limbs, torso, hands and feet from 0.6x to 1.6x long, limbs up to 2.2x as thick for
-    their length (short stout limbs, wide torsos). ``strength`` 0 gives all ones."""
+    heads up to 3x, limbs, torso, hands and feet from 0.6x to 1.6x long, limbs up to 2.2x as thick for
+    their length (short stout limbs, wide torsos); ``chibi``: heads 2.5-4.5x on short bodies (CHIBI_LENGTHS).
+    ``strength`` 0 gives all ones."""
     def pick(lo, hi):
         return float(np.exp(rng.uniform(np.log(lo), np.log(hi)) * strength))
 
-    length = {g: pick(*r) for g, r in LENGTHS.items()}
+    length = {g: pick(*r) for g, r in (CHIBI_LENGTHS if chibi else LENGTHS).items()}
     width = {g: length[g] * (pick(*WIDTHS[g]) if g in WIDTHS else 1.0) for g in LENGTHS}
     out = np.ones((skeleton.n_bones, 2))
     for k, name in enumerate(skeleton.names):
