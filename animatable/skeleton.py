@@ -254,10 +254,27 @@ def standard_name(name: str) -> str | None:
     return _ALIASES.get(short.lower()) or _generic_name(short)
 
 
+def sides_from_ancestors(roles: list[str | None], parents: np.ndarray) -> list[str | None]:
+    """Standard names (K,) of a rig's joints with each left/right name put on its nearest sided ancestor's side: the
+    hierarchy says which hand a finger is on where a file's names do not (a left palm's thumb named "Thumb.R")."""
+    side = lambda role: None if role is None else ("Left" if role.startswith("mixamorig:Left") else
+                                                   "Right" if role.startswith("mixamorig:Right") else None)
+    out = list(roles)
+    for j in topological_order(parents):                                    # ancestors settled first
+        if (mine := side(out[j])) is None:
+            continue
+        a = parents[j]
+        while a >= 0 and side(out[a]) is None:
+            a = parents[a]
+        if a >= 0 and side(out[a]) != mine:
+            out[j] = out[j].replace(f"mixamorig:{mine}", f"mixamorig:{side(out[a])}", 1)
+    return out
+
+
 _GENERIC_BODY = {"hips": "Hips", "hip": "Hips", "pelvis": "Hips", "abdomen": "Spine", "spine": "Spine", "torso": "Spine1",
                  "chest": "Spine2", "upperchest": "Spine2", "neck": "Neck", "head": "Head"}
 _GENERIC_LIMB = {"shoulder": "Shoulder", "clavicle": "Shoulder", "collar": "Shoulder", "upperarm": "Arm", "arm": "Arm",
-                 "lowerarm": "ForeArm", "forearm": "ForeArm", "hand": "Hand", "wrist": "Hand", "upperleg": "UpLeg",
+                 "lowerarm": "ForeArm", "forearm": "ForeArm", "hand": "Hand", "wrist": "Hand", "palm": "Hand", "upperleg": "UpLeg",
                  "upleg": "UpLeg", "thigh": "UpLeg", "lowerleg": "Leg", "leg": "Leg", "calf": "Leg", "shin": "Leg",
                  "foot": "Foot", "ankle": "Foot", "toe": "ToeBase", "toes": "ToeBase", "toebase": "ToeBase", "ball": "ToeBase",
                  **{f"{f.lower()}{i}": f"Hand{f}{i}" for f in FINGERS for i in (1, 2, 3)}}

@@ -1,6 +1,6 @@
 """Where the network's time goes for one character (the shape and its mirror image, as `predict.Predictor` runs it):
 the shape encoder over 2 x N surface samples, the bone queries, the level-by-level bone decoder, and the weight
-decoder at 2 x 4,096 queries (`predict.DECODED_QUERIES`, what a 10k-vertex mesh decodes). Median of 9 after warm-up.
+decoder at 2 x `predict.DECODED_QUERIES` queries (2,048: what a 10k-vertex mesh decodes). Median of 9 after warm-up.
 
     .venv/bin/python benchmarks/network_parts.py          # writes benchmarks/results/network_parts.md
 """

@@ -3,8 +3,8 @@ import json
 import numpy as np
 import pytest
 
-from animatable.skeleton import (SpecError, ancestor_mask, load_skeleton, motion_standard_name, spec_dict, standard_name,
-                                 topological_order, tree_levels, unreal_names, vrm_names)
+from animatable.skeleton import (SpecError, ancestor_mask, load_skeleton, motion_standard_name, sides_from_ancestors,
+                                 spec_dict, standard_name, topological_order, tree_levels, unreal_names, vrm_names)
 
 
 def test_standard_has_the_52_mixamo_bones_and_tree(skeleton):
@@ -106,6 +106,7 @@ def test_name_maps(skeleton):
     assert standard_name("mixamorig1:LeftArm") == "mixamorig:LeftArm"
     assert standard_name("leftUpperLeg") == "mixamorig:LeftUpLeg"
     assert standard_name("Body") is None
+    assert standard_name("Palm.L") == "mixamorig:LeftHand"
     assert motion_standard_name("Character1_LeftForeArm") == "mixamorig:LeftForeArm"
     assert motion_standard_name("lhumerus") == "mixamorig:LeftArm"
     assert motion_standard_name("rShin") == "mixamorig:RightLeg"
@@ -117,3 +118,12 @@ def test_without_fingers_is_mixamos_small_rig(skeleton):
     hand = small.index("mixamorig:LeftHand")
     assert small.end_names[hand] == "mixamorig:LeftHand_End"
     assert small.names[small.parents[hand]] == "mixamorig:LeftForeArm"
+
+
+def test_a_finger_named_for_the_other_side_takes_its_hand_s_side():
+    # a file whose left palm holds "Thumb2.R" (the dev set's knight), listed child before parent
+    names = ["Thumb2.R", "Hips", "Spine", "UpperArm.L", "Palm.L", "UpperArm.R", "Palm.R", "Thumb2.L", "Head"]
+    parents = np.array([4, -1, 1, 2, 3, 2, 5, 6, 2])
+    roles = sides_from_ancestors([standard_name(n) for n in names], parents)
+    assert roles[0] == "mixamorig:LeftHandThumb2" and roles[7] == "mixamorig:RightHandThumb2"
+    assert roles[1:7] == [standard_name(n) for n in names[1:7]] and roles[8] == "mixamorig:Head"
