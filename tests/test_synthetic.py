@@ -195,6 +195,20 @@ def test_accessories_keep_ground_truth_exact(body):
     assert len(decimated(body, 0.5).vertices) < len(body.vertices)
 
 
+def test_animal_ears_and_tail_follow_the_head_and_hips_on_the_standard_skeleton(body):
+    from animatable.data.accessories import animal_parts
+    rng = np.random.default_rng(8)
+    eared = animal_parts(body, rng)
+    s = eared.skeleton
+    assert s is body.skeleton and eared.weights.shape == (len(eared.vertices), 52)
+    assert np.allclose(eared.heads, body.heads) and np.allclose(eared.tails, body.tails)
+    added = eared.weights[len(body.vertices):]
+    owners = set(np.unique(added.argmax(1)))
+    assert len(added) > 100 and np.allclose(added.sum(1), 1, atol=1e-5)
+    assert owners == {s.index("mixamorig:Head"), s.index("mixamorig:Hips")}   # two ears on the head, a tail on the hips
+    check_ground_truth(eared, random_pose(s, rng), rng)
+
+
 def test_robes_and_capes_bridge_the_body_with_transferred_weights(body):
     from animatable.data.accessories import draped
     rng = np.random.default_rng(2)

@@ -187,6 +187,23 @@ def chain_tubes(body: Body, skeleton: Skeleton, radius: float, rng: np.random.Ge
     return grown
 
 
+def animal_parts(body: Body, rng: np.random.Generator) -> Body:
+    """Ears and a tail on the body's own skeleton: tubes grown along the ears-tail skeleton's extra chains
+    (`chain_tubes`), up to twice as thick, each weighted to the bone its chain hangs from (head, hips), as a rig
+    without ear or tail bones has them; so a model on the standard skeleton learns that long ears are not arms."""
+    from ..skeleton import load_skeleton
+
+    grown = chain_tubes(body, load_skeleton("ears-tail"), radius=rng.uniform(0.02, 0.09), rng=rng)
+    s, K0 = grown.skeleton, body.skeleton.n_bones
+    W = grown.weights[:, :K0].copy()
+    for k in range(K0, s.n_bones):                                          # a handful of bones
+        root = k
+        while root >= K0:
+            root = s.parents[root]
+        W[:, root] += grown.weights[:, k]
+    return replace(grown, weights=W, heads=grown.heads[:K0], tails=grown.tails[:K0], skeleton=body.skeleton)
+
+
 def _reshaped_chains(heads: np.ndarray, tails: np.ndarray, skeleton: Skeleton, K0: int, rng: np.random.Generator):
     """Bones K0.. (chains rooted on the body) scaled by 0.5-3x, leant up to 40 degrees at the root and curled up to
     25 degrees per further bone; a Right chain mirrors its Left partner. Loops over bones (a handful), not vertices."""

@@ -12,7 +12,7 @@ from ..geometry.dual_quaternions import dq_from_matrix, dq_to_matrix
 from ..geometry.sampling import face_normals, interpolate, sample_surface
 from ..geometry.skinning import linear_blend
 from ..skeleton import load_skeleton
-from .accessories import chain_tubes, dressed, mittens
+from .accessories import animal_parts, chain_tubes, dressed, mittens
 from .bodies import Body, on_the_floor, random_bone_scales, rest_local, stylised
 from .poses import PoseLibrary, random_pose
 
@@ -26,6 +26,7 @@ class SampleConfig:
     stylise: float = 1.0            # strength of random cartoon proportions (0: realistic bodies only)
     accessories: float = 0.5        # chance scale for clothes, hair, hats, props, eyeballs and mesh variety
     chibi: float = 0.0              # share of samples with chibi proportions (a big head on a short body)
+    animal_parts: float = 0.0       # share of samples grown ears and a tail weighted to the head and hips
     extra_bones: bool = False       # grow ears and a tail (the ears-tail skeleton, for the extra-bone fine-tune)
     motion_fraction: float = 0.5    # share of posed samples taking a frame of a motion clip (when a library is given)
 
@@ -73,6 +74,8 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
     else:
         scales = random_bone_scales(skeleton, rng, strength=config.stylise * np.sqrt(rng.random()))  # skewed to strong
     body = dressed(on_the_floor(stylised(body, scales)), rng, config.accessories)
+    if config.animal_parts and not config.extra_bones and rng.random() < config.animal_parts:
+        body = animal_parts(body, rng)
     if rng.random() < config.accessories / 8:                               # mitten hands: no finger bones
         body, hands = mittens(body)
         mask = hands if mask is None else mask & hands
