@@ -98,7 +98,7 @@ LENGTHS = {"Head": (0.8, 3.0), "Neck": (0.6, 1.5), "Spine": (0.75, 1.4), "Should
            "Hand": (0.6, 1.8), "Leg": (0.55, 1.4), "Foot": (0.6, 1.8)}
 WIDTHS = {"Head": (0.85, 1.3), "Neck": (0.7, 2.0), "Spine": (0.8, 1.7), "Arm": (0.7, 2.2), "Leg": (0.7, 2.0)}  # x length
 # chibi: a head a third to a half of the height on a short body and legs (LENGTHS alone never put the hips below
-# 35 % of the height, the head's base below 65 %)
+# a third of the height, the head's base below two thirds: benchmarks/results/proportions.md)
 CHIBI_LENGTHS = {**LENGTHS, "Head": (2.5, 4.5), "Neck": (0.4, 1.0), "Spine": (0.55, 1.0), "Shoulder": (0.6, 1.2),
                  "Arm": (0.45, 0.9), "Leg": (0.25, 0.7), "Foot": (0.8, 1.8), "Hand": (0.8, 1.8)}
 
