@@ -30,6 +30,9 @@ FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say n
 QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 4, 512, 128  # the quick check: every 4th sample, weights at 512 of them,
                         # 128 latents: as often right as every 2nd sample, 1,024 queries and 256 latents, at half the
                         # time (benchmarks/results/quick_facing.md)
+SURER_BY = 0.02        # the half turn's full reading must be surer by this much (nats) to count as surer: the eval's
+                        # posed knight, facing +Z, read 0.004 surer turned round (its toes further) with the fifth
+                        # weights and was turned; a near tie leaves the rig as it is, with the facing warning
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
                         # was rightly turned round by the full reading (docs/evaluation.md's turned row)
@@ -138,7 +141,8 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     if half >= as_is + QUICK_MARGIN:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
-    further, surer = toe_reach(back.pred, back.character.points, s) > reach, mean_entropy(back.pred.weights[rows]) < entropy
+    further = toe_reach(back.pred, back.character.points, s) > reach
+    surer = mean_entropy(back.pred.weights[rows]) < entropy - SURER_BY
     if further and surer:
         return back
     return replace(reading, facing_doubt=True) if further or surer else None
