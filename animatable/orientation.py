@@ -30,9 +30,6 @@ FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say n
 QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 4, 512, 128  # the quick check: every 4th sample, weights at 512 of them,
                         # 128 latents: as often right as every 2nd sample, 1,024 queries and 256 latents, at half the
                         # time (benchmarks/results/quick_facing.md)
-SURER_BY = 0.02         # the half turn's full reading must be surer by this much (nats) to count as surer: the
-                        # eval's posed knight, facing +Z, read 0.004 surer turned round, its toes further (a
-                        # development script), and was turned with the fifth weights; a near tie now only warns
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
                         # was rightly turned round by the full reading (docs/evaluation.md's turned row)
@@ -124,7 +121,7 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     wrong way) and whose toes reach less than SURE_FACING forward, the character is read again turned half round —
     unless the weights' entropy at a quarter of the samples (`Predictor.entropy`, ~0.06 s) is clearly lower as it is (by
     QUICK_MARGIN), which spares most characters facing +Z the second reading — and kept so where both cues agree:
-    its toes reach further forward and its weights are surer (by SURER_BY). Neither cue alone is right every time (the quick
+    its toes reach further forward and its weights are surer. Neither cue alone is right every time (the quick
     entropy's sign is wrong for 8 of 152 inputs, benchmarks/results/quick_facing.md; the toes for the dev set's
     platformer). Where one cue says it faces away and the other does not, the rig stays as it is and the report
     warns. The rule was chosen on synthetic seed 20,000 and the dev set; benchmarks/results/facing.md measures a
@@ -142,7 +139,7 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
     further = toe_reach(back.pred, back.character.points, s) > reach
-    surer = mean_entropy(back.pred.weights[rows]) < entropy - SURER_BY
+    surer = mean_entropy(back.pred.weights[rows]) < entropy
     if further and surer:
         return back
     return replace(reading, facing_doubt=True) if further or surer else None

@@ -524,7 +524,6 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
              (first, [1.0, 0.5], prediction(0.2, 0.5), 1, "doubt"),            # surer, toes short of the first
              (first, [1.0, 0.5], prediction(-0.5, 0.25), 1, "doubt"),          # toes further, no surer
              (first, [1.0, 0.5], prediction(0.2, 0.25), 1, False),             # neither
-             (first, [1.0, 0.5], prediction(-0.5, 0.2 - 1e-3), 1, "doubt"),    # toes further, surer by less than SURER_BY
              (first, [0.5, 1.0], further_and_surer, 0, False),                 # the quick entropy says +Z
              (first, [0.5, 0.53], further_and_surer, 1, True),                 # ... not clearly: read again
              (replace(first, pred=unsure), [1.0, 0.5], further_and_surer, 0, False),  # weights say nothing
