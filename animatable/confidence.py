@@ -14,6 +14,7 @@ REGION_UNSURE = 0.25    # a body region below this gets "uncertain"
 BODY_UNSURE = 0.4       # the whole body below this: "check the result"
 NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
 NOT_BIPED_INSIDE = 0.3
+LEGS_APART = 0.5        # knees or feet at least this share of the hips' side-to-side spread apart: two legs
 MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height
 
 REGIONS = {"left arm": ("LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand"),
@@ -36,6 +37,16 @@ def stance_warnings(character, skeleton: Skeleton, heads: np.ndarray, spread: np
         warnings.append(f"input does not look like a humanoid biped standing up and facing +Z (confidence {body:.2f}, "
                         f"depth {extent[2] / max(extent[1], 1e-12):.2f} of its height); the rig is likely wrong")
     return warnings, body, biped
+
+
+def legs_apart(heads: np.ndarray, skeleton: Skeleton) -> bool:
+    """Whether the knees or the feet of the heads (K, 3) stand at least LEGS_APART as far apart from side to side (X)
+    as the hip joints: two legs. A shark stood on its tail reads its one tail as both legs (knees 0.36, feet 0.11 of
+    the hips' spread; the dev set's humanoids at rest: 1.0-1.9 and 0.85-2.0)."""
+    x = lambda side, bone: heads[skeleton.index(f"mixamorig:{side}{bone}"), 0]
+    spread = lambda bone: abs(x("Left", bone) - x("Right", bone))
+    hips = spread("UpLeg")
+    return max(spread("Leg"), spread("Foot")) >= LEGS_APART * hips
 
 
 def bone_confidence(spread: np.ndarray, samples: np.ndarray) -> np.ndarray:

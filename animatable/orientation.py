@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .confidence import BODY_UNSURE, stance_warnings
+from .confidence import BODY_UNSURE, legs_apart, stance_warnings
 from .data.batches import unit_frame
 from .geometry import transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle
@@ -45,7 +45,7 @@ class Reading:
     angle: float = 0.0                  # degrees the turn search turned it by
     sideways: bool = False              # that turn was about the up axis: it stood sideways
     around: bool = False                # turned half round: it faced away
-    facing_doubt: bool = False          # read both ways round, the toes and the weights disagreed
+    facing_doubt: bool = False          # read both ways round, the facing cues split (`turned_around`)
 
     def read_turned(self, M: np.ndarray, predictor: Predictor, **changes) -> "Reading":
         """This reading's character turned by the rigid M (4, 4) about its own frame, and read again."""
@@ -70,8 +70,9 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     The blend weights are sure (low entropy) of a character standing as the network was trained and unsure of one
     lying down, upside down or sideways: of SEARCHED_TURNS (and the half turn about the up axis where the reading
     warns: a character facing away that reads badly, not only as its mirror image), the one with the surest weights is
-    tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no stance warning and is
-    surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped).
+    tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no stance warning, is
+    surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped)
+    and has two legs (`confidence.legs_apart`: a shark stood on its tail reads surely enough, its tail as both).
     Half the samples serve the search."""
     character, samples, normals, pred = reading.character, reading.samples, reading.normals, reading.pred
     warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
@@ -87,7 +88,8 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
                              angle=0.0 if around else float(rotation_angle(R)),
                              sideways=bool(np.isclose(R[1, 1], 1.0)) and not around)
     warnings, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
-    return None if warnings or body < max(BODY_UNSURE, as_is) else up
+    keep = not warnings and body >= max(BODY_UNSURE, as_is) and legs_apart(up.pred.heads, predictor.skeleton)
+    return up if keep else None
 
 
 def deeper_than_wide(points: np.ndarray) -> bool:
@@ -110,22 +112,39 @@ def toe_reach(pred: Prediction, points: np.ndarray, skeleton: Skeleton) -> float
     return float(np.mean(reach))
 
 
-def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
-    """The reading turned half round (and read again) for a character that faces away (-Z); the reading marked with
-    ``facing_doubt`` where it was read both ways and the two cues disagreed; else None.
+def foot_reach(pred: Prediction, samples: np.ndarray, skeleton: Skeleton, radius: float = 0.12) -> float:
+    """How far forward (+Z) the surface below each ankle reaches beyond it, as a share of the height: the mean over
+    both feet of the centroid of the samples (N, 3) lower than the foot's head and within ``radius`` of the height of
+    it across the floor, less the head. Feet reach further forward of the ankle (the toes) than behind it (the heel),
+    whatever the blend weights say."""
+    height = float(np.ptp(samples[:, 1])) or 1.0
+    reach = []
+    for side in ("Left", "Right"):
+        ankle = pred.heads[skeleton.index(f"mixamorig:{side}Foot")]
+        near = (samples[:, 1] < ankle[1]) & (np.hypot(*(samples[:, [0, 2]] - ankle[[0, 2]]).T) < radius * height)
+        reach.append((samples[near, 2].mean() - ankle[2]) / height if near.any() else 0.0)
+    return float(np.mean(reach))
 
-    A character facing away still reads confidently, as its mirror image; but the network is surer of a character
-    facing the way it was trained, and the toe bones' weights follow the feet, which point the way the character
-    faces. For a reading whose weights are sure enough to say anything (mean entropy at the decoded vertices below
-    FACING_ENTROPY: the eval's posed knight, its leg kicked sideways, reads at 1.26 and every cue below points the
-    wrong way) and whose toes reach less than SURE_FACING forward, the character is read again turned half round —
-    unless the weights' entropy at a quarter of the samples (`Predictor.entropy`, ~0.06 s) is clearly lower as it is (by
-    QUICK_MARGIN), which spares most characters facing +Z the second reading — and kept so where both cues agree:
-    its toes reach further forward and its weights are surer. Neither cue alone is right every time (the quick
-    entropy's sign is wrong for 8 of 152 inputs, benchmarks/results/quick_facing.md; the toes for the dev set's
-    platformer). Where one cue says it faces away and the other does not, the rig stays as it is and the report
-    warns. The rule was chosen on synthetic seed 20,000 and the dev set; benchmarks/results/facing.md measures a
-    fresh seed, the warning included. Skeletons without toes are left as they are."""
+
+def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
+    """The reading turned half round (and read again) for a character that faces away (-Z), else None; either
+    marked with ``facing_doubt`` where it was read both ways and the cues split.
+
+    A character facing away still reads confidently, as its mirror image. Three cues tell the two ways apart, each
+    comparing the reading as it is with the reading turned half round: the weights are surer (the network is surer
+    of a character facing the way it was trained), the toe bones' weights reach further forward (`toe_reach`: toes
+    follow the feet, which point the way the character faces), and the surface below the ankles reaches further
+    forward (`foot_reach`: feet are longer before the ankle than behind it, whatever the weights say). No cue is
+    right every time: on 45 characters read both ways (benchmarks/results/facing_cues_*.md) the entropy was wrong for
+    4, the toes for 7-8, the feet for 5; the two foot cues rest on the same predicted ankles and were wrong together
+    for 1-2, the entropy with either for 2. So the turn is taken where the weights are surer and the toes or the feet
+    agree, and any split marks the reading doubtful (the report warns), turned or not.
+
+    The second reading costs a network pass. It is made only for a reading whose weights are sure enough to say
+    anything (mean entropy at the decoded vertices below FACING_ENTROPY: the eval's posed knight, its leg kicked
+    sideways, reads at 1.26 and every cue points the wrong way), whose toes reach less than SURE_FACING forward,
+    and whose weights at a quarter of the samples (`Predictor.entropy`, ~0.06 s) are not clearly surer (by
+    QUICK_MARGIN) as it is. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
@@ -138,11 +157,13 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     if half >= as_is + QUICK_MARGIN:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
-    further = toe_reach(back.pred, back.character.points, s) > reach
+    toes = toe_reach(back.pred, back.character.points, s) > reach
+    feet = foot_reach(back.pred, back.samples, s) > foot_reach(pred, reading.samples, s)
     surer = mean_entropy(back.pred.weights[rows]) < entropy
-    if further and surer:
-        return back
-    return replace(reading, facing_doubt=True) if further or surer else None
+    if surer and (toes or feet):
+        return replace(back, facing_doubt=not (toes and feet))
+    return replace(reading, facing_doubt=True) if toes or feet or surer else None
+
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:
     """(4, 4) the turn that makes the character face +Z as the network was trained: a half turn about the up axis

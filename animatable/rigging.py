@@ -31,7 +31,7 @@ STRETCHED = 0.15        # unposing that stretches more of the surface than this 
                         # good rig stretches <= 0.10 of it from random poses, a misplaced skeleton 0.17-0.27
                         # (benchmarks/results/stretch.md)
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
-FACING_DOUBT = ("facing uncertain: its toes and its blend weights disagree on which way it faces; if the rig's left and "
+FACING_DOUBT = ("facing uncertain: its toes, feet and blend weights disagree on which way it faces; if the rig's left and "
                 "right look swapped, turn the input to face +Z and rig it again")
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character

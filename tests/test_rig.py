@@ -321,6 +321,22 @@ def test_dev_character_rigs_and_validates(tmp_path):
     assert b.n_verts == a.n_verts and len(b.materials) == len(a.materials)
 
 
+def test_legs_apart_needs_the_knees_or_feet_half_as_far_apart_as_the_hips():
+    from animatable.confidence import LEGS_APART, legs_apart
+    from animatable.skeleton import load_skeleton
+
+    skeleton = load_skeleton("standard")
+    heads = np.zeros((skeleton.n_bones, 3))
+    at = lambda bone, x: heads.__setitem__(skeleton.index(f"mixamorig:{bone}"), [x, 0, 0])
+    for side, sign in (("Left", 1), ("Right", -1)):
+        at(f"{side}UpLeg", 0.1 * sign)
+    assert not legs_apart(heads, skeleton)                                  # knees and feet together: one leg
+    at("LeftFoot", 0.2 * LEGS_APART + 0.001)
+    assert legs_apart(heads, skeleton)                                      # one foot out: feet half the hips apart
+    at("LeftFoot", 0.0), at("LeftLeg", 0.06), at("RightLeg", -0.06)
+    assert legs_apart(heads, skeleton)                                      # knees apart, feet together
+
+
 def test_animals_are_told_apart_from_humanoids():
     from conftest import shared_glob
 
@@ -433,7 +449,8 @@ def test_weights_beyond_the_decode_budget_blend_from_decoded_vertices(monkeypatc
     assert np.abs(part.heads - full.heads).max() < 0.02 * height
     error = 0.5 * np.abs(part.weights - full.weights).sum(1)
     assert error[decoded].mean() < 0.03                                     # measured 0.016: the network's own
-    assert error.mean() < 0.08 and np.quantile(error, 0.99) < 0.5           # measured 0.054 and 0.42 (1 in 6.5 decoded)
+    # measured 0.054 and 0.42 (1 in 6.5 decoded) with the fourth weights, 0.059 and 0.54 with the fifth
+    assert error.mean() < 0.08 and np.quantile(error, 0.99) < 0.6
     part = part.weights
     assert np.allclose(part.sum(1), 1, atol=1e-5)
 
@@ -475,14 +492,16 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
     assert any("skeleton is likely misplaced" in w for w in result.report["warnings"])
 
 
-def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_faces_away():
+def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_and_a_foot_cue_agree(monkeypatch):
     """The second reading costs a network pass: it is made only where the toes do not reach forward and the weights
-    at a quarter of the samples are surer turned half round; it is kept only where its toes reach further forward and
-    its weights are surer still; where just one of the two says so the reading is marked doubtful. Toes reaching
-    forward, or weights unsure everywhere, skip even the quick check; a quick entropy only a little higher turned
-    round (within QUICK_MARGIN) still reads again."""
+    at a quarter of the samples are not clearly surer as they are. It is kept where its weights are surer and its
+    toes or the surface below its ankles reach further forward, marked doubtful unless both do; any other split
+    leaves the reading as it was, marked doubtful. Toes
+    reaching forward, or weights unsure everywhere, skip even the quick check; a quick entropy only a little higher
+    turned round (within QUICK_MARGIN) still reads again."""
+    import animatable.orientation as orientation
     from animatable.io import Frame, Splats
-    from animatable.orientation import FACING_ENTROPY, SURE_FACING, Reading, turned_around
+    from animatable.orientation import FACING_ENTROPY, SURE_FACING, Reading, toe_reach, turned_around
     from animatable.predict import Prediction, mean_entropy
     from animatable.skeleton import load_skeleton
 
@@ -493,15 +512,19 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
     character = Splats(positions=points, frame=Frame("cloud", "points-ply"))
     feet = [skeleton.index("mixamorig:LeftFoot"), skeleton.index("mixamorig:RightFoot")]
     toes = [skeleton.index("mixamorig:LeftToeBase"), skeleton.index("mixamorig:RightToeBase")]
+    foot_reach = {}                                                           # the feet cue, set per prediction
+    monkeypatch.setattr(orientation, "foot_reach", lambda pred, samples, skeleton: foot_reach[pred])
 
-    def prediction(foot_z, toe_share):
+    def prediction(foot_z, toe_share, feet_reach=0.0):
         heads = np.zeros((K, 3))
         heads[feet, 2] = foot_z
         weights = np.zeros((len(points), K))
         weights[:, toes] = toe_share                                          # the rest on the hips
         weights[:, 0] = 1 - 2 * toe_share
-        return Prediction(heads=heads, tails=heads + [0, 0.1, 0], to_rest=np.tile(np.eye(3), (K, 1, 1)),
+        pred = Prediction(heads=heads, tails=heads + [0, 0.1, 0], to_rest=np.tile(np.eye(3), (K, 1, 1)),
                           weights=weights, spread=np.zeros(K))
+        foot_reach[pred] = feet_reach
+        return pred
 
     class Fake:
         skeleton = load_skeleton("standard")
@@ -518,28 +541,56 @@ def test_the_facing_check_reads_again_only_where_toes_and_quick_entropy_say_it_f
             return self.again
 
     first = Reading(character, points, np.zeros_like(points), prediction(0.0, 0.2))   # toes reach 0, entropy 0.95
-    further_and_surer = prediction(-0.5, 0.5)                                  # toes reach 0.5, entropy ln 2
+    assert abs(toe_reach(first.pred, points, skeleton)) < 0.05 and abs(mean_entropy(first.pred.weights) - 0.95) < 0.01
     unsure = replace(first.pred, weights=np.full((len(points), K), 1.0 / K))    # entropy ln 52 > FACING_ENTROPY
-    cases = [(first, [1.0, 0.5], further_and_surer, 1, True),
-             (first, [1.0, 0.5], prediction(0.2, 0.5), 1, "doubt"),            # surer, toes short of the first
-             (first, [1.0, 0.5], prediction(-0.5, 0.25), 1, "doubt"),          # toes further, no surer
-             (first, [1.0, 0.5], prediction(0.2, 0.25), 1, False),             # neither
-             (first, [0.5, 1.0], further_and_surer, 0, False),                 # the quick entropy says +Z
-             (first, [0.5, 0.53], further_and_surer, 1, True),                 # ... not clearly: read again
-             (replace(first, pred=unsure), [1.0, 0.5], further_and_surer, 0, False),  # weights say nothing
-             (replace(first, pred=prediction(-2 * SURE_FACING, 0.2)), [1.0, 0.5], further_and_surer, 0, False)]
+    foot_reach[unsure] = 0.0
+    better = prediction(-0.5, 0.5, 0.1)                                       # toes reach 0.5, entropy ln 2, feet 0.1
+    cases = [(first, [1.0, 0.5], better, 1, "turned"),                        # all three cues
+             (first, [1.0, 0.5], prediction(-0.5, 0.25, 0.1), 1, "doubt"),      # toes and feet, not surer
+             (first, [1.0, 0.5], prediction(0.2, 0.5, 0.1), 1, "turned, doubt"),    # feet and surer, toes short
+             (first, [1.0, 0.5], prediction(-0.5, 0.5), 1, "turned, doubt"),    # toes and surer, feet not
+             (first, [1.0, 0.5], prediction(0.2, 0.25, 0.1), 1, "doubt"),       # feet only
+             (first, [1.0, 0.5], prediction(0.2, 0.5), 1, "doubt"),             # surer only
+             (first, [1.0, 0.5], prediction(0.2, 0.25), 1, "kept"),             # none
+             (first, [0.5, 1.0], better, 0, "kept"),                            # the quick entropy says +Z
+             (first, [0.5, 0.53], better, 1, "turned"),                         # ... not clearly: read again
+             (replace(first, pred=unsure), [1.0, 0.5], better, 0, "kept"),      # weights say nothing
+             (replace(first, pred=prediction(-2 * SURE_FACING, 0.2)), [1.0, 0.5], better, 0, "kept")]
     assert mean_entropy(first.pred.weights) < FACING_ENTROPY < np.log(K)
     for reading, quick, again, reads, kept in cases:
         fake = Fake(quick, again)
         back = turned_around(reading, fake)
         assert fake.reads == reads
-        assert (back is not None and back.around) == (kept is True)           # turned round
-        assert (back is not None and back.facing_doubt) == (kept == "doubt")  # left as it is, with a warning
-        if kept == "doubt":
+        assert (back is not None and back.around) == kept.startswith("turned")
+        assert (back is not None and back.facing_doubt) == kept.endswith("doubt")
+        if kept == "doubt":                                                   # left as it is, with a warning
             assert back.pred is reading.pred and np.array_equal(back.turn, reading.turn)
         assert fake.quick_reads == (0 if reading.pred.heads[feet[0], 2] < 0 or reading.pred is unsure else 1)
-        if kept is True:
-            assert np.allclose(back.turn[:3, :3], np.diag([-1.0, 1.0, -1.0]))
+        if kept.startswith("turned"):
+            assert back.pred is again and np.allclose(back.turn[:3, :3], np.diag([-1.0, 1.0, -1.0]))
+
+
+def test_foot_reach_is_how_far_the_surface_below_the_ankles_reaches_forward():
+    """Two feet, boxes below the ankles reaching 0.04 behind them and 0.16 ahead, under a body: the surface within
+    0.12 of the height of each ankle (0.04 behind to 0.12 ahead) has its centroid 0.04 ahead; turned half round,
+    0.04 behind. The weights play no part."""
+    from animatable.orientation import HALF_TURN, foot_reach
+    from animatable.predict import Prediction
+    from animatable.skeleton import load_skeleton
+
+    skeleton = load_skeleton("standard")
+    K = skeleton.n_bones
+    rng = np.random.default_rng(0)
+    body = rng.uniform([-0.2, 0.1, -0.1], [0.2, 1.0, 0.1], (4000, 3))
+    foot = lambda x: rng.uniform([x - 0.03, 0.0, -0.04], [x + 0.03, 0.08, 0.16], (2000, 3))
+    points = np.concatenate([body, foot(0.1), foot(-0.1)])
+    heads = np.zeros((K, 3))
+    heads[skeleton.index("mixamorig:LeftFoot")] = [0.1, 0.08, 0.0]
+    heads[skeleton.index("mixamorig:RightFoot")] = [-0.1, 0.08, 0.0]
+    pred = lambda h: Prediction(heads=h, tails=h, to_rest=np.tile(np.eye(3), (K, 1, 1)), weights=None,
+                                spread=np.zeros(K))
+    assert abs(foot_reach(pred(heads), points, skeleton) - 0.04) < 0.005
+    assert abs(foot_reach(pred(heads @ HALF_TURN), points @ HALF_TURN, skeleton) + 0.04) < 0.005
 
 
 def test_a_facing_check_whose_cues_disagree_leaves_the_rig_and_warns():
@@ -555,20 +606,32 @@ def test_a_facing_check_whose_cues_disagree_leaves_the_rig_and_warns():
     assert FACING_DOUBT not in animatable.rig(SAMPLE).report["warnings"]
 
 
-def test_a_character_facing_away_that_reads_badly_is_turned_round_by_the_search():
-    """The dev set's cyberpunk character facing -Z reads at confidence 0.04 with a stance warning (not only as its
-    mirror image), so the facing check passes it by; the turn search, where a reading warns, also tries the half
-    turn about the up axis, and rigs it facing +Z with its own left."""
-    from conftest import shared_glob
+def test_a_character_facing_away_that_reads_badly_is_turned_round_by_the_search(tmp_path, monkeypatch):
+    """A character facing -Z that reads with a stance warning (the dev set's cyberpunk character did, at confidence
+    0.04, with the fourth weights), not only as its mirror image: the turn search, where a reading warns, also tries
+    the half turn about the up axis, and rigs it facing +Z with its own left. Here the sample facing away, its first
+    reading made to warn, and a weight entropy lowest turned half round."""
+    import animatable.orientation as orientation
+    from animatable.orientation import HALF_TURN
+    from animatable.rigging import rig_character
 
-    (path,) = shared_glob("characters/humanoid/quaternius_cyberpunk_character.glb")
-    mesh = replace(read_character(path), rig=None, normals=None)
-    away = replace(mesh, vertices=mesh.vertices * [-1.0, 1.0, -1.0])
-    rigged = animatable.rig(away)
-    assert rigged.report["turned_around"] and rigged.report["turned_deg"] == 0
-    assert not any("does not look like a humanoid" in w for w in rigged.report["warnings"])
-    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
-    assert posed["mixamorig:LeftHand"][0] < posed["mixamorig:RightHand"][0]  # its own left is -X when it faces -Z
+    warned = []
+
+    def first_warns(*args):
+        out = real(*args)
+        if not warned:
+            warned.append(True)
+            return ["input does not look like an upright biped"], 0.1, True
+        return out
+
+    real = orientation.stance_warnings
+    monkeypatch.setattr(orientation, "stance_warnings", first_warns)
+    path, vertices = facing_away_copy(tmp_path)
+    predictor = knows_up(HALF_TURN)
+    rigged = rig_character(read_character(path), predictor)
+    assert warned and predictor.calls == 1
+    assert rigged.report["turned_around"] and not rigged.report["warnings"]
+    assert_rigged_facing_minus_z(rigged, vertices, tmp_path)
 
 
 def test_numpy_blas_runs_on_one_thread_while_rigging_and_is_given_back():

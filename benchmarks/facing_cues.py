@@ -1,0 +1,87 @@
+"""The two cues behind the facing check (`orientation.turned_around`), per input, read both ways round: how far the
+toes' weights reach forward (share of the height) and the mean weight entropy at the decoded vertices, as the input
+comes and turned half round. Each character is read facing +Z (it should stay) and facing away (it should turn).
+The rule's thresholds are chosen from this table on synthetic seed 20,000, the bundled sample and the dev set;
+`facing.py` then checks them on a fresh seed.
+
+    .venv/bin/python benchmarks/facing_cues.py [--weights FILE] [--synthetic 32] [--seed 20000]
+                                                # writes benchmarks/results/facing_cues.md
+"""
+
+import argparse
+import platform
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from animatable.data.shards import AnnySource, sample_at
+from animatable.data.synthetic import SampleConfig
+from animatable.geometry.sampling import spread_subset
+from animatable.io import Frame, Splats, read_character
+from animatable.orientation import HALF_TURN, Reading, foot_reach, toe_reach
+from animatable.geometry import transforms
+from animatable.data.batches import unit_frame
+from animatable.pipeline import SAMPLE
+from animatable.predict import DECODED_QUERIES, WEIGHTS, Predictor, mean_entropy
+from animatable.rigging import surface_samples
+from tables import DEV_SET, write_results
+
+
+def cues(predictor: Predictor, reading: Reading) -> tuple[float, ...]:
+    """(toe reach as it is, turned round; weight entropy as it is, turned round; foot reach as it is, turned) for
+    one reading."""
+    s = predictor.skeleton
+    rows = spread_subset(len(reading.pred.weights), DECODED_QUERIES)
+    back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor)
+    return (toe_reach(reading.pred, reading.character.points, s), toe_reach(back.pred, back.character.points, s),
+            mean_entropy(reading.pred.weights[rows]), mean_entropy(back.pred.weights[rows]),
+            foot_reach(reading.pred, reading.samples, s), foot_reach(back.pred, back.samples, s))
+
+
+def splat_reading(predictor: Predictor, points: np.ndarray, normals: np.ndarray) -> Reading:
+    return Reading(Splats(positions=points, frame=Frame("sample", "points-ply")), points, normals,
+                   predictor(points, normals, points))
+
+
+def mesh_reading(predictor: Predictor, mesh) -> Reading:
+    samples, normals = surface_samples(mesh, predictor.n_points, np.random.default_rng(0))
+    return Reading(mesh, samples, normals, predictor(samples, normals, mesh.points))
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--weights", type=Path, default=WEIGHTS)
+    parser.add_argument("--data", type=Path, default=DEV_SET)
+    parser.add_argument("--synthetic", type=int, default=32)
+    parser.add_argument("--seed", type=int, default=20_000)
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    predictor = Predictor.load(args.weights)
+    rows = []                                                                 # (set, name, facing, 4 cues)
+    source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
+    for i in range(args.synthetic):
+        s = sample_at(source, args.seed, i, cfg)
+        p, n = s["points"].astype(np.float64), s["normals"].astype(np.float64)
+        for facing, R in (("+Z", np.eye(3)), ("-Z", HALF_TURN)):
+            rows.append(("synthetic", f"#{i}", facing, *cues(predictor, splat_reading(predictor, p @ R.T, n @ R.T))))
+    meshes = [("sample", SAMPLE)] + [("real", p) for p in (sorted(args.data.glob("*.glb")) if args.data.exists() else [])]
+    for kind, path in meshes:
+        mesh = replace(read_character(path), rig=None, normals=None)
+        for facing, R in (("+Z", np.eye(3)), ("-Z", HALF_TURN)):
+            rows.append((kind, path.stem, facing, *cues(predictor, mesh_reading(predictor, replace(mesh, vertices=mesh.vertices @ R.T)))))
+    lines = ["# Facing cues", "",
+             f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/facing_cues.py "
+             f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}`. Toes: how far the toe "
+             "bones' weights reach forward beyond the ankles (share of the height); entropy: mean weight entropy at "
+             "the decoded vertices (nats). \"Turned\": read again turned half round. Right answer: a character facing "
+             "-Z should be turned, one facing +Z not.", "",
+             "| set | character | faces | toes | toes turned | entropy | entropy turned | feet | feet turned |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    lines += [f"| {r[0]} | {r[1]} | {r[2]} | " + " | ".join(f"{v:.3f}" for v in r[3:]) + " |" for r in rows]
+    write_results(f"facing_cues_{args.weights.stem}", lines)
+
+
+if __name__ == "__main__":
+    main()
