@@ -7,9 +7,10 @@ hand on its left).
 
     .venv/bin/python benchmarks/facing.py [--synthetic 32] [--seed 30000]     # writes benchmarks/results/facing.md
 
-The rule (`orientation.turned_around`: toes short of SURE_FACING, the quick entropy lower turned round, the second
-reading's toes further and entropy lower) was chosen on synthetic seed 20,000 and the dev set's rest inputs; the
-synthetic seed 30,000 had not been looked at for it.
+The rule (`orientation.turned_around`: toes short of SURE_FACING, the quick entropy not clearly lower as it stands,
+the second reading's weights surer and its toes or the surface below its ankles further forward) was chosen on
+synthetic seed 20,000 and the dev set's rest inputs (`facing_cues.py`); the synthetic seed 30,000 had not been looked
+at for it.
 """
 
 import argparse
@@ -92,8 +93,8 @@ def main():
              f"--synthetic {args.synthetic} --seed {args.seed}`. Synthetic: held-out posed characters read as splats "
              "(their 4,096 surface samples); real: the dev set's humanoids as rest inputs through `animatable.rig`. "
              "Facing away: the input turned half round the up axis. Sideways: a quarter turn about it (facing +X for "
-             "even rows, -X for odd), rigged facing +Z afterwards. Warned: left as it is with the report's \"facing "
-             "uncertain\" warning.", "",
+             "even rows, -X for odd), rigged facing +Z afterwards. Warned: the report's \"facing uncertain\" "
+             "warning (turned round or not).", "",
              "| set | character | facing away: turned round | facing away: warned | facing +Z: wrongly turned | facing +Z: warned | sideways: faces +Z |",
              "|---|---|---|---|---|---|---|"]
     yes = lambda b: "yes" if b else "no"

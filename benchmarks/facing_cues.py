@@ -40,6 +40,23 @@ def cues(predictor: Predictor, reading: Reading) -> tuple[float, ...]:
             foot_reach(reading.pred, reading.samples, s), foot_reach(back.pred, back.samples, s))
 
 
+def tallies(upright: list[tuple]) -> list[str]:
+    """How often each cue is wrong, alone and together, and what two rules make of the characters, from the rows of
+    characters facing +Z (the reading turned round is then the one facing away; gates before the second reading
+    aside)."""
+    right = [(tp > tm, em > ep, fp > fm) for *_, tp, tm, ep, em, fp, fm in upright]   # (toes, entropy, feet)
+    count = lambda f: sum(bool(f(t, e, f_)) for t, e, f_ in right)
+    n = len(right)
+    return [f"Of {n} characters: toes wrong for {count(lambda t, e, f: not t)}, entropy for {count(lambda t, e, f: not e)}, "
+            f"feet for {count(lambda t, e, f: not f)}; toes and feet together for {count(lambda t, e, f: not (t or f))}, "
+            f"entropy and toes for {count(lambda t, e, f: not (e or t))}, entropy and feet for {count(lambda t, e, f: not (e or f))}, "
+            f"all three for {count(lambda t, e, f: not (t or e or f))}.", "",
+            f"Rule \"surer and (toes or feet)\" (`orientation.turned_around`): facing away turned round "
+            f"{count(lambda t, e, f: e and (t or f))} of {n}, facing +Z wrongly turned {count(lambda t, e, f: not e and not (t and f))} "
+            f"of {n}. The earlier rule \"toes and surer\": {count(lambda t, e, f: t and e)} and "
+            f"{count(lambda t, e, f: not t and not e)}."]
+
+
 def splat_reading(predictor: Predictor, points: np.ndarray, normals: np.ndarray) -> Reading:
     return Reading(Splats(positions=points, frame=Frame("sample", "points-ply")), points, normals,
                    predictor(points, normals, points))
@@ -80,6 +97,7 @@ def main():
              "| set | character | faces | toes | toes turned | entropy | entropy turned | feet | feet turned |",
              "|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r[0]} | {r[1]} | {r[2]} | " + " | ".join(f"{v:.3f}" for v in r[3:]) + " |" for r in rows]
+    lines += ["", *tallies([r for r in rows if r[2] == "+Z"])]
     write_results(f"facing_cues_{args.weights.stem}", lines)
 
 
