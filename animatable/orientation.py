@@ -141,8 +141,9 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     surer and the toes or the feet agree, and any split marks the reading doubtful (the report warns), turned or not.
 
     The second reading costs a network pass. It is made only for a reading whose weights are sure enough to say
-    anything (mean entropy at the decoded vertices below FACING_ENTROPY: the eval's posed knight, its leg kicked
-    sideways, reads at 1.26 and every cue points the wrong way), whose toes reach less than SURE_FACING forward,
+    anything (mean entropy at the decoded vertices below FACING_ENTROPY: with the fourth weights the eval's posed
+    knight, its leg kicked sideways, read at 1.26 and every cue pointed the wrong way; the fifth read it at 0.50, the
+    cues still wrong, and turn it round), whose toes reach less than SURE_FACING forward,
     and whose weights at a quarter of the samples (`Predictor.entropy`, ~0.06 s) are not clearly surer (by
     QUICK_MARGIN) as it is. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
