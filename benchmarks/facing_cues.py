@@ -2,10 +2,10 @@
 toes' weights reach forward (share of the height) and the mean weight entropy at the decoded vertices, as the input
 comes and turned half round. Each character is read facing +Z (it should stay) and facing away (it should turn).
 The rule's thresholds are chosen from this table on synthetic seed 20,000, the bundled sample and the dev set;
-`facing.py` then checks them on a fresh seed.
+`facing.py` then checks them on a fresh seed. ``--posed``: the dev set posed as `animatable eval` poses it instead.
 
-    .venv/bin/python benchmarks/facing_cues.py [--weights FILE] [--synthetic 32] [--seed 20000]
-                                                # writes benchmarks/results/facing_cues.md
+    .venv/bin/python benchmarks/facing_cues.py [--weights FILE] [--synthetic 32] [--seed 20000] [--posed]
+                                                # writes benchmarks/results/facing_cues_WEIGHTS[_posed].md
 """
 
 import argparse
@@ -17,7 +17,9 @@ import numpy as np
 import torch
 
 from animatable.data.shards import AnnySource, sample_at
+from animatable.data.real import standard_body
 from animatable.data.synthetic import SampleConfig
+from animatable.eval.evaluate import posed_input
 from animatable.geometry.sampling import spread_subset
 from animatable.io import Frame, Splats, read_character
 from animatable.orientation import HALF_TURN, Reading, foot_reach, toe_reach
@@ -67,30 +69,45 @@ def mesh_reading(predictor: Predictor, mesh) -> Reading:
     return Reading(mesh, samples, normals, predictor(samples, normals, mesh.points))
 
 
+def eval_posed(mesh, skeleton):
+    """The rigged mesh posed as `animatable eval` poses it (its seed 0), without its rig; None without a hips joint."""
+    try:
+        body, _ = standard_body(mesh, skeleton)
+    except ValueError:
+        return None
+    return posed_input(replace(mesh, rig=None), body, np.random.default_rng(0))[0]
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--weights", type=Path, default=WEIGHTS)
     parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--synthetic", type=int, default=32)
     parser.add_argument("--seed", type=int, default=20_000)
+    parser.add_argument("--posed", action="store_true", help="the dev set posed as `animatable eval` poses it, no synthetic")
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor = Predictor.load(args.weights)
     rows = []                                                                 # (set, name, facing, 4 cues)
     source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
-    for i in range(args.synthetic):
+    for i in range(0 if args.posed else args.synthetic):
         s = sample_at(source, args.seed, i, cfg)
         p, n = s["points"].astype(np.float64), s["normals"].astype(np.float64)
         for facing, R in (("+Z", np.eye(3)), ("-Z", HALF_TURN)):
             rows.append(("synthetic", f"#{i}", facing, *cues(predictor, splat_reading(predictor, p @ R.T, n @ R.T))))
-    meshes = [("sample", SAMPLE)] + [("real", p) for p in (sorted(args.data.glob("*.glb")) if args.data.exists() else [])]
+    meshes = [] if args.posed else [("sample", SAMPLE)]
+    meshes += [("real", p) for p in (sorted(args.data.glob("*.glb")) if args.data.exists() else [])]
     for kind, path in meshes:
-        mesh = replace(read_character(path), rig=None, normals=None)
+        mesh = read_character(path)
+        mesh = eval_posed(mesh, predictor.skeleton) if args.posed else replace(mesh, rig=None, normals=None)
+        if mesh is None:
+            continue
         for facing, R in (("+Z", np.eye(3)), ("-Z", HALF_TURN)):
             rows.append((kind, path.stem, facing, *cues(predictor, mesh_reading(predictor, replace(mesh, vertices=mesh.vertices @ R.T)))))
     lines = ["# Facing cues", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/facing_cues.py "
-             f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}`. Toes: how far the toe "
+             f"--weights {args.weights.name} " + ("--posed" if args.posed else f"--synthetic {args.synthetic} --seed {args.seed}")
+             + "`. Toes: how far the toe "
              "bones' weights reach forward beyond the ankles (share of the height); entropy: mean weight entropy at "
              "the decoded vertices (nats). \"Turned\": read again turned half round. Right answer: a character facing "
              "-Z should be turned, one facing +Z not.", "",
@@ -98,7 +115,7 @@ def main():
              "|---|---|---|---|---|---|---|---|---|"]
     lines += [f"| {r[0]} | {r[1]} | {r[2]} | " + " | ".join(f"{v:.3f}" for v in r[3:]) + " |" for r in rows]
     lines += ["", *tallies([r for r in rows if r[2] == "+Z"])]
-    write_results(f"facing_cues_{args.weights.stem}", lines)
+    write_results(f"facing_cues_{args.weights.stem}" + ("_posed" if args.posed else ""), lines)
 
 
 if __name__ == "__main__":

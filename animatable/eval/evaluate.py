@@ -59,8 +59,7 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
     poses = _test_poses(truth_rig, mask)
     name = Path(mesh.frame.path).stem
     bare = replace(mesh, rig=None)
-    M = pose_transforms(body, random_pose(s, rng, intensity=POSE_INTENSITY))
-    posed = replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
+    posed, M = posed_input(bare, body, rng)
     posed_heads, posed_tails = transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0]
     T = transforms.about(whole_body_turn(rng), posed.vertices.mean(0))
     inputs = {"rest": (bare, body.heads, body.tails), "posed": (posed, posed_heads, posed_tails),
@@ -90,6 +89,13 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
                                                                   axis=1).mean() / height)
         rows.append(row)
     return rows
+
+
+def posed_input(bare: Mesh, body, rng: np.random.Generator) -> tuple[Mesh, np.ndarray]:
+    """The eval's posed input: the rig-less mesh skinned by its standard body (`data.real.standard_body`) into a
+    seeded random pose at POSE_INTENSITY of the joint limits, and the (K, 4, 4) pose transforms."""
+    M = pose_transforms(body, random_pose(body.skeleton, rng, intensity=POSE_INTENSITY))
+    return replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None), M
 
 
 def scores(heads, tails, truth_heads, truth_tails, mask, fingers, height, scale, prefix: str) -> dict:
