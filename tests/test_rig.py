@@ -337,6 +337,19 @@ def test_legs_apart_needs_the_knees_or_feet_half_as_far_apart_as_the_hips():
     assert legs_apart(heads, skeleton)                                      # knees apart, feet together
 
 
+def test_dev_humanoids_at_rest_are_rigged_as_they_stand():
+    """Every dev-set humanoid as it comes (at rest, Y up, facing +Z) is rigged without a turn, its own left hand
+    named left: the turn search and the facing check read the network's weights, which each fine-tune moves (the
+    sixth weights turned the frog and mirrored the cyberpunk character, MODEL_CARD.md)."""
+    from conftest import shared_glob
+
+    for path in shared_glob("characters/humanoid/*.glb"):
+        rigged = animatable.rig(replace(read_character(path), rig=None))
+        posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
+        assert rigged.report["turned_deg"] == 0 and not rigged.report["turned_around"], path.name
+        assert posed["mixamorig:LeftHand"][0] > posed["mixamorig:RightHand"][0], path.name
+
+
 def test_animals_are_told_apart_from_humanoids():
     from conftest import shared_glob
 
