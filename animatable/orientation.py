@@ -158,12 +158,18 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     if half >= as_is + QUICK_MARGIN:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
-    toes = toe_reach(back.pred, back.character.points, s) > reach
-    feet = foot_reach(back.pred, back.samples, s) > foot_reach(pred, reading.samples, s)
-    surer = mean_entropy(back.pred.weights[rows]) < entropy
-    if surer and (toes or feet):
-        return replace(back, facing_doubt=not (toes and feet))
-    return replace(reading, facing_doubt=True) if toes or feet or surer else None
+    turn, doubt = facing_vote(toes=toe_reach(back.pred, back.character.points, s) > reach,
+                              feet=foot_reach(back.pred, back.samples, s) > foot_reach(pred, reading.samples, s),
+                              surer=mean_entropy(back.pred.weights[rows]) < entropy)
+    if not (turn or doubt):
+        return None
+    return replace(back if turn else reading, facing_doubt=doubt)
+
+
+def facing_vote(toes: bool, feet: bool, surer: bool) -> tuple[bool, bool]:
+    """(turn round, warn) from the three cues, each saying whether the reading turned half round is the better one:
+    turn where the weights are surer and the toes or the feet agree; warn wherever the cues split."""
+    return surer and (toes or feet), len({toes, feet, surer}) > 1
 
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:

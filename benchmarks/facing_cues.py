@@ -22,7 +22,7 @@ from animatable.data.synthetic import SampleConfig
 from animatable.eval.evaluate import posed_input
 from animatable.geometry.sampling import spread_subset
 from animatable.io import Frame, Splats, read_character
-from animatable.orientation import HALF_TURN, Reading, foot_reach, toe_reach
+from animatable.orientation import HALF_TURN, Reading, facing_vote, foot_reach, toe_reach
 from animatable.geometry import transforms
 from animatable.data.batches import unit_frame
 from animatable.pipeline import SAMPLE
@@ -48,15 +48,23 @@ def tallies(upright: list[tuple]) -> list[str]:
     aside)."""
     right = [(tp > tm, em > ep, fp > fm) for *_, tp, tm, ep, em, fp, fm in upright]   # (toes, entropy, feet)
     count = lambda f: sum(bool(f(t, e, f_)) for t, e, f_ in right)
+    turned = lambda t, e, f: facing_vote(toes=t, feet=f, surer=e)[0]      # the -Z reading turned round to +Z
     n = len(right)
     return [f"Of {n} characters: toes wrong for {count(lambda t, e, f: not t)}, entropy for {count(lambda t, e, f: not e)}, "
             f"feet for {count(lambda t, e, f: not f)}; toes and feet together for {count(lambda t, e, f: not (t or f))}, "
             f"entropy and toes for {count(lambda t, e, f: not (e or t))}, entropy and feet for {count(lambda t, e, f: not (e or f))}, "
             f"all three for {count(lambda t, e, f: not (t or e or f))}.", "",
-            f"Rule \"surer and (toes or feet)\" (`orientation.turned_around`): facing away turned round "
-            f"{count(lambda t, e, f: e and (t or f))} of {n}, facing +Z wrongly turned {count(lambda t, e, f: not e and not (t and f))} "
+            f"Rule \"surer and (toes or feet)\" (`orientation.facing_vote`): facing away turned round "
+            f"{count(turned)} of {n}, facing +Z wrongly turned {count(lambda t, e, f: turned(not t, not e, not f))} "
             f"of {n}. The earlier rule \"toes and surer\": {count(lambda t, e, f: t and e)} and "
             f"{count(lambda t, e, f: not t and not e)}."]
+
+
+def both_ways(kind: str, name: str, c: tuple[float, ...]) -> list[tuple]:
+    """The rows of one character facing +Z and facing away: facing away, the reading as it is and the one turned round
+    are the +Z character's two readings swapped (the same samples, turned)."""
+    swapped = tuple(v for pair in zip(c[1::2], c[0::2]) for v in pair)
+    return [(kind, name, "+Z", *c), (kind, name, "-Z", *swapped)]
 
 
 def splat_reading(predictor: Predictor, points: np.ndarray, normals: np.ndarray) -> Reading:
@@ -93,8 +101,7 @@ def main():
     for i in range(0 if args.posed else args.synthetic):
         s = sample_at(source, args.seed, i, cfg)
         p, n = s["points"].astype(np.float64), s["normals"].astype(np.float64)
-        for facing, R in (("+Z", np.eye(3)), ("-Z", HALF_TURN)):
-            rows.append(("synthetic", f"#{i}", facing, *cues(predictor, splat_reading(predictor, p @ R.T, n @ R.T))))
+        rows += both_ways("synthetic", f"#{i}", cues(predictor, splat_reading(predictor, p, n)))
     meshes = [] if args.posed else [("sample", SAMPLE)]
     meshes += [("real", p) for p in (sorted(args.data.glob("*.glb")) if args.data.exists() else [])]
     for kind, path in meshes:
@@ -102,8 +109,7 @@ def main():
         mesh = eval_posed(mesh, predictor.skeleton) if args.posed else replace(mesh, rig=None, normals=None)
         if mesh is None:
             continue
-        for facing, R in (("+Z", np.eye(3)), ("-Z", HALF_TURN)):
-            rows.append((kind, path.stem, facing, *cues(predictor, mesh_reading(predictor, replace(mesh, vertices=mesh.vertices @ R.T)))))
+        rows += both_ways(kind, path.stem, cues(predictor, mesh_reading(predictor, mesh)))
     lines = ["# Facing cues", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/facing_cues.py "
              f"--weights {args.weights.name} " + ("--posed" if args.posed else f"--synthetic {args.synthetic} --seed {args.seed}")
