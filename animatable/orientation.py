@@ -19,6 +19,9 @@ from .skeleton import Skeleton
 
 HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis
 TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
+STANDING_ENTROPY = 1.0  # weights surer than this (mean entropy, nats) of a reading that raises no stance warning: it
+                        # stands up already, so only the turns about the up axis are searched (a tipped input read
+                        # below it on 64 synthetic and dev inputs only where no turn helped; upright ones up to 1.27)
 # The 22 quarter turns the search tries: all but the identity and the half turn about the up axis, whose
 # weights' entropy barely tells a character facing away from one facing +Z (25 upright characters: 0.02-0.5 nats,
 # once the wrong way); the toes do (`turned_around`). A quarter turn about the up axis stands a sideways character
@@ -26,6 +29,9 @@ TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much
 SEARCHED_TURNS = QUARTER_TURNS[~np.isclose(np.trace(QUARTER_TURNS, axis1=1, axis2=2), 3)
                                & ~np.all(np.isclose(QUARTER_TURNS, HALF_TURN), axis=(1, 2))]
 SURE_FACING = 0.12      # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
+TOE_FORWARD, FOOT_FORWARD = 0.01, 0.005  # toes (the surface below the ankles) reaching less far forward than this
+                        # (share of the height) turned round say nothing for the turn (`facing_vote`); on the cue tables
+                        # (benchmarks/results/facing_cues_*.md) they cost no right turn with the fourth or fifth weights
 FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say nothing of the facing: no check
 QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 4, 512, 128  # the quick check: every 4th sample, weights at 512 of them,
                         # 128 latents: as often right as every 2nd sample, 1,024 queries and 256 latents, at half the
@@ -73,13 +79,16 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     tried if it beats the input as it is by TURN_MARGIN, and kept only if its reading raises no stance warning, is
     surer than the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped)
     and has two legs (`confidence.legs_apart`: a shark stood on its tail reads surely enough, its tail as both).
-    Half the samples serve the search."""
+    A reading without warnings whose weights are surer than STANDING_ENTROPY stands up already: only the quarter
+    turns about the up axis are tried (it may stand sideways). Half the samples serve the search."""
     character, samples, normals, pred = reading.character, reading.samples, reading.normals, reading.pred
     warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
     if not warnings and as_is >= BODY_UNSURE and not deeper_than_wide(samples):
         return None
     turns = np.concatenate([SEARCHED_TURNS, HALF_TURN[None]]) if warnings else SEARCHED_TURNS
     entropy = predictor.entropy(samples[::2], normals[::2], np.concatenate([np.eye(3)[None], turns]))  # (1 + T,)
+    if not warnings and entropy[0] < STANDING_ENTROPY:                      # upright: it may only stand sideways
+        entropy[1:][~np.isclose(turns[:, 1, 1], 1.0)] = np.inf
     if entropy[1:].min() > entropy[0] - TURN_MARGIN:
         return None
     R = turns[entropy[1:].argmin()]
@@ -158,17 +167,25 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     if half >= as_is + QUICK_MARGIN:
         return None
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
-    turn, doubt = facing_vote(toes=toe_reach(back.pred, back.character.points, s) > reach,
-                              feet=foot_reach(back.pred, back.samples, s) > foot_reach(pred, reading.samples, s),
-                              surer=mean_entropy(back.pred.weights[rows]) < entropy)
+    turn, doubt = facing_vote(reach, toe_reach(back.pred, back.character.points, s),
+                              entropy, mean_entropy(back.pred.weights[rows]),
+                              foot_reach(pred, reading.samples, s), foot_reach(back.pred, back.samples, s))
     if not (turn or doubt):
         return None
     return replace(back if turn else reading, facing_doubt=doubt)
 
 
-def facing_vote(toes: bool, feet: bool, surer: bool) -> tuple[bool, bool]:
-    """(turn round, warn) from the three cues, each saying whether the reading turned half round is the better one:
-    turn where the weights are surer and the toes or the feet agree; warn wherever the cues split."""
+def facing_vote(toes: float, toes_back: float, entropy: float, entropy_back: float, feet: float,
+                feet_back: float) -> tuple[bool, bool]:
+    """(turn round, warn) from the three cues, each read as it is and turned half round ("back"): toe reach
+    (`toe_reach`), weight entropy, foot reach (`foot_reach`). The toes (feet) vote for the turn where they reach
+    further forward turned round and at least TOE_FORWARD (FOOT_FORWARD) forward: the dev set's cyberpunk character
+    reads with its toes and feet level with its ankles both ways round (toes -0.013 and 0.009, feet -0.004 and 0.000
+    with the sixth weights), which says nothing of the facing. Turn where the weights are surer and the toes or the
+    feet vote for it; warn wherever the three split."""
+    toes = toes_back > max(toes, TOE_FORWARD)
+    feet = feet_back > max(feet, FOOT_FORWARD)
+    surer = entropy_back < entropy
     return surer and (toes or feet), len({toes, feet, surer}) > 1
 
 

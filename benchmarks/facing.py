@@ -5,7 +5,8 @@ many facing +Z are wrongly turned. Also standing sideways (a quarter turn about 
 each in turn): how many end up rigged facing +Z (synthetic: `orientation.settled`; real: the character's own left
 hand on its left).
 
-    .venv/bin/python benchmarks/facing.py [--synthetic 32] [--seed 30000]     # writes benchmarks/results/facing.md
+    .venv/bin/python benchmarks/facing.py [--weights FILE] [--synthetic 32] [--seed 30000]
+                                          # writes benchmarks/results/facing.md (facing_WEIGHTS.md for other weights)
 
 The rule (`orientation.turned_around`: toes short of SURE_FACING, the quick entropy not clearly lower as it stands,
 the second reading's weights surer and its toes or the surface below its ankles further forward) was chosen on
@@ -21,14 +22,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-import animatable
 from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig
 from animatable.io import Frame, Splats, read_character
-from animatable.predict import Predictor, mean_entropy
+from animatable.predict import WEIGHTS, Predictor, mean_entropy
 from animatable.geometry.rotations import axis_angle_to_matrix, nearest_quarter_turn
 from animatable.orientation import HALF_TURN as HALF, Reading, settled, turned_around
-from animatable.rigging import FACING_DOUBT
+from animatable.rigging import FACING_DOUBT, rig_character
 from tables import DEV_SET, write_results
 
 
@@ -43,9 +43,9 @@ def synthetic_turned(predictor: Predictor, sample: dict, R: np.ndarray) -> tuple
     return out is not None and out.around, out is not None and out.facing_doubt, float(mean_entropy(pred.weights))
 
 
-def real_turned(character) -> tuple[bool, bool]:
-    """(turned round, facing warning) for a mesh rigged through `animatable.rig`."""
-    report = animatable.rig(character).report
+def real_turned(predictor: Predictor, character) -> tuple[bool, bool]:
+    """(turned round, facing warning) for a mesh rigged as `animatable.rig` rigs it."""
+    report = rig_character(character, predictor).report
     return report["turned_around"], FACING_DOUBT in report["warnings"]
 
 
@@ -62,21 +62,22 @@ def synthetic_sideways(predictor: Predictor, sample: dict, R: np.ndarray) -> boo
     return bool(np.array_equal(nearest_quarter_turn(settled(reading, predictor).turn[:3, :3] @ R)[0], np.eye(3)))
 
 
-def real_sideways(mesh, R: np.ndarray) -> bool:
+def real_sideways(predictor: Predictor, mesh, R: np.ndarray) -> bool:
     """Whether the mesh turned by R (3, 3) is rigged with its own left hand on its left."""
-    rigged = animatable.rig(replace(mesh, vertices=mesh.vertices @ R.T, normals=None))
+    rigged = rig_character(replace(mesh, vertices=mesh.vertices @ R.T, normals=None), predictor)
     posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
     return bool((posed["mixamorig:LeftHand"] - posed["mixamorig:RightHand"]) @ R[:, 0] > 0)
 
 
 def main():
     parser = argparse.ArgumentParser()
+    parser.add_argument("--weights", type=Path, default=WEIGHTS)
     parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--synthetic", type=int, default=32)
     parser.add_argument("--seed", type=int, default=30_000)
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor = Predictor.load()
+    predictor = Predictor.load(args.weights)
     rows, surer = [], 0
     source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
     for i in range(args.synthetic):
@@ -86,11 +87,11 @@ def main():
         surer += entropy < away_entropy
     for i, path in enumerate(sorted(args.data.glob("*.glb")) if args.data.exists() else []):
         mesh = replace(read_character(path), rig=None)
-        away = real_turned(replace(mesh, vertices=mesh.vertices @ HALF.T, normals=None))
-        rows.append(("real", path.stem, *away, *real_turned(mesh), real_sideways(mesh, sideways(i))))
+        away = real_turned(predictor, replace(mesh, vertices=mesh.vertices @ HALF.T, normals=None))
+        rows.append(("real", path.stem, *away, *real_turned(predictor, mesh), real_sideways(predictor, mesh, sideways(i))))
     lines = ["# Facing away", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/facing.py "
-             f"--synthetic {args.synthetic} --seed {args.seed}`. Synthetic: held-out posed characters read as splats "
+             f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}`. Synthetic: held-out posed characters read as splats "
              "(their 4,096 surface samples); real: the dev set's humanoids as rest inputs through `animatable.rig`. "
              "Facing away: the input turned half round the up axis. Sideways: a quarter turn about it (facing +X for "
              "even rows, -X for odd), rigged facing +Z afterwards. Warned: the report's \"facing uncertain\" "
@@ -105,7 +106,7 @@ def main():
             lines.append(f"| **{kind}, {len(sel)}** | | " + " | ".join(f"**{sum(r[c] for r in sel)} of {len(sel)}**"
                                                                       for c in (2, 3, 4, 5, 6)) + " |")
     lines += ["", f"Mean weight entropy lower facing +Z than facing away: {surer} of {args.synthetic} synthetic characters."]
-    write_results("facing", lines)
+    write_results("facing" if args.weights.resolve() == WEIGHTS.resolve() else f"facing_{args.weights.stem}", lines)
 
 
 if __name__ == "__main__":

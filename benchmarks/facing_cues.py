@@ -19,7 +19,7 @@ import torch
 from animatable.data.shards import AnnySource, sample_at
 from animatable.data.real import standard_body
 from animatable.data.synthetic import SampleConfig
-from animatable.eval.evaluate import posed_input
+from animatable.eval.evaluate import character_rng, posed_input
 from animatable.geometry.sampling import spread_subset
 from animatable.io import Frame, Splats, read_character
 from animatable.orientation import HALF_TURN, Reading, facing_vote, foot_reach, toe_reach
@@ -48,15 +48,15 @@ def tallies(upright: list[tuple]) -> list[str]:
     aside)."""
     right = [(tp > tm, em > ep, fp > fm) for *_, tp, tm, ep, em, fp, fm in upright]   # (toes, entropy, feet)
     count = lambda f: sum(bool(f(t, e, f_)) for t, e, f_ in right)
-    turned = lambda t, e, f: facing_vote(toes=t, feet=f, surer=e)[0]      # the -Z reading turned round to +Z
+    turn = [facing_vote(tm, tp, em, ep, fm, fp)[0] for *_, tp, tm, ep, em, fp, fm in upright]  # -Z read, turned to +Z
+    wrong = [facing_vote(*r[3:])[0] for r in upright]                         # +Z read, turned to -Z
     n = len(right)
     return [f"Of {n} characters: toes wrong for {count(lambda t, e, f: not t)}, entropy for {count(lambda t, e, f: not e)}, "
             f"feet for {count(lambda t, e, f: not f)}; toes and feet together for {count(lambda t, e, f: not (t or f))}, "
             f"entropy and toes for {count(lambda t, e, f: not (e or t))}, entropy and feet for {count(lambda t, e, f: not (e or f))}, "
             f"all three for {count(lambda t, e, f: not (t or e or f))}.", "",
-            f"Rule \"surer and (toes or feet)\" (`orientation.facing_vote`): facing away turned round "
-            f"{count(turned)} of {n}, facing +Z wrongly turned {count(lambda t, e, f: turned(not t, not e, not f))} "
-            f"of {n}. The earlier rule \"toes and surer\": {count(lambda t, e, f: t and e)} and "
+            f"Rule \"surer and (toes or feet reaching forward)\" (`orientation.facing_vote`): facing away turned round "
+            f"{sum(turn)} of {n}, facing +Z wrongly turned {sum(wrong)} of {n}. The earlier rule \"toes and surer\": {count(lambda t, e, f: t and e)} and "
             f"{count(lambda t, e, f: not t and not e)}."]
 
 
@@ -78,12 +78,13 @@ def mesh_reading(predictor: Predictor, mesh) -> Reading:
 
 
 def eval_posed(mesh, skeleton):
-    """The rigged mesh posed as `animatable eval` poses it (its seed 0), without its rig; None without a hips joint."""
+    """The rigged mesh posed as `animatable eval` poses it (`evaluate.character_rng`), without its rig; None without a
+    hips joint."""
     try:
         body, _ = standard_body(mesh, skeleton)
     except ValueError:
         return None
-    return posed_input(replace(mesh, rig=None), body, np.random.default_rng(0))[0]
+    return posed_input(replace(mesh, rig=None), body, character_rng(Path(mesh.frame.path).stem))[0]
 
 
 def main():

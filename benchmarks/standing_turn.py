@@ -3,7 +3,8 @@ weights the fine stage is surest of) on held-out synthetic characters and on the
 posed (seeded random pose at half the joint limits) and turned the way files come (one of the 24 quarter-turn
 orientations, jittered up to 20 degrees); also whether it leaves characters that already stand upright alone.
 
-    .venv/bin/python benchmarks/standing_turn.py [--synthetic 32] [--seed 30000] [--data ../shared/data/characters/humanoid]
+    .venv/bin/python benchmarks/standing_turn.py [--weights FILE] [--synthetic 32] [--seed 30000]
+                                                 [--data ../shared/data/characters/humanoid]
 
 Right way up: the input turned by the search lies within 45 degrees of upright and facing +Z (its nearest quarter
 turn is none). The margins (`orientation.TURN_MARGIN`, `confidence.BODY_UNSURE`) were chosen on synthetic seed 20,000 (16) and the
@@ -24,59 +25,75 @@ from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig, posed_sample
 from animatable.geometry.rotations import nearest_quarter_turn
 from animatable.io import Frame, Splats, read_character
-from animatable.predict import Predictor
-from animatable.orientation import Reading, stood_up
+from animatable.predict import WEIGHTS, Predictor
+from animatable.orientation import STANDING_ENTROPY, Reading, stood_up
 from tables import DEV_SET
 
 
 
-def stands(predictor: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, float, float]:
-    """(right way up after the search, angle turned in degrees, seconds with the first reading) for a sample turned
-    by T (3, 3), read as splats (its surface points, weights at them)."""
+def stands(predictor: Predictor, sample: dict, T: np.ndarray) -> tuple[bool, float, float, float]:
+    """(right way up after the search, angle turned in degrees, seconds with the first reading, the weights' entropy
+    as it comes, as the search scores it) for a sample turned by T (3, 3), read as splats (its surface points,
+    weights at them)."""
     points, normals = sample["points"].astype(np.float64) @ T.T, sample["normals"].astype(np.float64) @ T.T
     start = time.perf_counter()
     character = Splats(positions=points, frame=Frame("sample", "points-ply"))
     found = stood_up(Reading(character, points, normals, predictor(points, normals, points)), predictor)
     seconds = time.perf_counter() - start
     R, angle = (np.eye(3), 0.0) if found is None else (found.turn[:3, :3], found.angle)
-    return bool(np.array_equal(nearest_quarter_turn(R @ T)[0], np.eye(3))), angle, seconds
+    entropy = float(predictor.entropy(points[::2], normals[::2], np.eye(3)[None])[0])
+    return bool(np.array_equal(nearest_quarter_turn(R @ T)[0], np.eye(3))), angle, seconds, entropy
+
+
+def tipped(T: np.ndarray) -> bool:
+    """Whether the turn T (3, 3) moves the up axis (lying, upside down), not only about it."""
+    return not np.isclose(nearest_quarter_turn(T)[0][1, 1], 1.0)
 
 
 def main():
     parser = argparse.ArgumentParser()
+    parser.add_argument("--weights", type=Path, default=WEIGHTS)
     parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--synthetic", type=int, default=32)
     parser.add_argument("--seed", type=int, default=30_000, help="synthetic seed (20,000 chose the margins)")
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor = Predictor.load()
+    predictor = Predictor.load(args.weights)
     rng = np.random.default_rng(0)
     cfg = SampleConfig(n_points=predictor.n_points, n_queries=16)
     rows = []
     source = AnnySource()
     for i in range(args.synthetic):
         s = sample_at(source, args.seed, i, cfg)
-        rows.append(("synthetic", f"#{i}", *stands(predictor, s, whole_body_turn(rng)), *stands(predictor, s, np.eye(3))))
+        T = whole_body_turn(rng)
+        rows.append(("synthetic", f"#{i}", *stands(predictor, s, T), *stands(predictor, s, np.eye(3)), tipped(T)))
     for path in sorted(args.data.glob("*.glb")) if args.data.exists() else []:
         try:
             body, mask = standard_body(read_character(path), predictor.skeleton)
         except ValueError:                                                  # no hips joint: not comparable
             continue
         s = posed_sample(body, random_pose(body.skeleton, rng, intensity=0.5), rng, cfg, mask)
-        rows.append(("real", path.stem, *stands(predictor, s, whole_body_turn(rng)), *stands(predictor, s, np.eye(3))))
+        T = whole_body_turn(rng)
+        rows.append(("real", path.stem, *stands(predictor, s, T), *stands(predictor, s, np.eye(3)), tipped(T)))
     print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/standing_turn.py "
-          f"--synthetic {args.synthetic} --seed {args.seed}\n")
-    print("| set | character | turned input: right way up | turned ° | s | upright input: left alone | turned ° | s |\n"
-          "|---|---|---|---|---|---|---|---|")
-    for kind, name, right, turned, s, up_right, up_turned, up_s in rows:
+          f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}\n")
+    print("| set | character | turned input: right way up | turned ° | s | entropy | tipped | upright input: left alone "
+          "| turned ° | s | entropy |\n|---|---|---|---|---|---|---|---|---|---|---|")
+    for kind, name, right, turned, s, entropy, up_right, up_turned, up_s, up_entropy, tip in rows:
         if kind == "real":
-            print(f"| {kind} | {name} | {'yes' if right else 'no'} | {turned:.0f} | {s:.2f} | "
-                  f"{'yes' if up_turned == 0 else 'no'} | {up_turned:.0f} | {up_s:.2f} |")
+            print(f"| {kind} | {name} | {'yes' if right else 'no'} | {turned:.0f} | {s:.2f} | {entropy:.2f} | "
+                  f"{'yes' if tip else 'no'} | {'yes' if up_turned == 0 else 'no'} | {up_turned:.0f} | {up_s:.2f} | "
+                  f"{up_entropy:.2f} |")
     for kind in ("synthetic", "real"):
         sel = [r for r in rows if r[0] == kind]
         if sel:
-            print(f"| **{kind}, {len(sel)}** | | **{sum(r[2] for r in sel)} of {len(sel)}** | | median {np.median([r[4] for r in sel]):.2f} | "
-                  f"**{sum(r[6] == 0 for r in sel)} of {len(sel)}** | | median {np.median([r[7] for r in sel]):.2f} |")
+            print(f"| **{kind}, {len(sel)}** | | **{sum(r[2] for r in sel)} of {len(sel)}** | | median {np.median([r[4] for r in sel]):.2f} | | "
+                  f"{sum(r[10] for r in sel)} | **{sum(r[7] == 0 for r in sel)} of {len(sel)}** | | median {np.median([r[8] for r in sel]):.2f} | |")
+    tips = [r for r in rows if r[10]]
+    print(f"\nEntropy as read (what the search scores, nats): upright inputs {min(r[9] for r in rows):.2f}-"
+          f"{max(r[9] for r in rows):.2f}; tipped inputs {min(r[5] for r in tips):.2f}-{max(r[5] for r in tips):.2f}, "
+          f"{sum(r[5] < STANDING_ENTROPY for r in tips)} of {len(tips)} below STANDING_ENTROPY ({STANDING_ENTROPY}), "
+          f"of them stood up right: {sum(r[2] for r in tips if r[5] < STANDING_ENTROPY)}")
 
 
 if __name__ == "__main__":

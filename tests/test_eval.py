@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from animatable.cli import main
-from animatable.eval.evaluate import deformation, template_bones, _test_poses
+from animatable.eval.evaluate import character_rng, deformation, template_bones, _test_poses
 from animatable.eval.metrics import weight_error
 from animatable.eval.skeleton_metrics import bone_matching, cd_b2b, cd_j2b, cd_j2j, chamfer, skeleton_scores
 from animatable.data.real import standard_body
@@ -23,6 +23,14 @@ SAMPLE = ROOT / "samples" / "mannequin.glb"
 def template():
     s = load_skeleton("standard")
     return s, s.heads, s.tails
+
+
+def test_each_character_gets_its_own_reproducible_pose_and_turn():
+    from animatable.data.poses import whole_body_turn
+    names = ["m2m_human_female", "m2m_human_male", "quaternius_knight", "robot_expressive"]
+    turns = [whole_body_turn(character_rng(n)) for n in names]
+    assert all(not np.allclose(a, b) for i, a in enumerate(turns) for b in turns[i + 1:])
+    assert np.array_equal(whole_body_turn(character_rng("quaternius_knight")), turns[2])
 
 
 def test_identical_skeletons_score_zero_and_match_fully(template):

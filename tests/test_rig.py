@@ -208,6 +208,43 @@ def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_nee
     assert rig_character(src, upright).report["turned_deg"] == 0 and upright.calls == 0  # read as it stands: no search
 
 
+def test_a_sure_reading_without_warnings_is_only_turned_about_the_up_axis():
+    """The turn search on a reading that stands up already (no stance warning, weights surer than STANDING_ENTROPY)
+    tries only the turns about the up axis, however much surer a tipping turn reads; an unsure one tries them all."""
+    from animatable.orientation import STANDING_ENTROPY, Reading, stood_up
+    from animatable.predict import Predictor
+    from animatable.rigging import surface_samples
+    src = read_character(SAMPLE)
+    side = axis_angle_to_matrix(np.array([0, np.pi / 2, 0]))                  # standing, facing +X: deeper than wide
+    sideways = replace(src, vertices=src.vertices @ side.T, normals=None, rig=None)
+    tip = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))
+
+    def stand_in(as_is: float, about_up: float):
+        class Table(Predictor):                                               # identity, the way back, a tip, the rest
+            reads = 0
+
+            def __call__(self, *args):
+                Table.reads += 1
+                return super().__call__(*args)
+
+            def entropy(self, points, normals, rotations, n_queries=None, n_latents=None):
+                table = lambda R: (as_is if np.allclose(R, np.eye(3)) else about_up if np.allclose(R, side.T)
+                                   else 0.1 if np.allclose(R, tip) else 2.0)
+                return np.array([table(R) for R in rotations])
+        return Table(Predictor.load().model)
+
+    predictor = stand_in(STANDING_ENTROPY - 0.2, STANDING_ENTROPY - 0.5)
+    samples, normals = surface_samples(sideways, predictor.n_points, np.random.default_rng(0))
+    reading = Reading(sideways, samples, normals, predictor(samples, normals, sideways.points))
+    found = stood_up(reading, predictor)
+    assert found is not None and found.sideways and np.allclose(found.turn[:3, :3], side.T)
+    sure = stand_in(STANDING_ENTROPY - 0.2, 2.0)                              # only the tip reads surer
+    assert stood_up(reading, sure) is None and sure.reads == 0                # not even tried
+    unsure = stand_in(STANDING_ENTROPY + 0.2, 2.0)
+    tipped = stood_up(reading, unsure)                                        # unsure: the tip is tried, read again
+    assert unsure.reads == 1 and (tipped is None or np.allclose(tipped.turn[:3, :3], tip))
+
+
 def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_path):
     """The shipped fine stage finds which way up the sample is (or which way round, standing sideways); the rig
     stands up facing +Z with the character's own left, the file opens as the input lies."""
@@ -514,8 +551,13 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_
     turned round (within QUICK_MARGIN) still reads again."""
     import animatable.orientation as orientation
     from animatable.io import Frame, Splats
-    from animatable.orientation import FACING_ENTROPY, SURE_FACING, Reading, toe_reach, turned_around
+    from animatable.orientation import FACING_ENTROPY, FOOT_FORWARD, SURE_FACING, Reading, facing_vote, toe_reach, turned_around
     from animatable.predict import Prediction, mean_entropy
+
+    # the dev set's cyberpunk character facing +Z, sixth weights: surer turned round, its toes and feet further forward
+    # turned round but level with the ankles both ways: a split, not a turn
+    assert facing_vote(-0.013, 0.009, 0.568, 0.545, -0.004, 0.000) == (False, True)
+    assert facing_vote(-0.013, 0.03, 0.568, 0.545, -0.004, 0.000) == (True, True)     # toes do reach forward
     from animatable.skeleton import load_skeleton
 
     skeleton = load_skeleton("standard")
@@ -563,6 +605,7 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_
              (first, [1.0, 0.5], prediction(0.2, 0.5, 0.1), 1, "turned, doubt"),    # feet and surer, toes short
              (first, [1.0, 0.5], prediction(-0.5, 0.5), 1, "turned, doubt"),    # toes and surer, feet not
              (first, [1.0, 0.5], prediction(0.2, 0.25, 0.1), 1, "doubt"),       # feet only
+             (first, [1.0, 0.5], prediction(0.2, 0.5, FOOT_FORWARD / 2), 1, "doubt"),  # surer, feet short of forward
              (first, [1.0, 0.5], prediction(0.2, 0.5), 1, "doubt"),             # surer only
              (first, [1.0, 0.5], prediction(0.2, 0.25), 1, "kept"),             # none
              (first, [0.5, 1.0], better, 0, "kept"),                            # the quick entropy says +Z

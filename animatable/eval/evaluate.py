@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import time
+import zlib
 from dataclasses import replace
 from pathlib import Path
 
@@ -44,10 +45,17 @@ def evaluate_folder(folder: str | Path, predictor: Predictor, blender: bool = Fa
         if mesh.rig is None:
             continue
         try:
-            rows += evaluate_character(mesh, predictor, np.random.default_rng(seed), blender)
+            rows += evaluate_character(mesh, predictor, character_rng(path.stem, seed), blender)
         except ValueError as err:                                           # no hips, no skin: not comparable
             logging.getLogger(__name__).warning("skipping %s: %s", path.name, err)
     return rows
+
+
+def character_rng(name: str, seed: int = 0) -> np.random.Generator:
+    """The seeded generator behind one character's posed and turned inputs: its own stream, from its name, so each
+    character gets its own pose and turn (a generator seeded alike for all gave all 11 the same turn) and adding a
+    character changes no other's."""
+    return np.random.default_rng([seed, zlib.crc32(name.encode())])
 
 
 def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generator, blender: bool = False) -> list[dict]:

@@ -29,8 +29,8 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
     L = ["# Evaluation", "",
          f"Command: `{meta['command']}`. Machine: {meta['machine']}. Weights: `{meta['weights']}`. "
          f"Data: {meta['data']} ({len(rest)} characters with a hips joint), each rigged from a rest input (its bind "
-         f"pose, rig stripped), a posed input (seeded random pose at half the joint limits) and that posed input turned "
-         f"the way files come (a seeded one of the 24 quarter-turn orientations — Z-up, facing away, upside down, lying "
+         f"pose, rig stripped), a posed input (seeded random pose at half the joint limits, its own per character) and that posed input turned "
+         f"the way files come (each character its own seeded one of the 24 quarter-turn orientations — Z-up, facing away, upside down, lying "
          f"— jittered up to 20°); plus {len(synthetic)} "
          "held-out synthetic samples. Compared on the standard skeleton's bones each character has.", "",
          "Definitions: CD-J2J, CD-J2B, CD-B2B are symmetric Chamfer distances between joints and bone segments, in % of "
