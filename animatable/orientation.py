@@ -20,8 +20,8 @@ from .skeleton import Skeleton
 HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis
 TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
 STANDING_ENTROPY = 1.0  # weights surer than this (mean entropy, nats) of a reading that raises no stance warning: it
-                        # stands up already, so only the turns about the up axis are searched (a tipped input read
-                        # below it on 64 synthetic and dev inputs only where no turn helped; upright ones up to 1.27)
+                        # stands up already, so only the turns about the up axis are searched (standing_turn.md: 43
+                        # inputs each way, upright read at 0.35-1.73, tipped at 0.76-2.47, the one below 1 unhelped)
 # The 22 quarter turns the search tries: all but the identity and the half turn about the up axis, whose
 # weights' entropy barely tells a character facing away from one facing +Z (25 upright characters: 0.02-0.5 nats,
 # once the wrong way); the toes do (`turned_around`). A quarter turn about the up axis stands a sideways character
@@ -147,7 +147,8 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     right every time: on 45 characters read both ways (benchmarks/results/facing_cues_*.md) the entropy was wrong for
     4, the toes for 7-8, the feet for 4-5; the two foot cues rest on the same predicted ankles and were wrong together
     for 3-4, the entropy with either only for the 2 where all three were. So the turn is taken where the weights are
-    surer and the toes or the feet agree, and any split marks the reading doubtful (the report warns), turned or not.
+    surer and the toes or the feet agree, reaching forward (`facing_vote`), and any split marks the reading doubtful
+    (the report warns), turned or not.
 
     The second reading costs a network pass. It is made only for a reading whose weights are sure enough to say
     anything (mean entropy at the decoded vertices below FACING_ENTROPY: with the fourth weights the eval's posed

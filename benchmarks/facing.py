@@ -14,10 +14,8 @@ synthetic seed 20,000 and the dev set's rest inputs (`facing_cues.py`); the synt
 at for it.
 """
 
-import argparse
 import platform
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -29,7 +27,7 @@ from animatable.predict import WEIGHTS, Predictor, mean_entropy
 from animatable.geometry.rotations import axis_angle_to_matrix, nearest_quarter_turn
 from animatable.orientation import HALF_TURN as HALF, Reading, settled, turned_around
 from animatable.rigging import FACING_DOUBT, rig_character
-from tables import DEV_SET, write_results
+from tables import character_parser, write_results
 
 
 
@@ -70,11 +68,7 @@ def real_sideways(predictor: Predictor, mesh, R: np.ndarray) -> bool:
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--weights", type=Path, default=WEIGHTS)
-    parser.add_argument("--data", type=Path, default=DEV_SET)
-    parser.add_argument("--synthetic", type=int, default=32)
-    parser.add_argument("--seed", type=int, default=30_000)
+    parser = character_parser(30_000)
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor = Predictor.load(args.weights)

@@ -8,7 +8,6 @@ The rule's thresholds are chosen from this table on synthetic seed 20,000, the b
                                                 # writes benchmarks/results/facing_cues_WEIGHTS[_posed].md
 """
 
-import argparse
 import platform
 from dataclasses import replace
 from pathlib import Path
@@ -26,9 +25,9 @@ from animatable.orientation import HALF_TURN, Reading, facing_vote, foot_reach, 
 from animatable.geometry import transforms
 from animatable.data.batches import unit_frame
 from animatable.pipeline import SAMPLE
-from animatable.predict import DECODED_QUERIES, WEIGHTS, Predictor, mean_entropy
+from animatable.predict import DECODED_QUERIES, Predictor, mean_entropy
 from animatable.rigging import surface_samples
-from tables import DEV_SET, write_results
+from tables import character_parser, write_results
 
 
 def cues(predictor: Predictor, reading: Reading) -> tuple[float, ...]:
@@ -88,11 +87,7 @@ def eval_posed(mesh, skeleton):
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--weights", type=Path, default=WEIGHTS)
-    parser.add_argument("--data", type=Path, default=DEV_SET)
-    parser.add_argument("--synthetic", type=int, default=32)
-    parser.add_argument("--seed", type=int, default=20_000)
+    parser = character_parser(20_000)
     parser.add_argument("--posed", action="store_true", help="the dev set posed as `animatable eval` poses it, no synthetic")
     args = parser.parse_args()
     torch.set_num_threads(2)

@@ -11,10 +11,8 @@ turn is none). The margins (`orientation.TURN_MARGIN`, `confidence.BODY_UNSURE`)
 dev set; the default seed 30,000 is fresh.
 """
 
-import argparse
 import platform
 import time
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -25,9 +23,9 @@ from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig, posed_sample
 from animatable.geometry.rotations import nearest_quarter_turn
 from animatable.io import Frame, Splats, read_character
-from animatable.predict import WEIGHTS, Predictor
+from animatable.predict import Predictor
 from animatable.orientation import STANDING_ENTROPY, Reading, stood_up
-from tables import DEV_SET
+from tables import character_parser
 
 
 
@@ -51,11 +49,7 @@ def tipped(T: np.ndarray) -> bool:
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--weights", type=Path, default=WEIGHTS)
-    parser.add_argument("--data", type=Path, default=DEV_SET)
-    parser.add_argument("--synthetic", type=int, default=32)
-    parser.add_argument("--seed", type=int, default=30_000, help="synthetic seed (20,000 chose the margins)")
+    parser = character_parser(30_000, "synthetic seed (20,000 chose the margins)")
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor = Predictor.load(args.weights)

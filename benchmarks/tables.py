@@ -3,10 +3,24 @@ markdown lines written to results/NAME.md, and printed."""
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parent / "results"
 DEV_SET = Path(__file__).resolve().parent.parent.parent / "shared/data/characters/humanoid"  # ../shared beside the repo
+
+
+def character_parser(seed: int, seed_help: str | None = None) -> argparse.ArgumentParser:
+    """The options of the benchmarks that read held-out synthetic characters and the dev set with some weights:
+    --weights, --data, --synthetic (how many), --seed (their synthetic seed)."""
+    from animatable.predict import WEIGHTS
+
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--weights", type=Path, default=WEIGHTS)
+    parser.add_argument("--data", type=Path, default=DEV_SET)
+    parser.add_argument("--synthetic", type=int, default=32)
+    parser.add_argument("--seed", type=int, default=seed, help=seed_help)
+    return parser
 
 
 def write_results(name: str, lines: list[str]) -> Path:
