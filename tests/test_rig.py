@@ -358,6 +358,57 @@ def test_dev_character_rigs_and_validates(tmp_path):
     assert b.n_verts == a.n_verts and len(b.materials) == len(a.materials)
 
 
+def test_the_next_surest_turn_is_read_where_the_surest_fails_and_a_turn_about_the_up_axis_has_a_lower_floor(monkeypatch):
+    """The surest turn is read again and, where its reading fails, the surest turn about the up axis (up to
+    TURN_TRIES in all; never a second tipping turn: those stood the dev set's horse and shark up): a lying reading
+    (it warns) gives way to it. A turn about the up axis cannot stand a quadruped on its hind legs, so its reading
+    need only be as sure as the input's or BODY_UNSURE, whichever is lower: doubtful bones once turned are taken
+    where they were more doubtful as the character stood, not where they were surer."""
+    import animatable.orientation as orientation
+    from animatable.orientation import TURN_TRIES, Reading, stood_up
+    from animatable.predict import Predictor
+    from animatable.rigging import surface_samples
+    src = read_character(SAMPLE)
+    side = axis_angle_to_matrix(np.array([0, np.pi / 2, 0]))
+    sideways = replace(src, vertices=src.vertices @ side.T, normals=None, rig=None)
+    tip, tip2 = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])), axis_angle_to_matrix(np.array([0, 0, np.pi / 2]))
+
+    class Table(Predictor):                                                   # unsure as is; two tips surest, then the way back
+        reads = 0
+
+        def __call__(self, *args):
+            Table.reads += 1
+            return super().__call__(*args)
+
+        def entropy(self, points, normals, rotations, n_queries=None, n_latents=None):
+            return np.array([1.5 if np.allclose(R, np.eye(3)) else 0.1 if np.allclose(R, tip) else 0.2
+                             if np.allclose(R, tip2) else 0.3 if np.allclose(R, side.T) else 2.0 for R in rotations])
+
+    predictor = Table(Predictor.load().model)
+    samples, normals = surface_samples(sideways, predictor.n_points, np.random.default_rng(0))
+    reading = Reading(sideways, samples, normals, predictor(samples, normals, sideways.points))
+    real = orientation.stance_warnings
+
+    def turned_with(after: float):
+        """stood_up where the input's bones read at confidence 0.2, the tip's warn (lying), the side turn's at ``after``."""
+        seen = []
+
+        def stance(character, *args):
+            warnings, _, biped = real(character, *args)
+            seen.append(character)
+            return (["lying"], 0.5, biped) if len(seen) == 2 else ([], 0.2 if len(seen) == 1 else after, biped)
+
+        monkeypatch.setattr(orientation, "stance_warnings", stance)
+        Table.reads = 0
+        found = stood_up(reading, predictor)
+        assert TURN_TRIES >= 2 and Table.reads == 2 and len(seen) == 3      # the tip, then the side turn; not tip2
+        return found
+
+    found = turned_with(0.3)                                                  # under BODY_UNSURE, surer than as is
+    assert found is not None and found.sideways and np.allclose(found.turn[:3, :3], side.T)
+    assert turned_with(0.15) is None                                          # less sure than as it stood
+
+
 def test_legs_apart_needs_the_knees_or_feet_half_as_far_apart_as_the_hips():
     from animatable.confidence import LEGS_APART, legs_apart
     from animatable.skeleton import load_skeleton
