@@ -19,7 +19,7 @@ from .skeleton import Skeleton
 
 HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis
 TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
-TURN_TRIES = 2          # the surest turns read again, in order, until one passes
+TURN_TRIES = 2          # turns read again at most: the surest, then the surest about the up axis (`stood_up`)
 STANDING_ENTROPY = 1.0  # weights surer than this (mean entropy, nats) of a reading that raises no stance warning: it
                         # stands up already, so only the turns about the up axis are searched (standing_turn.md: 43
                         # inputs each way, upright read at 0.35-1.73, tipped at 0.76-2.47, the one below 1 unhelped)
@@ -79,16 +79,17 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     warns: a character facing away that reads badly, not only as its mirror image), those whose weights beat the
     input's as it is by TURN_MARGIN are read again: the surest, then (up to TURN_TRIES in all) the surest of those
     about the up axis (a posed character standing sideways can read as surely lying as standing; a second tipping
-    try stood the dev set's horse on its hind legs and its shark on its tail: a development check), and the first is kept whose reading
-    raises no stance warning, has two legs (`confidence.legs_apart`: a shark stood on its tail reads surely enough,
-    its tail as both) and reads its bones surely enough: after a turn that tips it, surer than the input's and than
-    BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped); after a turn about the up axis,
-    which cannot do that, as surely as the input's or BODY_UNSURE, whichever is lower (a character standing sideways
-    can read its bones as surely as it does turned to face +Z; with no floor an upright one read at 0.27 was turned
-    sideways to 0.17). Against the surest turn alone with the tipping floor: sideways synthetic characters rigged
-    facing +Z 29 of 32 instead of 27 (fresh seed 40,000: 30 instead of 26), the dev set's 9 of 12 instead of 10 (the
-    cyberpunk character, whose facing no cue reads, now turned the wrong one of the two ways); turned and upright
-    inputs as before (fifth weights; benchmarks/results/facing.md, standing_turn.md, turn_tries_seed40000.md).
+    try stood the dev set's horse on its hind legs and its shark on its tail, a development check), and the first is
+    kept whose reading raises no stance warning, has two legs (`confidence.legs_apart`: a shark stood on its tail
+    reads surely enough, its tail as both) and reads its bones surely enough: after a turn that tips it, surer than
+    the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped); after a turn
+    about the up axis, which cannot do that, as surely as the input's or BODY_UNSURE, whichever is lower (a
+    character standing sideways can read its bones as surely as it does turned to face +Z; with no floor an upright
+    one read at 0.27 was turned sideways to 0.17). Against the surest turn alone with the tipping floor: sideways
+    synthetic characters rigged facing +Z 29 of 32 instead of 27 (fresh seed 40,000: 30 instead of 26), the dev
+    set's 9 of 12 instead of 10 (the cyberpunk character, whose facing no cue reads, now turned the wrong one of the
+    two ways); turned and upright inputs as before (fifth weights; benchmarks/results/facing.md, standing_turn.md,
+    turn_tries_seed40000.md).
     A reading without warnings whose weights are surer than STANDING_ENTROPY stands up already: only the quarter
     turns about the up axis are tried (it may stand sideways). Half the samples serve the search."""
     character, samples, normals, pred = reading.character, reading.samples, reading.normals, reading.pred
@@ -97,19 +98,20 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
         return None
     turns = np.concatenate([SEARCHED_TURNS, HALF_TURN[None]]) if warnings else SEARCHED_TURNS
     entropy = predictor.entropy(samples[::2], normals[::2], np.concatenate([np.eye(3)[None], turns]))  # (1 + T,)
-    if not warnings and entropy[0] < STANDING_ENTROPY:                      # upright: it may only stand sideways
-        entropy[1:][~np.isclose(turns[:, 1, 1], 1.0)] = np.inf
-    gain = entropy[0] - entropy[1:]                                         # (T,) how much surer each turn reads
     about_up = np.isclose(turns[:, 1, 1], 1.0)                              # (T,) turns that keep the up axis
+    if not warnings and entropy[0] < STANDING_ENTROPY:                      # upright: it may only stand sideways
+        entropy[1:][~about_up] = np.inf
+    gain = entropy[0] - entropy[1:]                                         # (T,) how much surer each turn reads
     order = np.argsort(-gain)
     order = order[gain[order] >= TURN_MARGIN]
     for k in np.concatenate([order[:1], order[1:][about_up[order[1:]]]])[:TURN_TRIES]:
         R = turns[k]
         around = bool(np.allclose(R, HALF_TURN))                               # it faced away: no stand-up angle
         up = reading.read_turned(transforms.about(R, unit_frame(samples)[0]), predictor, around=around,
-                                 angle=0.0 if around else float(rotation_angle(R)), sideways=bool(about_up[k]) and not around)
+                                 angle=0.0 if around else float(rotation_angle(R)),
+                                 sideways=bool(about_up[k]) and not around)
         warned, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
-        floor = min(BODY_UNSURE, as_is) if about_up[k] else max(BODY_UNSURE, as_is)  # no hind legs from a turn about the up axis
+        floor = min(BODY_UNSURE, as_is) if about_up[k] else max(BODY_UNSURE, as_is)  # no hind legs about the up axis
         if not warned and body >= floor and legs_apart(up.pred.heads, predictor.skeleton):
             return up
     return None

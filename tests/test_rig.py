@@ -358,7 +358,7 @@ def test_dev_character_rigs_and_validates(tmp_path):
     assert b.n_verts == a.n_verts and len(b.materials) == len(a.materials)
 
 
-def test_the_next_surest_turn_is_read_where_the_surest_fails_and_a_turn_about_the_up_axis_has_a_lower_floor(monkeypatch):
+def test_the_surest_turn_about_the_up_axis_is_read_where_the_surest_fails_and_has_a_lower_floor(monkeypatch):
     """The surest turn is read again and, where its reading fails, the surest turn about the up axis (up to
     TURN_TRIES in all; never a second tipping turn: those stood the dev set's horse and shark up): a lying reading
     (it warns) gives way to it. A turn about the up axis cannot stand a quadruped on its hind legs, so its reading
@@ -373,7 +373,7 @@ def test_the_next_surest_turn_is_read_where_the_surest_fails_and_a_turn_about_th
     sideways = replace(src, vertices=src.vertices @ side.T, normals=None, rig=None)
     tip, tip2 = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])), axis_angle_to_matrix(np.array([0, 0, np.pi / 2]))
 
-    class Table(Predictor):                                                   # unsure as is; two tips surest, then the way back
+    class Table(Predictor):                                                   # unsure as is; two tips, then the side
         reads = 0
 
         def __call__(self, *args):
@@ -390,7 +390,7 @@ def test_the_next_surest_turn_is_read_where_the_surest_fails_and_a_turn_about_th
     real = orientation.stance_warnings
 
     def turned_with(after: float):
-        """stood_up where the input's bones read at confidence 0.2, the tip's warn (lying), the side turn's at ``after``."""
+        """stood_up where the input's bones read at confidence 0.2, the tip's warn, the side turn's at ``after``."""
         seen = []
 
         def stance(character, *args):
