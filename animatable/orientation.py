@@ -34,9 +34,10 @@ TOE_FORWARD, FOOT_FORWARD = 0.01, 0.005  # toes (the surface below the ankles) r
                         # (share of the height) turned round say nothing for the turn (`facing_vote`); on the cue tables
                         # (benchmarks/results/facing_cues_*.md) they cost no right turn with the fourth or fifth weights
 FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say nothing of the facing: no check
-QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 4, 512, 128  # the quick check: every 4th sample, weights at 512 of them,
-                        # 128 latents: as often right as every 2nd sample, 1,024 queries and 256 latents, at half the
-                        # time (benchmarks/results/quick_facing.md)
+QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 8, 256, 128  # the quick check: every 8th sample, weights at 256 of them,
+                        # 128 latents: on 152 inputs it lets through 75 of 76 facing away and 23 of 76 facing +Z to
+                        # the second reading (every 4th, 512 queries: 74 and 27) at 0.063 s instead of 0.082
+                        # (benchmarks/results/quick_facing.md, twelfth session)
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
                         # was rightly turned round by the full reading (docs/evaluation.md's turned row)
@@ -170,7 +171,7 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     anything (mean entropy at the decoded vertices below FACING_ENTROPY: with the fourth weights the eval's posed
     knight, its leg kicked sideways, read at 1.26 and every cue pointed the wrong way; the fifth read it at 0.50, the
     cues still wrong, and turn it round), whose toes reach less than SURE_FACING forward,
-    and whose weights at a quarter of the samples (`Predictor.entropy`, ~0.06 s) are not clearly surer (by
+    and whose weights at an eighth of the samples (`Predictor.entropy`, ~0.06 s) are not clearly surer (by
     QUICK_MARGIN) as it is. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):

@@ -25,7 +25,8 @@ from animatable.predict import Predictor
 from animatable.rigging import surface_samples
 from tables import DEV_SET, write_results
 
-SETTINGS = ((2, 1024, 256), (4, 512, 256), (4, 1024, 256), (4, 512, 128))  # (every n-th sample, queries, latents)
+SETTINGS = ((2, 1024, 256), (4, 512, 256), (4, 1024, 256), (4, 512, 128), (4, 256, 128), (4, 512, 64), (8, 256, 128),
+            (8, 256, 64))  # (every n-th sample, queries, latents)
 
 
 def main():
@@ -37,6 +38,7 @@ def main():
     predictor = Predictor.load()
     turns = np.stack([np.eye(3), orientation.HALF_TURN])
     wrong, seconds = np.zeros(len(SETTINGS), int), [[] for _ in SETTINGS]
+    passed = np.zeros((len(SETTINGS), 2), int)                             # (settings, facing +Z / away) read again
 
     def check(points, normals, away: bool):
         for j, (step, queries, latents) in enumerate(SETTINGS):
@@ -44,6 +46,7 @@ def main():
             as_is, half = predictor.entropy(points[::step], normals[::step], turns, n_queries=queries, n_latents=latents)
             seconds[j].append(time.perf_counter() - start)
             wrong[j] += (half < as_is) != away
+            passed[j, int(away)] += half < as_is + orientation.QUICK_MARGIN  # the filter lets it through
 
     source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
     n = 0
@@ -64,10 +67,14 @@ def main():
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/quick_facing.py "
              f"--synthetic {args.synthetic}`. {n} inputs: {2 * args.synthetic} held-out synthetic characters (seeds 20,000 "
              "and 30,000) and the dev set's humanoids, each facing +Z and facing away. Wrong: the half turn's weights "
-             "surer than the input's for one facing +Z, or not for one facing away. Seconds: median per check.", "",
-             "| samples | queries | latents | wrong | s |", "|---|---|---|---|---|"]
-    lines += [f"| every {step} of {predictor.n_points:,} | {queries:,} | {latents} | {w} of {n} | {np.median(t):.3f} |"
-              for (step, queries, latents), w, t in zip(SETTINGS, wrong, seconds)]
+             "surer than the input's for one facing +Z, or not for one facing away. Read again: the inputs the filter lets "
+             "through to the full second reading (its margin, `orientation.QUICK_MARGIN`): all of those facing away "
+             "should be, as few as can be of those facing +Z (each costs a network pass). Seconds: median per check.", "",
+             "| samples | queries | latents | wrong | facing away read again | facing +Z read again | s |",
+             "|---|---|---|---|---|---|---|"]
+    for (step, queries, latents), w, (z, a), t in zip(SETTINGS, wrong, passed, seconds):
+        lines.append(f"| every {step} of {predictor.n_points:,} | {queries:,} | {latents} | {w} of {n} | {a} of {n // 2} | "
+                     f"{z} of {n // 2} | {np.median(t):.3f} |")
     write_results("quick_facing", lines)
 
 
