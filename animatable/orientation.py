@@ -104,11 +104,13 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
         entropy[1:][~about_up] = np.inf
     gain = entropy[0] - entropy[1:]                                         # (T,) how much surer each turn reads
     order = np.argsort(-gain)
-    order = order[gain[order] >= TURN_MARGIN]
-    for k in np.concatenate([order[:1], order[1:][about_up[order[1:]]]])[:TURN_TRIES]:
+    order = order[gain[order] >= TURN_MARGIN]                               # turns worth reading, surest first
+    tries = np.concatenate([order[:1], order[1:][about_up[order[1:]]]])[:TURN_TRIES]  # then only about the up axis
+    centre = unit_frame(samples)[0]
+    for k in tries:
         R = turns[k]
         around = bool(np.allclose(R, HALF_TURN))                               # it faced away: no stand-up angle
-        up = reading.read_turned(transforms.about(R, unit_frame(samples)[0]), predictor, around=around,
+        up = reading.read_turned(transforms.about(R, centre), predictor, around=around,
                                  angle=0.0 if around else float(rotation_angle(R)),
                                  sideways=bool(about_up[k]) and not around)
         warned, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
