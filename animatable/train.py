@@ -26,6 +26,7 @@ from .data.poses import whole_body_turn
 from .data.real import real_bodies
 from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
 from .data.synthetic import SampleConfig, rotated_sample
+from .model.allocator import keep_freed_memory
 from .model.config import PRESETS, ModelConfig
 from .model.network import Rigger
 from .model.precision import autocast
@@ -244,6 +245,7 @@ def fine_tuned_parameters(model: Rigger, n_standard: int, tune: str = "last") ->
 
 
 def main(cfg: TrainConfig) -> Path:
+    keep_freed_memory()
     rank, world, device = distributed()
     torch.manual_seed(cfg.seed)
     skeleton = load_skeleton("ears-tail" if cfg.extra_bones else "standard")

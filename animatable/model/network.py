@@ -75,9 +75,11 @@ class Rigger(nn.Module):
 
 def load_rigger(path, skeleton: Skeleton) -> Rigger:
     """A Rigger rebuilt from shipped fp16 weights: the config stored beside the weights makes the exact model, and
-    every key and shape is checked (a mismatch names the tensor)."""
+    every key and shape is checked (a mismatch names the tensor). Loading one also keeps freed memory for reuse."""
+    from .allocator import keep_freed_memory
     from .config import ModelConfig
 
+    keep_freed_memory()
     state = torch.load(path, map_location="cpu", weights_only=False)
     model = Rigger(ModelConfig(**state["model_config"]), skeleton)
     own = model.state_dict()
