@@ -85,6 +85,18 @@ def test_chibi_proportions_put_a_big_head_on_short_legs(body):
     assert np.median(chibi[:, 0]) < np.median(plain[:, 0]) - 0.1
 
 
+def test_chibi_limbs_are_stubby_short_but_not_thin(body):
+    s = body.skeleton
+    rng = np.random.default_rng(6)
+    thigh = s.index("mixamorig:LeftUpLeg")
+    def along_across(chibi):  # the thigh's scale along and across
+        return np.array([random_bone_scales(s, rng, chibi=chibi)[thigh] for _ in range(200)])
+    plain, chibi = along_across(False), along_across(True)
+    assert np.median(chibi[:, 0]) < 0.6 * np.median(plain[:, 0])                # shorter ...
+    assert chibi[:, 1].min() >= 0.8 - 1e-9 and np.median(chibi[:, 1]) > np.median(plain[:, 1])  # ... not thinner
+    assert np.median(chibi[:, 1] / chibi[:, 0]) > 2 * np.median(plain[:, 1] / plain[:, 0])
+
+
 def test_symmetric_body_gives_mirrored_ground_truth(body):
     rng = np.random.default_rng(4)
     R = random_pose(body.skeleton, rng)

@@ -100,20 +100,25 @@ WIDTHS = {"Head": (0.85, 1.3), "Neck": (0.7, 2.0), "Spine": (0.8, 1.7), "Arm": (
 # chibi: a head a third to a half of the height on a short body and legs (LENGTHS alone never put the hips below
 # a third of the height, the head's base below two thirds: benchmarks/results/proportions.md)
 CHIBI_LENGTHS = {**LENGTHS, "Head": (2.5, 4.5), "Neck": (0.4, 1.0), "Spine": (0.55, 1.0), "Shoulder": (0.6, 1.2),
-                 "Arm": (0.45, 0.9), "Leg": (0.25, 0.7), "Foot": (0.8, 1.8), "Hand": (0.8, 1.8)}
+                 "Arm": (0.45, 0.9), "Leg": (0.1, 0.7), "Foot": (0.8, 1.8), "Hand": (0.8, 1.8)}
+# chibi limbs are stubby: short, but as thick as a plain limb or thicker (these are not relative to the length), as
+# the dev set's platformer character (hips at 13 % of its height) has them
+CHIBI_LIMB_WIDTHS = {"Arm": (0.8, 1.8), "Leg": (0.8, 1.8)}
 
 
 def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: float = 1.0,
                        chibi: bool = False) -> np.ndarray:
     """(K, 2) per-bone scales along and across each bone for a random cartoon character, symmetric left/right:
     heads up to 3x, limbs, torso, hands and feet from 0.6x to 1.6x long, limbs up to 2.2x as thick for
-    their length (short stout limbs, wide torsos); ``chibi``: heads 2.5-4.5x on short bodies (CHIBI_LENGTHS).
+    their length (short stout limbs, wide torsos); ``chibi``: heads 2.5-4.5x on short bodies with stubby limbs (CHIBI_LENGTHS, CHIBI_LIMB_WIDTHS).
     ``strength`` 0 gives all ones."""
     def pick(lo, hi):
         return float(np.exp(rng.uniform(np.log(lo), np.log(hi)) * strength))
 
     length = {g: pick(*r) for g, r in (CHIBI_LENGTHS if chibi else LENGTHS).items()}
     width = {g: length[g] * (pick(*WIDTHS[g]) if g in WIDTHS else 1.0) for g in LENGTHS}
+    if chibi:
+        width.update({g: pick(*r) for g, r in CHIBI_LIMB_WIDTHS.items()})
     out = np.ones((skeleton.n_bones, 2))
     for k, name in enumerate(skeleton.names):
         group = BONE_GROUPS.get(name.split(":")[-1].replace("Left", "").replace("Right", ""))
