@@ -70,6 +70,12 @@ def whole_body(regions: dict[str, float]) -> float:
     return float(np.mean([c for r, c in regions.items() if "fingers" not in r]))
 
 
+def weakest_region(spread: np.ndarray, samples: np.ndarray, skeleton: Skeleton) -> float:
+    """The least sure body region's confidence (fingers apart) from the mirror passes' disagreement (K,)."""
+    regions = region_confidence(bone_confidence(spread, samples), skeleton)
+    return min(c for r, c in regions.items() if "fingers" not in r)
+
+
 def body_confidence(spread: np.ndarray, samples: np.ndarray, skeleton: Skeleton) -> float:
     """The whole body's confidence from the mirror passes' disagreement (K,)."""
     return whole_body(region_confidence(bone_confidence(spread, samples), skeleton))

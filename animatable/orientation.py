@@ -8,7 +8,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .confidence import BODY_UNSURE, legs_apart, stance_warnings
+from .confidence import BODY_UNSURE, REGION_UNSURE, legs_apart, stance_warnings, weakest_region
 from .data.batches import unit_frame
 from .geometry import transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle
@@ -22,7 +22,8 @@ TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much
 TURN_TRIES = 2          # turns read again at most: the surest, then the surest about the up axis (`stood_up`)
 STANDING_ENTROPY = 1.0  # weights surer than this (mean entropy, nats) of a reading that raises no stance warning: it
                         # stands up already, so only the turns about the up axis are searched (standing_turn.md: 43
-                        # inputs each way, upright read at 0.35-1.73, tipped at 0.76-2.47, the one below 1 unhelped)
+                        # inputs each way, upright read at 0.35-1.95, tipped at 1.04-2.43 with the seventh weights;
+                        # 0.35-1.73 and 0.76-2.47 with the fifth, the one tipped below 1 unhelped)
 # The 22 quarter turns the search tries: all but the identity and the half turn about the up axis, whose
 # weights' entropy barely tells a character facing away from one facing +Z (25 upright characters: 0.02-0.5 nats,
 # once the wrong way); the toes do (`turned_around`). A quarter turn about the up axis stands a sideways character
@@ -83,7 +84,9 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     try stood the dev set's horse on its hind legs and its shark on its tail, a development check), and the first is
     kept whose reading raises no stance warning, has two legs (`confidence.legs_apart`: a shark stood on its tail
     reads surely enough, its tail as both) and reads its bones surely enough: after a turn that tips it, surer than
-    the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped); after a turn
+    the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped), every body
+    region at REGION_UNSURE or surer (the seventh weights read the dev set's spider stood on its side at 0.41 from
+    sure arms and spine, its legs at 0.17-0.24; `confidence.weakest_region`); after a turn
     about the up axis, which cannot do that, as surely as the input's or BODY_UNSURE, whichever is lower (a
     character standing sideways can read its bones as surely as it does turned to face +Z; with no floor an upright
     one read at 0.27 was turned sideways to 0.17). Against the surest turn alone with the tipping floor: sideways
@@ -115,7 +118,8 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
                                  sideways=bool(about_up[k]) and not around)
         warned, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
         floor = min(BODY_UNSURE, as_is) if about_up[k] else max(BODY_UNSURE, as_is)  # no hind legs about the up axis
-        if not warned and body >= floor and legs_apart(up.pred.heads, predictor.skeleton):
+        limbs = about_up[k] or weakest_region(up.pred.spread, up.samples, predictor.skeleton) >= REGION_UNSURE
+        if not warned and body >= floor and limbs and legs_apart(up.pred.heads, predictor.skeleton):
             return up
     return None
 

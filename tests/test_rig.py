@@ -15,7 +15,7 @@ from animatable.geometry.rotations import axis_angle_to_matrix
 from animatable.geometry.unposing import rest_bones, tidy_bones, unposed_points
 from animatable.io import read_character
 from animatable.io.gltf_export import write_glb
-from animatable.rigging import _without_fingers
+from animatable.rigging import STRETCHED, _without_fingers
 from animatable.skeleton import load_skeleton
 from conftest import assert_valid_gltf, shared_file
 
@@ -409,6 +409,42 @@ def test_the_surest_turn_about_the_up_axis_is_read_where_the_surest_fails_and_ha
     assert turned_with(0.15) is None                                          # less sure than as it stood
 
 
+def test_a_tipping_turn_is_kept_only_where_every_limb_reads_surely(monkeypatch):
+    """A turn that tips the character must read each body region at REGION_UNSURE or surer, not only the whole body
+    at BODY_UNSURE: the dev set's spider, stood on its side by the seventh weights, read its body at 0.41 from sure
+    arms and spine and legs at 0.17-0.24."""
+    import animatable.orientation as orientation
+    from animatable.confidence import REGION_UNSURE
+    from animatable.orientation import Reading, stood_up
+    from animatable.predict import Predictor
+    from animatable.rigging import surface_samples
+    src = read_character(SAMPLE)
+    tip = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))
+    lying = replace(src, vertices=src.vertices @ tip, normals=None, rig=None)      # tip stands it up again
+
+    class Table(Predictor):                                                   # only the tip reads surer
+        def entropy(self, points, normals, rotations, n_queries=None, n_latents=None):
+            return np.array([1.5 if np.allclose(R, np.eye(3)) else 0.1 if np.allclose(R, tip) else 2.0 for R in rotations])
+
+    predictor = Table(Predictor.load().model)
+    samples, normals = surface_samples(lying, predictor.n_points, np.random.default_rng(0))
+    reading = Reading(lying, samples, normals, predictor(samples, normals, lying.points))
+    real = orientation.stance_warnings
+    calls = []
+
+    def stance(character, *args):                                             # lying as is; the tip reads at 0.5
+        calls.append(character)
+        return (["lying"], 0.2, True) if len(calls) == 1 else ([], 0.5, real(character, *args)[2])
+
+    monkeypatch.setattr(orientation, "stance_warnings", stance)
+    for weakest, kept in ((REGION_UNSURE + 0.01, True), (REGION_UNSURE - 0.01, False)):
+        monkeypatch.setattr(orientation, "weakest_region", lambda *args: weakest)
+        calls.clear()
+        found = stood_up(reading, predictor)
+        assert (found is not None) == kept and len(calls) == 2                # as is, then the tip read again
+        assert not kept or np.allclose(found.turn[:3, :3], tip)
+
+
 def test_legs_apart_needs_the_knees_or_feet_half_as_far_apart_as_the_hips():
     from animatable.confidence import LEGS_APART, legs_apart
     from animatable.skeleton import load_skeleton
@@ -589,7 +625,7 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
     assert report["stretched"] < 0.05 and not any("stretches" in w for w in report["warnings"])
     src = shared_file("characters", "humanoid", "quaternius_platformer_character.glb")  # chibi: head half its height
     result = animatable.rig(replace(read_character(src), rig=None))
-    assert result.report["stretched"] > 0.15
+    assert result.report["stretched"] > STRETCHED
     assert any("skeleton is likely misplaced" in w for w in result.report["warnings"])
 
 
