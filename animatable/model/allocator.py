@@ -1,7 +1,7 @@
 """Freed memory kept for reuse (glibc): a network pass allocates and frees dozens of 1-13 MB activations, and by
-default each above glibc's mmap threshold is a fresh mapping whose pages the kernel zeroes on first touch — a fifth
-of a 10k-vertex rig's network time on 2 cores (benchmarks/allocator.py). Raising the mmap and trim thresholds
-serves those blocks from the heap again. Elsewhere (macOS, musl, Windows) nothing changes."""
+default each above glibc's mmap threshold is a fresh mapping whose pages the kernel zeroes on first touch — about a
+sixth of a 10k-vertex rig's network time on 2 cores (benchmarks/allocator.py: 0.380 -> 0.316 s). Raising the mmap
+and trim thresholds serves those blocks from the heap again. Elsewhere (macOS, musl, Windows) nothing changes."""
 
 from __future__ import annotations
 
