@@ -11,7 +11,6 @@ import json
 import resource
 import subprocess
 import sys
-import time
 
 import numpy as np
 
@@ -23,21 +22,13 @@ SIZES = [("10k vertices", -10_000, 4), ("1M faces", 1_000_000, 2)]      # label,
 def one(target: int, kept: bool) -> dict:
     """Inside a fresh process: rig time, network time and peak memory with or without the thresholds raised."""
     import animatable.model.allocator as allocator
-    from animatable.predict import Predictor
-    from animatable.rigging import rig_character
-    from rig_speed import resized
+    from rig_speed import resized, timed_rigs
 
     if not kept:
         allocator.keep_freed_memory = lambda: False                         # glibc's defaults stay
-    mesh = resized(target)
-    predictor = Predictor.load()
-    rig_character(mesh, predictor)                                           # warm-up
-    runs = []
-    for _ in range(5):
-        start = time.perf_counter()
-        result = rig_character(mesh, predictor)
-        runs.append((time.perf_counter() - start, result.report["timings"]["network"]))
-    return {"rig_s": float(np.median([r[0] for r in runs])), "network_s": float(np.median([r[1] for r in runs])),
+    runs = timed_rigs(resized(target), 5)
+    return {"rig_s": float(np.median([s for s, _ in runs])),
+            "network_s": float(np.median([r.report["timings"]["network"] for _, r in runs])),
             "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
 
 

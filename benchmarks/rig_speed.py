@@ -59,21 +59,28 @@ def resized(target: int):
                 frame=Frame("bench", "glb", unit="m"))
 
 
-def one(target: int) -> dict:
-    """Run inside a fresh process: time the rig stages on one size."""
-    from animatable.io.gltf_export import write_glb
+def timed_rigs(mesh, n: int) -> list[tuple[float, object]]:
+    """(seconds, result) of ``n`` in-process rigs of ``mesh`` with the shipped weights, after a warm-up."""
     from animatable.predict import Predictor
     from animatable.rigging import rig_character
 
-    mesh = resized(target)
     predictor = Predictor.load()
     rig_character(mesh, predictor)                                          # warm-up
     runs = []
-    for _ in range(3):
+    for _ in range(n):
         start = time.perf_counter()
         result = rig_character(mesh, predictor)
-        runs.append((time.perf_counter() - start, result.report["timings"]))
-    total, stages = sorted(runs, key=lambda r: r[0])[1]
+        runs.append((time.perf_counter() - start, result))
+    return runs
+
+
+def one(target: int) -> dict:
+    """Run inside a fresh process: time the rig stages on one size."""
+    from animatable.io.gltf_export import write_glb
+
+    mesh = resized(target)
+    total, result = sorted(timed_rigs(mesh, 3), key=lambda r: r[0])[1]     # the median of 3
+    stages = result.report["timings"]
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
         result.save(Path(tmp) / "out.glb")
