@@ -68,6 +68,7 @@ class TrainConfig:
                                     # shape encoder stays frozen)
     chibi: float = 0.0              # share of training characters given chibi proportions (data.bodies.CHIBI_LENGTHS);
                                     # the validation samples keep the default generator, so runs compare
+    short_legged: float = 0.0       # share given a long torso on short legs (data.bodies.SHORT_LEGGED_LENGTHS)
     animal_parts: float = 0.0       # share of training characters grown ears and a tail weighted to head and hips
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
@@ -118,7 +119,8 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
     """An endless iterator of training batches (torch), generated in ``workers`` background processes; ranks draw
     disjoint samples."""
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones,
-                              chibi=cfg.chibi, animal_parts=cfg.animal_parts)
+                              chibi=cfg.chibi, short_legged=cfg.short_legged,
+                              animal_parts=cfg.animal_parts)
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world) if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])
 

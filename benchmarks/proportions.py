@@ -1,6 +1,6 @@
 """Body proportions the synthetic engine draws against the dev set's: the heights of the hips and of the head's base
-as shares of the character's height, for the plain cartoon draw (`data.bodies.random_bone_scales`) and the chibi one
-(``chibi=True``), over random anny bodies stood on the floor in the T-pose; and for each real humanoid.
+as shares of the character's height, for each build of the cartoon draw (`data.bodies.random_bone_scales`: plain,
+chibi, short-legged), over random anny bodies stood on the floor in the T-pose; and for each real humanoid.
 
     .venv/bin/python benchmarks/proportions.py --n 200      # writes benchmarks/results/proportions.md
 """
@@ -27,7 +27,7 @@ def main() -> None:
     parser.add_argument("--n", type=int, default=200)
     parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
-    from animatable.data.bodies import AnnyBodies, on_the_floor, random_bone_scales, stylised
+    from animatable.data.bodies import BUILDS, AnnyBodies, on_the_floor, random_bone_scales, stylised
 
     rng = np.random.default_rng(0)
     bodies = AnnyBodies().bodies(rng.random((8, 6)))
@@ -35,13 +35,14 @@ def main() -> None:
              f"Machine: the project's, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/proportions.py --n {args.n}`. "
              "Heights of the hips joint and of the head bone's base above the feet, as shares of the character's "
              f"height; synthetic: {args.n} draws over 8 random anny bodies in the T-pose (strength as in training: "
-             "√U for the plain draw, 1 for chibi).", "",
+             "√U for the plain draw, 1 for the others; `data.bodies.BUILDS`).", "",
              "| draw | hips: min | 5 % | median | 95 % | head base: min | 5 % | median | 95 % |", "|---|---|---|---|---|---|---|---|---|"]
-    for chibi in (False, True):
+    for build in BUILDS:
         got = np.array([shares(on_the_floor(stylised(bodies[i % 8], random_bone_scales(
-            bodies[0].skeleton, rng, strength=1.0 if chibi else np.sqrt(rng.random()), chibi=chibi)))) for i in range(args.n)])
+            bodies[0].skeleton, rng, strength=np.sqrt(rng.random()) if build == "plain" else 1.0, build=build))))
+            for i in range(args.n)])
         q = np.percentile(got, [0, 5, 50, 95], axis=0)
-        lines.append(f"| {'chibi' if chibi else 'plain'} | " + " | ".join(f"{v:.2f}" for v in q[:, 0]) + " | "
+        lines.append(f"| {build} | " + " | ".join(f"{v:.2f}" for v in q[:, 0]) + " | "
                      + " | ".join(f"{v:.2f}" for v in q[:, 1]) + " |")
     if args.data.is_dir():
         from animatable.data.real import real_bodies

@@ -77,7 +77,7 @@ def test_chibi_proportions_put_a_big_head_on_short_legs(body):
     rng = np.random.default_rng(5)
     s = body.skeleton
     def shares(chibi):  # heights of the hips and of the head's base, as shares of the character's height
-        b = on_the_floor(stylised(body, random_bone_scales(s, rng, chibi=chibi)))
+        b = on_the_floor(stylised(body, random_bone_scales(s, rng, build="chibi" if chibi else "plain")))
         y = b.heads[[s.index("mixamorig:Hips"), s.index("mixamorig:Head")], 1] - b.vertices[:, 1].min()
         return y / np.ptp(b.vertices[:, 1])
     plain, chibi = np.array([shares(False) for _ in range(20)]), np.array([shares(True) for _ in range(20)])
@@ -85,12 +85,28 @@ def test_chibi_proportions_put_a_big_head_on_short_legs(body):
     assert np.median(chibi[:, 0]) < np.median(plain[:, 0]) - 0.1
 
 
+def test_short_legged_bodies_sit_low_under_a_high_head(body):
+    """Between the plain draw and chibi: hips lower than plain draws put them, the head's base higher than chibi's."""
+    from animatable.data.bodies import on_the_floor
+
+    rng = np.random.default_rng(7)
+    s = body.skeleton
+    def shares(build):  # heights of the hips and of the head's base, as shares of the character's height
+        b = on_the_floor(stylised(body, random_bone_scales(s, rng, build=build)))
+        y = b.heads[[s.index("mixamorig:Hips"), s.index("mixamorig:Head")], 1] - b.vertices[:, 1].min()
+        return y / np.ptp(b.vertices[:, 1])
+    plain, chibi, short = (np.array([shares(b) for _ in range(30)]) for b in ("plain", "chibi", "short-legged"))
+    assert np.median(short[:, 0]) < np.median(plain[:, 0]) - 0.1                # the hips low ...
+    assert np.median(short[:, 1]) > np.median(chibi[:, 1]) + 0.1                # ... the head not sunk with them
+    assert np.median(short[:, 1] - short[:, 0]) > np.median(plain[:, 1] - plain[:, 0]) + 0.05  # a long torso
+
+
 def test_chibi_limbs_are_stubby_short_but_not_thin(body):
     s = body.skeleton
     rng = np.random.default_rng(6)
     thigh = s.index("mixamorig:LeftUpLeg")
     def along_across(chibi):  # the thigh's scale along and across
-        return np.array([random_bone_scales(s, rng, chibi=chibi)[thigh] for _ in range(200)])
+        return np.array([random_bone_scales(s, rng, build="chibi" if chibi else "plain")[thigh] for _ in range(200)])
     plain, chibi = along_across(False), along_across(True)
     assert np.median(chibi[:, 0]) < 0.6 * np.median(plain[:, 0])                # shorter ...
     assert chibi[:, 1].min() >= 0.8 - 1e-9 and np.median(chibi[:, 1]) > np.median(plain[:, 1])  # ... not thinner

@@ -104,21 +104,29 @@ CHIBI_LENGTHS = {**LENGTHS, "Head": (2.5, 4.5), "Neck": (0.4, 1.0), "Spine": (0.
 # chibi limbs are stubby: short, but as thick as a plain limb or thicker (these are not relative to the length), as
 # the dev set's platformer character (hips at 13 % of its height) has them
 CHIBI_LIMB_WIDTHS = {"Arm": (0.8, 1.8), "Leg": (0.8, 1.8)}
+# short-legged: cartoon bodies between the two (aliens, robots, frogs, dwarves): a long torso and a plain-to-big head
+# on short, thick legs, so the hips sit at a quarter to two fifths of the height with the head's base still high up
+# (the plain draw never puts the hips below a third, and the chibi one keeps the head's base below two thirds)
+SHORT_LEGGED_LENGTHS = {**LENGTHS, "Head": (1.0, 2.5), "Spine": (1.0, 1.6), "Arm": (0.6, 1.3), "Leg": (0.3, 0.65),
+                        "Foot": (0.8, 1.8)}
+SHORT_LEGGED_LIMB_WIDTHS = {"Leg": (0.8, 1.8)}
+BUILDS = {"plain": (LENGTHS, {}), "chibi": (CHIBI_LENGTHS, CHIBI_LIMB_WIDTHS),
+          "short-legged": (SHORT_LEGGED_LENGTHS, SHORT_LEGGED_LIMB_WIDTHS)}
 
 
 def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: float = 1.0,
-                       chibi: bool = False) -> np.ndarray:
-    """(K, 2) per-bone scales along and across each bone for a random cartoon character, symmetric left/right:
-    heads up to 3x, limbs, torso, hands and feet from 0.6x to 1.6x long, limbs up to 2.2x as thick for
-    their length (short stout limbs, wide torsos); ``chibi``: heads 2.5-4.5x on short bodies with stubby limbs
-    (CHIBI_LENGTHS, CHIBI_LIMB_WIDTHS). ``strength`` 0 gives all ones."""
+                       build: str = "plain") -> np.ndarray:
+    """(K, 2) per-bone scales along and across each bone for a random cartoon character, symmetric left/right.
+    ``build`` (BUILDS): "plain": heads up to 3x, limbs, torso, hands and feet from 0.6x to 1.6x long, limbs up to
+    2.2x as thick for their length (short stout limbs, wide torsos); "chibi": heads 2.5-4.5x on short bodies with
+    stubby limbs; "short-legged": a long torso on short thick legs. ``strength`` 0 gives all ones."""
     def pick(lo, hi):
         return float(np.exp(rng.uniform(np.log(lo), np.log(hi)) * strength))
 
-    length = {g: pick(*r) for g, r in (CHIBI_LENGTHS if chibi else LENGTHS).items()}
+    lengths, limb_widths = BUILDS[build]
+    length = {g: pick(*r) for g, r in lengths.items()}
     width = {g: length[g] * (pick(*WIDTHS[g]) if g in WIDTHS else 1.0) for g in LENGTHS}
-    if chibi:
-        width.update({g: pick(*r) for g, r in CHIBI_LIMB_WIDTHS.items()})
+    width.update({g: pick(*r) for g, r in limb_widths.items()})             # absolute: not thinner for being short
     out = np.ones((skeleton.n_bones, 2))
     for k, name in enumerate(skeleton.names):
         group = BONE_GROUPS.get(name.split(":")[-1].replace("Left", "").replace("Right", ""))

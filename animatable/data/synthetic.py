@@ -26,6 +26,7 @@ class SampleConfig:
     stylise: float = 1.0            # strength of random cartoon proportions (0: realistic bodies only)
     accessories: float = 0.5        # chance scale for clothes, hair, hats, props, eyeballs and mesh variety
     chibi: float = 0.0              # share of samples with chibi proportions (a big head on a short body)
+    short_legged: float = 0.0       # share of samples with a long torso on short legs (data.bodies.BUILDS)
     animal_parts: float = 0.0       # share of samples grown ears and a tail weighted to the head and hips
     extra_bones: bool = False       # grow ears and a tail (the ears-tail skeleton, for the extra-bone fine-tune)
     motion_fraction: float = 0.5    # share of posed samples taking a frame of a motion clip (when a library is given)
@@ -69,8 +70,10 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
                   mask: np.ndarray | None = None, library: PoseLibrary | None = None) -> dict:
     """A random cartoon version of ``body`` in a random pose (or the T-pose for ``rest_fraction`` of samples)."""
     skeleton = body.skeleton
-    if config.chibi and rng.random() < config.chibi:
-        scales = random_bone_scales(skeleton, rng, strength=config.stylise, chibi=True)
+    u = rng.random() if config.chibi or config.short_legged else 1.0
+    if u < config.chibi + config.short_legged:
+        build = "chibi" if u < config.chibi else "short-legged"
+        scales = random_bone_scales(skeleton, rng, strength=config.stylise, build=build)
     else:
         scales = random_bone_scales(skeleton, rng, strength=config.stylise * np.sqrt(rng.random()))  # skewed to strong
     body = dressed(on_the_floor(stylised(body, scales)), rng, config.accessories)
