@@ -39,6 +39,9 @@ QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 8, 256, 128  # the quick check: every
                         # 128 latents: on 152 inputs it lets through 75 of 76 facing away and 23 of 76 facing +Z to
                         # the second reading (every 4th, 512 queries: 74 and 27) at 0.063 s instead of 0.082
                         # (benchmarks/results/quick_facing.md, twelfth session)
+CHECK_POINTS = 100_000   # the facing check reads the character turned round with weights at this many of its
+                        # points (spread); only a turn it takes is read again at all of them (a 3.4M-vertex mesh:
+                        # 6.4 s for a look it then threw away; benchmarks/rig_speed.py --one 7000000)
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
                         # was rightly turned round by the full reading (docs/evaluation.md's turned row)
@@ -56,12 +59,17 @@ class Reading:
     around: bool = False                # turned half round: it faced away
     facing_doubt: bool = False          # read both ways round, the facing cues split (`turned_around`)
 
-    def read_turned(self, M: np.ndarray, predictor: Predictor, **changes) -> "Reading":
-        """This reading's character turned by the rigid M (4, 4) about its own frame, and read again."""
+    def read_turned(self, M: np.ndarray, predictor: Predictor, at: np.ndarray | None = None, **changes) -> "Reading":
+        """This reading's character turned by the rigid M (4, 4) about its own frame, and read again: weights at
+        every point, or only at the points indexed by ``at`` (sorted, holding the decoded ones: a look before
+        deciding, not a reading to keep)."""
         R = M[:3, :3]
         character, samples, normals = turned(self.character, M), transforms.apply(M, self.samples), self.normals @ R.T
-        return replace(self, character=character, samples=samples, normals=normals, turn=M @ self.turn,
-                       pred=predictor(samples, normals, character.points), **changes)
+        points = character.points
+        pred = (predictor(samples, normals, points) if at is None else    # the same decoded points either way
+                predictor(samples, normals, points[at], np.searchsorted(at, spread_subset(len(points), DECODED_QUERIES))))
+        return replace(self, character=character, samples=samples, normals=normals, turn=M @ self.turn, pred=pred,
+                       **changes)
 
 
 def settled(reading: Reading, predictor: Predictor) -> Reading:
@@ -178,7 +186,8 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     knight, its leg kicked sideways, read at 1.26 and every cue pointed the wrong way; the fifth read it at 0.50, the
     cues still wrong, and turn it round), whose toes reach less than SURE_FACING forward,
     and whose weights at an eighth of the samples (`Predictor.entropy`, ~0.06 s) are not clearly surer (by
-    QUICK_MARGIN) as it is. Skeletons without toes are left as they are."""
+    QUICK_MARGIN) as it is. On a big mesh it decodes the same vertices but blends weights to CHECK_POINTS of the
+    rest only, and a turn it takes is read again in full. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
@@ -190,12 +199,17 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
                                     np.stack([np.eye(3), HALF_TURN]), n_queries=QUICK_QUERIES, n_latents=QUICK_LATENTS)
     if half >= as_is + QUICK_MARGIN:
         return None
-    back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor, around=True)
-    turn, doubt = facing_vote(reach, toe_reach(back.pred, back.character.points, s),
-                              entropy, mean_entropy(back.pred.weights[rows]),
+    M = transforms.about(HALF_TURN, unit_frame(reading.samples)[0])
+    n = len(pred.weights)
+    at = np.union1d(spread_subset(n, CHECK_POINTS), rows)                   # (P,) sorted; all points when few
+    back = reading.read_turned(M, predictor, around=True, at=None if len(at) == n else at)
+    turn, doubt = facing_vote(reach, toe_reach(back.pred, back.character.points[at], s),
+                              entropy, mean_entropy(back.pred.weights[np.searchsorted(at, rows)]),
                               foot_reach(pred, reading.samples, s), foot_reach(back.pred, back.samples, s))
     if not (turn or doubt):
         return None
+    if turn and len(at) < n:
+        back = reading.read_turned(M, predictor, around=True)               # kept: weights at every point
     return replace(back if turn else reading, facing_doubt=doubt)
 
 

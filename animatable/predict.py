@@ -68,9 +68,11 @@ class Predictor:
         return self.model.cfg.n_points
 
     @torch.no_grad()
-    def __call__(self, points: np.ndarray, normals: np.ndarray, queries: np.ndarray | None = None) -> Prediction:
+    def __call__(self, points: np.ndarray, normals: np.ndarray, queries: np.ndarray | None = None,
+                 anchors: np.ndarray | None = None) -> Prediction:
         """Surface samples (N, 3) with normals (N, 3) (zeros when unknown) and query points (Q, 3), input frame;
-        without queries (or for a bones-only model) no weights."""
+        without queries (or for a bones-only model) no weights. The network decodes weights at the queries indexed
+        by ``anchors`` (A,) (default: a spread DECODED_QUERIES of them) and blends the rest from them."""
         m = self.model
         if m.weights is None:
             queries = None
@@ -79,7 +81,8 @@ class Predictor:
         both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
         idx = latent_indices(unit, self.model.cfg.n_latents)
         batch_normals = np.stack([normals, normals @ MIRROR])
-        anchors = None if queries is None else spread_subset(len(queries), DECODED_QUERIES)  # (A,) decoded queries
+        if queries is not None and anchors is None:
+            anchors = spread_subset(len(queries), DECODED_QUERIES)                 # (A,) decoded queries
         with autocast():
             latents = m.encoder(torch.as_tensor(both, dtype=torch.float32), torch.as_tensor(batch_normals, dtype=torch.float32),
                                 torch.as_tensor(np.stack([idx, idx])))                  # (2, M, C)

@@ -791,3 +791,24 @@ def test_numpy_blas_runs_on_one_thread_while_rigging_and_is_given_back():
     rig_character(read_character(SAMPLE), Predictor.load(), progress=lambda stage: seen.append(blas()))
     assert seen and all(threads == [1] * len(before) for threads in seen)
     assert blas() == before
+
+
+def test_the_facing_check_looks_at_a_subset_of_a_big_mesh_and_keeps_a_full_reading(tmp_path, monkeypatch):
+    """Above CHECK_POINTS points the turned-round look blends weights to a spread subset only (the same decoded
+    vertices): the facing-away sample is still turned round, and the kept reading has weights at every vertex,
+    equal to the full look's."""
+    from animatable import orientation
+
+    path, _ = facing_away_copy(tmp_path)
+    full = animatable.rig(path)
+    looks = []
+    read_turned = orientation.Reading.read_turned
+    def spy(self, M, predictor, at=None, **changes):
+        looks.append(None if at is None else len(at))
+        return read_turned(self, M, predictor, at=at, **changes)
+    monkeypatch.setattr(orientation.Reading, "read_turned", spy)
+    monkeypatch.setattr(orientation, "CHECK_POINTS", 300)
+    small = animatable.rig(path)
+    assert full.report["turned_around"] and small.report["turned_around"]
+    assert looks[0] is not None and looks[0] < full.character.vertices.shape[0] and looks[-1] is None  # look, then keep
+    assert small.weights.shape == full.weights.shape and np.abs(small.weights - full.weights).max() < 1e-5
