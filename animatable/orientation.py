@@ -14,7 +14,7 @@ from .geometry import transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle
 from .geometry.sampling import spread_subset
 from .io import Mesh, Splats
-from .predict import DECODED_QUERIES, Prediction, Predictor, mean_entropy
+from .predict import Prediction, Predictor, decoded_rows, mean_entropy
 from .skeleton import Skeleton
 
 HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis
@@ -67,7 +67,7 @@ class Reading:
         character, samples, normals = turned(self.character, M), transforms.apply(M, self.samples), self.normals @ R.T
         points = character.points
         pred = (predictor(samples, normals, points) if at is None else    # the same decoded points either way
-                predictor(samples, normals, points[at], np.searchsorted(at, spread_subset(len(points), DECODED_QUERIES))))
+                predictor(samples, normals, points[at], np.searchsorted(at, decoded_rows(len(points)))))
         return replace(self, character=character, samples=samples, normals=normals, turn=M @ self.turn, pred=pred,
                        **changes)
 
@@ -192,7 +192,7 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
         return None
     reach = toe_reach(pred, reading.character.points, s)
-    rows = spread_subset(len(pred.weights), DECODED_QUERIES)                 # entropy at the decoded vertices
+    rows = decoded_rows(len(pred.weights))                                   # entropy at the decoded vertices
     if reach >= SURE_FACING or (entropy := mean_entropy(pred.weights[rows])) >= FACING_ENTROPY:
         return None
     as_is, half = predictor.entropy(reading.samples[::QUICK_STEP], reading.normals[::QUICK_STEP],

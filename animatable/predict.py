@@ -82,7 +82,7 @@ class Predictor:
         idx = latent_indices(unit, self.model.cfg.n_latents)
         batch_normals = np.stack([normals, normals @ MIRROR])
         if queries is not None and anchors is None:
-            anchors = spread_subset(len(queries), DECODED_QUERIES)                 # (A,) decoded queries
+            anchors = decoded_rows(len(queries))                                    # (A,) decoded queries
         with autocast():
             latents = m.encoder(torch.as_tensor(both, dtype=torch.float32), torch.as_tensor(batch_normals, dtype=torch.float32),
                                 torch.as_tensor(np.stack([idx, idx])))                  # (2, M, C)
@@ -171,6 +171,12 @@ class Predictors:
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]
+
+
+def decoded_rows(n: int) -> np.ndarray:
+    """(A,) sorted indices of the n queries whose weights the network decodes unless told otherwise (the rest are
+    blended from them): a spread DECODED_QUERIES of them, all when fewer."""
+    return spread_subset(n, DECODED_QUERIES)
 
 
 def mean_entropy(weights: np.ndarray) -> np.ndarray | float:

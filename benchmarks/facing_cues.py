@@ -19,13 +19,12 @@ from animatable.data.shards import AnnySource, sample_at
 from animatable.data.real import standard_body
 from animatable.data.synthetic import SampleConfig
 from animatable.eval.evaluate import character_rng, posed_input
-from animatable.geometry.sampling import spread_subset
 from animatable.io import Frame, Splats, read_character
 from animatable.orientation import HALF_TURN, Reading, facing_vote, foot_reach, toe_reach
 from animatable.geometry import transforms
 from animatable.data.batches import unit_frame
 from animatable.pipeline import SAMPLE
-from animatable.predict import DECODED_QUERIES, Predictor, mean_entropy
+from animatable.predict import Predictor, decoded_rows, mean_entropy
 from animatable.rigging import surface_samples
 from tables import character_parser, write_results
 
@@ -34,7 +33,7 @@ def cues(predictor: Predictor, reading: Reading) -> tuple[float, ...]:
     """(toe reach as it is, turned round; weight entropy as it is, turned round; foot reach as it is, turned) for
     one reading."""
     s = predictor.skeleton
-    rows = spread_subset(len(reading.pred.weights), DECODED_QUERIES)
+    rows = decoded_rows(len(reading.pred.weights))
     back = reading.read_turned(transforms.about(HALF_TURN, unit_frame(reading.samples)[0]), predictor)
     return (toe_reach(reading.pred, reading.character.points, s), toe_reach(back.pred, back.character.points, s),
             mean_entropy(reading.pred.weights[rows]), mean_entropy(back.pred.weights[rows]),

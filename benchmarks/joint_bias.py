@@ -21,7 +21,8 @@ from animatable.predict import WEIGHTS, Predictor
 from animatable.rigging import RigOptions, rig_character
 from tables import DEV_SET, write_results
 
-OUTLIERS = ("quaternius_platformer_character",)  # misread as a whole (joint error ~20 %): its offsets say nothing of conventions
+MISREAD = 2.0   # a character whose body-joint error is over this many times the median is misread as a whole:
+                # its offsets say nothing of conventions and are left out of the shared offset
 
 
 def offsets(path: Path, predictor: Predictor) -> tuple[np.ndarray, np.ndarray] | None:
@@ -35,13 +36,17 @@ def offsets(path: Path, predictor: Predictor) -> tuple[np.ndarray, np.ndarray] |
     return 100 * (heads - body.heads) / np.ptp(body.vertices[:, 1]), mask & ~predictor.skeleton.fingers
 
 
-def left_out_error(d: dict[str, tuple[np.ndarray, np.ndarray]], name: str) -> float:
+def mean_error(off: np.ndarray, mask: np.ndarray) -> float:
+    return float(np.linalg.norm(off[mask], axis=1).mean())
+
+
+def left_out_error(d: dict[str, tuple[np.ndarray, np.ndarray]], name: str, misread: set[str]) -> float:
     """Mean body-joint error of ``name`` after subtracting, bone by bone, the other characters' mean offset."""
     off, mask = d[name]
-    others = [d[o] for o in d if o != name and o not in OUTLIERS]
+    others = [d[o] for o in d if o != name and o not in misread]
     have = np.array([m for _, m in others])                                 # (C, K)
     mean = np.einsum("ck,cki->ki", have, np.array([o for o, _ in others])) / np.maximum(have.sum(0), 1)[:, None]
-    return float(np.linalg.norm((off - mean)[mask], axis=1).mean())
+    return mean_error(off - mean, mask)
 
 
 def main():
@@ -53,11 +58,13 @@ def main():
     predictor = Predictor.load(args.weights)
     d = {p.stem: o for p in sorted(args.data.glob("*.glb")) if (o := offsets(p, predictor)) is not None}
     names = predictor.skeleton.names
-    typical = [n for n in d if n not in OUTLIERS]
+    raw = {n: mean_error(*d[n]) for n in d}
+    misread = {n for n in d if raw[n] > MISREAD * np.median(list(raw.values()))}
+    typical = [n for n in d if n not in misread]
     lines = ["# Joint offsets against the dev set's rigs", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/joint_bias.py` "
              f"(weights `{Path(args.weights).name}`). Rest inputs of {len(d)} humanoids; the per-bone rows leave out "
-             f"{', '.join(OUTLIERS)} (misread as a whole). Offsets: predicted minus true head, % of height "
+             f"{', '.join(sorted(misread))} (body-joint error over {MISREAD:g}x the median: misread as a whole). Offsets: predicted minus true head, % of height "
              "(x to the character's left, y up, z forward).", "",
              "| bone | characters | mean offset x | y | z | mean error | error of the mean offset |", "|---|---|---|---|---|---|---|"]
     for k in np.flatnonzero(np.any([d[n][1] for n in typical], 0)):
@@ -66,12 +73,9 @@ def main():
         lines.append(f"| {names[k].split(':')[-1]} | {len(o)} | {mean[0]:+.1f} | {mean[1]:+.1f} | {mean[2]:+.1f} | "
                      f"{np.linalg.norm(o, axis=1).mean():.1f} | {np.linalg.norm(mean):.1f} |")
     lines += ["", "| character | body joint error % | with the others' mean offsets removed % |", "|---|---|---|"]
-    raw, fixed = [], []
-    for n, (off, mask) in d.items():
-        raw.append(float(np.linalg.norm(off[mask], axis=1).mean()))
-        fixed.append(left_out_error(d, n))
-        lines.append(f"| {n} | {raw[-1]:.2f} | {fixed[-1]:.2f} |")
-    lines.append(f"| **mean** | **{np.mean(raw):.2f}** | **{np.mean(fixed):.2f}** |")
+    fixed = {n: left_out_error(d, n, misread) for n in d}
+    lines += [f"| {n} | {raw[n]:.2f} | {fixed[n]:.2f} |" for n in d]
+    lines.append(f"| **mean** | **{np.mean(list(raw.values())):.2f}** | **{np.mean(list(fixed.values())):.2f}** |")
     write_results("joint_bias", lines)
     print("\n".join(lines))
 
