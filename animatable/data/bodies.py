@@ -67,6 +67,19 @@ def t_posed(body: Body) -> Body:
     return posed_by_bones(body, local)
 
 
+def level_clavicles(body: Body) -> Body:
+    """The body with each clavicle's head (``Shoulder``) lowered or raised to its upper arm's height: the clavicle
+    lies level in the T-pose. anny's `mixamo` rig starts it 3.4-4.7 % of the height above the arm, by the neck; the
+    dev set's three rig families (Mesh2Motion, Quaternius, three.js's robot) start it 0-6.4 % below (median 1.8 %),
+    and the seventh weights, trained on anny's, put it 6.8 % too high on all ten of its characters
+    (benchmarks/results/joint_bias.md). Only those two heads move; vertices, weights and tails stay."""
+    s = body.skeleton
+    heads = body.heads.copy()
+    for side in ("Left", "Right"):
+        heads[s.index(f"mixamorig:{side}Shoulder"), 1] = heads[s.index(f"mixamorig:{side}Arm"), 1]
+    return replace(body, heads=heads)
+
+
 def stylised(body: Body, scales: np.ndarray) -> Body:
     """Cartoon proportions: bone k and the geometry it carries grow about its head by ``scales[k, 0]`` along the
     bone and ``scales[k, 1]`` across it ((K, 2); a (K,) array scales both ways alike), so limbs can be short and
@@ -177,7 +190,7 @@ class AnnyBodies:
         for b in range(B):
             body = t_posed(Body(vertices=verts[b], faces=self.faces, weights=self.weights, heads=heads[b], tails=tails[b],
                                 skeleton=self.skeleton, info={"phenotype": dict(zip(PHENOTYPES, map(float, phenotypes[b])))}))
-            result.append(on_the_floor(body))
+            result.append(on_the_floor(level_clavicles(body)))
         return result
 
 
