@@ -240,6 +240,19 @@ def test_animal_ears_and_tail_follow_the_head_and_hips_on_the_standard_skeleton(
     check_ground_truth(eared, random_pose(s, rng), rng)
 
 
+def test_ears_grow_with_a_big_head(body):
+    """The same draw of ears on a head grown 4x is twice as long (the square root of the head's growth)."""
+    from animatable.data.accessories import chain_tubes
+    from animatable.skeleton import load_skeleton
+    et = load_skeleton("ears-tail")
+    scales = np.ones(body.skeleton.n_bones)
+    scales[body.skeleton.index("mixamorig:Head")] = 4.0
+    ear = et.index("LeftEar1")
+    length = lambda b: np.linalg.norm(b.tails[ear] - b.heads[ear])
+    plain, big = (chain_tubes(b, et, 0.03, np.random.default_rng(3)) for b in (body, stylised(body, scales)))
+    assert length(big) == pytest.approx(2 * length(plain), rel=1e-6)
+
+
 def test_robes_and_capes_bridge_the_body_with_transferred_weights(body):
     from animatable.data.accessories import draped
     rng = np.random.default_rng(2)

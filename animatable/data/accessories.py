@@ -175,7 +175,7 @@ def chain_tubes(body: Body, skeleton: Skeleton, radius: float, rng: np.random.Ge
     heads = np.vstack([body.heads, skeleton.heads[K0:] + _extra_offset(body, skeleton)])
     tails = np.vstack([body.tails, skeleton.tails[K0:] + _extra_offset(body, skeleton)])
     if rng is not None:
-        heads, tails = _reshaped_chains(heads, tails, skeleton, K0, rng)
+        heads, tails = _reshaped_chains(heads, tails, skeleton, K0, rng, _root_growth(body, skeleton))
     grown = replace(body, weights=np.hstack([body.weights, np.zeros((len(body.weights), K - K0), np.float32)]),
                     heads=heads, tails=tails, skeleton=skeleton)
     for k in range(K0, K):
@@ -197,16 +197,33 @@ def animal_parts(body: Body, rng: np.random.Generator) -> Body:
     s, K0 = grown.skeleton, body.skeleton.n_bones
     W = grown.weights[:, :K0].copy()
     for k in range(K0, s.n_bones):                                          # a handful of bones
-        root = k
-        while root >= K0:
-            root = s.parents[root]
-        W[:, root] += grown.weights[:, k]
+        W[:, _chain_root(s, k, K0)] += grown.weights[:, k]
     return replace(grown, weights=W, heads=grown.heads[:K0], tails=grown.tails[:K0], skeleton=body.skeleton)
 
 
-def _reshaped_chains(heads: np.ndarray, tails: np.ndarray, skeleton: Skeleton, K0: int, rng: np.random.Generator):
-    """Bones K0.. (chains rooted on the body) scaled by 0.5-3x, leant up to 40 degrees at the root and curled up to
-    25 degrees per further bone; a Right chain mirrors its Left partner. Loops over bones (a handful), not vertices."""
+def _root_growth(body: Body, skeleton: Skeleton) -> np.ndarray:
+    """(K - K0,) for each extra bone of ``skeleton``, the square root of how much longer the body bone its chain
+    hangs from (head, hips) is on ``body`` than on the template: ears grow with a big cartoon head, if not as fast
+    (a 4x chibi head: 2x; the dev set's platformer has ears 0.7 as long as its head, which is half its height)."""
+    K0 = body.skeleton.n_bones
+    length = lambda h, t: np.linalg.norm(t - h, axis=-1)
+    ratio = length(body.heads, body.tails) / np.maximum(length(skeleton.heads[:K0], skeleton.tails[:K0]), 1e-9)
+    roots = np.array([_chain_root(skeleton, k, K0) for k in range(K0, skeleton.n_bones)], int)
+    return np.sqrt(ratio[roots])
+
+
+def _chain_root(skeleton: Skeleton, k: int, K0: int) -> int:
+    """The body bone (index < K0) the extra bone k's chain hangs from."""
+    while k >= K0:
+        k = skeleton.parents[k]
+    return k
+
+
+def _reshaped_chains(heads: np.ndarray, tails: np.ndarray, skeleton: Skeleton, K0: int, rng: np.random.Generator,
+                     growth: np.ndarray):
+    """Bones K0.. (chains rooted on the body) scaled by 0.5-3x times their ``growth`` ((K - K0,), `_root_growth`),
+    leant up to 40 degrees at the root and curled up to 25 degrees per further bone; a Right chain mirrors its Left
+    partner. Loops over bones (a handful), not vertices."""
     from ..geometry.rotations import axis_angle_to_matrix
 
     heads, tails = heads.copy(), tails.copy()
@@ -224,7 +241,7 @@ def _reshaped_chains(heads: np.ndarray, tails: np.ndarray, skeleton: Skeleton, K
         turn[k] = axis_angle_to_matrix(lean) if p < K0 else turn[p] @ axis_angle_to_matrix(curl)  # as for a left chain
         R = flip @ turn[k] @ flip if name.startswith("Right") else turn[k]
         start = heads[k] if p < K0 else tails[p]
-        bone = R @ (tails[k] - heads[k]) * scale
+        bone = R @ (tails[k] - heads[k]) * scale * growth[k - K0]
         heads[k], tails[k] = start, start + bone
     return heads, tails
 
@@ -235,9 +252,7 @@ def _extra_offset(body: Body, skeleton: Skeleton) -> np.ndarray:
     K0 = body.skeleton.n_bones
     out = np.zeros((skeleton.n_bones - K0, 3))
     for k in range(K0, skeleton.n_bones):
-        p = skeleton.parents[k]
-        while p >= K0:
-            p = skeleton.parents[p]
+        p = _chain_root(skeleton, k, K0)
         anchor = body.tails[p] if skeleton.names[p].endswith("Head") else body.heads[p]
         template = skeleton.tails[p] if skeleton.names[p].endswith("Head") else skeleton.heads[p]
         out[k - K0] = anchor - template
