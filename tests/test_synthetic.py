@@ -145,6 +145,8 @@ def test_anny_bodies_are_t_posed_standard_skeletons(skeleton):
         clavicle = body.skeleton.index("mixamorig:LeftShoulder")
         assert body.heads[clavicle, 1] == pytest.approx(body.heads[arm, 1])  # level with the arm (anny's: 3-5 % higher)
         assert 0 < body.heads[clavicle, 0] < 0.8 * body.heads[arm, 0]       # still starting in by the spine
+        thighs = body.heads[[body.skeleton.index("mixamorig:LeftUpLeg"), body.skeleton.index("mixamorig:RightUpLeg")], 1]
+        assert body.heads[0, 1] == pytest.approx(thighs.mean())              # hips level with the thighs (anny's: 2 % up)
         assert body.vertices[:, 1].min() == pytest.approx(0, abs=1e-6)
         check_ground_truth(body, random_pose(body.skeleton, np.random.default_rng(5)), np.random.default_rng(6))
     assert np.ptp(bodies[0].vertices[:, 1]) != pytest.approx(np.ptp(bodies[1].vertices[:, 1]), rel=0.02)

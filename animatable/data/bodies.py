@@ -67,16 +67,20 @@ def t_posed(body: Body) -> Body:
     return posed_by_bones(body, local)
 
 
-def level_clavicles(body: Body) -> Body:
-    """The body with each clavicle's head (``Shoulder``) lowered or raised to its upper arm's height: the clavicle
-    lies level in the T-pose. anny's `mixamo` rig starts it 3.4-4.7 % of the height above the arm, by the neck; the
-    dev set's three rig families (Mesh2Motion, Quaternius, three.js's robot) start it 0-6.4 % below (median 1.8 %),
-    and the seventh weights, trained on anny's, put it 6.8 % too high on all ten of its characters
-    (benchmarks/results/joint_bias.md). Only those two heads move; vertices, weights and tails stay."""
+def dev_set_joints(body: Body) -> Body:
+    """The body with two joints moved to where rigs outside anny put them: each clavicle's head (``Shoulder``)
+    level with its upper arm's, and the hips' head level with the thighs' (mean height). anny's `mixamo` rig starts
+    the clavicle 3.4-4.7 % of the height above the arm, by the neck, and the hips 1.8-2.6 % above the thighs; the
+    dev set's three rig families (Mesh2Motion, Quaternius, three.js's robot) start the clavicle 0-6.4 % below the
+    arm (median 1.8 %) and the hips 0.3-6.8 % below the thighs in 10 of 12, and the seventh weights, trained on
+    anny's, put them 6.8 % and 3.4 % too high on all ten characters (benchmarks/results/joint_bias.md). Only those
+    three heads move (x and z kept); vertices, weights and tails stay."""
     s = body.skeleton
     heads = body.heads.copy()
+    y = lambda name: heads[s.index(f"mixamorig:{name}"), 1]
     for side in ("Left", "Right"):
-        heads[s.index(f"mixamorig:{side}Shoulder"), 1] = heads[s.index(f"mixamorig:{side}Arm"), 1]
+        heads[s.index(f"mixamorig:{side}Shoulder"), 1] = y(f"{side}Arm")
+    heads[s.index("mixamorig:Hips"), 1] = (y("LeftUpLeg") + y("RightUpLeg")) / 2
     return replace(body, heads=heads)
 
 
@@ -190,7 +194,7 @@ class AnnyBodies:
         for b in range(B):
             body = t_posed(Body(vertices=verts[b], faces=self.faces, weights=self.weights, heads=heads[b], tails=tails[b],
                                 skeleton=self.skeleton, info={"phenotype": dict(zip(PHENOTYPES, map(float, phenotypes[b])))}))
-            result.append(on_the_floor(level_clavicles(body)))
+            result.append(on_the_floor(dev_set_joints(body)))
         return result
 
 
