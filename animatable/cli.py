@@ -54,7 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="Markdown page (a .json of every row and PNG figures in images/ beside it)")
     ev.add_argument("--synthetic", type=int, default=0, metavar="N", help="also N held-out synthetic samples (needs anny)")
     ev.add_argument("--blender", action="store_true", help="add Blender's automatic weights as a baseline (needs Blender)")
-    ev.add_argument("--weights", type=Path, default=None, help="network weights to score (default: the shipped ones)")
+    ev.add_argument("--weights", type=Path, default=None, help="rigging network weights to score (default: the shipped ones); "
+                    "orientation stays with the shipped orient_cpu.pt")
 
     anim = sub.add_parser("animate", help="play a motion on a rigged character and export it")
     anim.add_argument("rigged", type=Path, help="rigged GLB/VRM/FBX, or a rigged splat PLY with its .skeleton.json")

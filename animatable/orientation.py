@@ -74,9 +74,47 @@ class Reading:
 
 def settled(reading: Reading, predictor: Predictor) -> Reading:
     """The reading after the turn search (`stood_up`) and the facing check (`turned_around`), each where it applies
-    (not both half turns: the search may have turned it round already)."""
+    (not both half turns: the search may have turned it round already).
+
+    Where the predictor has its own orientation network (`Predictor.orienter`, `predict.ORIENTERS`), that network
+    decides, and only where orientation is in question (`in_question`): it reads the character itself, settles
+    it, and the predictor reads it again only if it turned. Else ``reading`` stays as it is: an upright character
+    costs no second reading."""
+    orienter = predictor.orienter
+    if orienter is not predictor:
+        if not in_question(reading, predictor):
+            return reading
+        own = replace(reading, pred=orienter(reading.samples, reading.normals, reading.character.points))
+        done = settled(own, orienter)
+        if np.array_equal(done.turn, reading.turn):                         # left as it stands
+            return replace(reading, facing_doubt=done.facing_doubt)
+        return replace(done, pred=predictor(done.samples, done.normals, done.character.points))
     reading = stood_up(reading, predictor) or reading
     return reading if reading.around else turned_around(reading, predictor) or reading
+
+
+def in_question(reading: Reading, predictor: Predictor) -> bool:
+    """Whether the turn search or the facing check would look further at this reading: the gates of `stood_up`
+    (stance warnings, an unsure body, a shape deeper than wide) and of `turned_around` (toes short of SURE_FACING,
+    weights surer than FACING_ENTROPY, and a quick look by the orientation network not clearly surer as it is)."""
+    pred, s = reading.pred, predictor.skeleton
+    warnings, body, _ = stance_warnings(reading.character, s, pred.heads, pred.spread, reading.samples)
+    if warnings or body < BODY_UNSURE or deeper_than_wide(reading.samples):
+        return True
+    if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
+        return False
+    if (toe_reach(pred, reading.character.points, s) >= SURE_FACING
+            or mean_entropy(pred.weights[decoded_rows(len(pred.weights))]) >= FACING_ENTROPY):
+        return False
+    as_is, half = quick_look(reading, predictor.orienter)
+    return bool(half < as_is + QUICK_MARGIN)
+
+
+def quick_look(reading: Reading, predictor: Predictor) -> tuple[float, float]:
+    """The weights' entropy at an eighth of the samples as they stand and turned half round (~0.06 s)."""
+    as_is, half = predictor.entropy(reading.samples[::QUICK_STEP], reading.normals[::QUICK_STEP],
+                                    np.stack([np.eye(3), HALF_TURN]), n_queries=QUICK_QUERIES, n_latents=QUICK_LATENTS)
+    return float(as_is), float(half)
 
 
 def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
@@ -195,8 +233,7 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     rows = decoded_rows(len(pred.weights))                                   # entropy at the decoded vertices
     if reach >= SURE_FACING or (entropy := mean_entropy(pred.weights[rows])) >= FACING_ENTROPY:
         return None
-    as_is, half = predictor.entropy(reading.samples[::QUICK_STEP], reading.normals[::QUICK_STEP],
-                                    np.stack([np.eye(3), HALF_TURN]), n_queries=QUICK_QUERIES, n_latents=QUICK_LATENTS)
+    as_is, half = quick_look(reading, predictor)
     if half >= as_is + QUICK_MARGIN:
         return None
     M = transforms.about(HALF_TURN, unit_frame(reading.samples)[0])

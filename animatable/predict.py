@@ -26,6 +26,12 @@ from .skinning.proximity import with_proximity
 
 WEIGHTS = Path(__file__).parent / "weights" / "fine_cpu.pt"
 SHIPPED = {"standard": WEIGHTS, "ears-tail": Path(__file__).parent / "weights" / "fine_ears_tail.pt"}  # fine stage by skeleton
+# The network whose readings settle which way a character stands and faces (`orientation.settled`), by skeleton:
+# the turn search and the facing check read its certainty (mirror spread, weight entropy, toe reach) against
+# thresholds chosen on it, and every fine-tune that improved the joints moved that calibration and rigged some
+# characters the wrong way round (MODEL_CARD.md). So the fine stage that rigs can change while this one stays; a
+# skeleton missing here settles orientation with its own rigger.
+ORIENTERS = {"standard": Path(__file__).parent / "weights" / "orient_cpu.pt"}
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 # Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine
 # and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over.
@@ -54,14 +60,20 @@ class Prediction:
 class Predictor:
     """A trained Rigger, loaded once, applied to one character at a time."""
 
-    def __init__(self, model: Rigger):
+    def __init__(self, model: Rigger, orienter: "Predictor | None" = None):
         self.model, self.skeleton = model, model.skeleton
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
         self.read_off = np.array([n.split(":")[-1] not in NETWORK_JOINTS for n in self.skeleton.names])  # (K,)
+        self.orienter = orienter or self                                           # settles up and facing (ORIENTERS)
 
     @classmethod
-    def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None) -> "Predictor":
-        return cls(load_rigger(weights, skeleton or load_skeleton("standard")))
+    def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None,
+             orienter: str | Path | None = None) -> "Predictor":
+        """The network in ``weights``; the turn search and the facing check read the one in ``orienter`` (the
+        same network where None, or where it is the same file)."""
+        skeleton = skeleton or load_skeleton("standard")
+        other = orienter is not None and Path(orienter).resolve() != Path(weights).resolve()
+        return cls(load_rigger(weights, skeleton), cls(load_rigger(orienter, skeleton)) if other else None)
 
     @property
     def n_points(self) -> int:
@@ -167,7 +179,7 @@ class Predictors:
                 raise InputError(f"{key}: no shipped weights for this skeleton ({weights.name}); use --skeleton standard "
                                  f"(or `animatable skin --skeleton {key}` for heat weights on a template)")
             try:
-                self.loaded[key] = Predictor.load(weights, skeleton=load_skeleton(skeleton))
+                self.loaded[key] = Predictor.load(weights, load_skeleton(skeleton), ORIENTERS.get(key))
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]

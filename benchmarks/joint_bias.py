@@ -17,7 +17,7 @@ import torch
 
 from animatable.data.real import standard_body
 from animatable.io import read_character
-from animatable.predict import WEIGHTS, Predictor
+from animatable.predict import ORIENTERS, WEIGHTS, Predictor
 from animatable.rigging import RigOptions, rig_character
 from tables import DEV_SET, write_results
 
@@ -55,7 +55,7 @@ def main():
     parser.add_argument("--weights", default=str(WEIGHTS))
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor = Predictor.load(args.weights)
+    predictor = Predictor.load(args.weights, orienter=ORIENTERS["standard"])  # stood and faced as `animatable rig` does
     d = {p.stem: o for p in sorted(args.data.glob("*.glb")) if (o := offsets(p, predictor)) is not None}
     names = predictor.skeleton.names
     raw = {n: mean_error(*d[n]) for n in d}

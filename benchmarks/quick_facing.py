@@ -21,7 +21,7 @@ from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig
 from animatable.geometry import transforms
 from animatable.io import read_character
-from animatable.predict import Predictor
+from animatable.predict import ORIENTERS, Predictor
 from animatable.rigging import surface_samples
 from tables import DEV_SET, write_results
 
@@ -35,7 +35,7 @@ def main():
     parser.add_argument("--synthetic", type=int, default=32)
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor = Predictor.load()
+    predictor = Predictor.load(ORIENTERS["standard"])                       # the network the facing check reads
     turns = np.stack([np.eye(3), orientation.HALF_TURN])
     wrong, seconds = np.zeros(len(SETTINGS), int), [[] for _ in SETTINGS]
     passed = np.zeros((len(SETTINGS), 2), int)                             # (settings, facing +Z / away) read again

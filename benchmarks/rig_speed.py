@@ -61,10 +61,10 @@ def resized(target: int):
 
 def timed_rigs(mesh, n: int) -> list[tuple[float, object]]:
     """(seconds, result) of ``n`` in-process rigs of ``mesh`` with the shipped weights, after a warm-up."""
-    from animatable.predict import Predictor
+    from animatable.predict import Predictors
     from animatable.rigging import rig_character
 
-    predictor = Predictor.load()
+    predictor = Predictors()("standard")                                   # the shipped networks, as `animatable rig`
     rig_character(mesh, predictor)                                          # warm-up
     runs = []
     for _ in range(n):

@@ -18,7 +18,7 @@ from animatable.data.real import standard_body
 from animatable.data.synthetic import pose_transforms
 from animatable.geometry.skinning import linear_blend
 from animatable.io import read_character
-from animatable.predict import Predictor
+from animatable.predict import Predictors
 from animatable.rigging import STRETCHED, RigOptions, rig_character
 from tables import DEV_SET, write_results
 
@@ -29,7 +29,7 @@ def main():
     parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor, rng = Predictor.load(), np.random.default_rng(0)
+    predictor, rng = Predictors()("standard"), np.random.default_rng(0)   # the shipped networks, as `animatable rig`
     lines = ["# Stretch of the surface by unposing", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/stretch.py`. "
              f"Share of edge length stretched or shrunk by more than 1.5x; the warning fires above {STRETCHED}.", "",

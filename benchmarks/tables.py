@@ -11,12 +11,13 @@ DEV_SET = Path(__file__).resolve().parent.parent.parent / "shared/data/character
 
 
 def character_parser(seed: int, seed_help: str | None = None) -> argparse.ArgumentParser:
-    """The options of the benchmarks that read held-out synthetic characters and the dev set with some weights:
-    --weights, --data, --synthetic (how many), --seed (their synthetic seed)."""
-    from animatable.predict import WEIGHTS
+    """The options of the orientation benchmarks, which read held-out synthetic characters and the dev set with some
+    weights (default: the shipped orientation network, `predict.ORIENTERS`): --weights, --data, --synthetic (how
+    many), --seed (their synthetic seed)."""
+    from animatable.predict import ORIENTERS
 
     parser = argparse.ArgumentParser()
-    parser.add_argument("--weights", type=Path, default=WEIGHTS)
+    parser.add_argument("--weights", type=Path, default=ORIENTERS["standard"])
     parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--synthetic", type=int, default=32)
     parser.add_argument("--seed", type=int, default=seed, help=seed_help)

@@ -277,6 +277,40 @@ def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_
     assert stance_note({"turned_deg": 180.0, "turned_sideways": False}) == "; stood up (180°)"
 
 
+def test_the_orientation_network_stands_the_character_and_the_rigging_network_rigs_it():
+    """`animatable rig` settles which way up and round with the shipped orientation network (its readings are what
+    the turn search's thresholds were chosen on), only where orientation is in question, and the rigging network
+    reads the character again where it was turned; an upright character is read once, by the rigging network."""
+    from animatable.model.network import load_rigger
+    from animatable.predict import ORIENTERS, WEIGHTS, Predictor, Predictors
+    from animatable.rigging import rig_character
+
+    shipped = Predictors()("standard")
+    one = Predictor.load(WEIGHTS, orienter=WEIGHTS)                         # the same file: one network
+    assert shipped.orienter is not shipped and one.orienter is one
+    calls = []
+
+    class Logged(Predictor):
+        def __call__(self, points, *args, **kwargs):
+            calls.append((self.name, points.copy()))
+            return super().__call__(points, *args, **kwargs)
+
+    orienter = Logged(load_rigger(ORIENTERS["standard"], shipped.skeleton))
+    rigger = Logged(load_rigger(WEIGHTS, shipped.skeleton), orienter)
+    orienter.name, rigger.name = "orienter", "rigger"
+    src = read_character(SAMPLE)
+    R = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back
+    result = rig_character(replace(src, vertices=src.vertices @ R.T, normals=None, rig=None), rigger)
+    assert result.report["turned_deg"] == pytest.approx(90)                 # stood up ...
+    names = [n for n, _ in calls]
+    assert names[0] == names[-1] == "rigger" and set(names[1:-1]) == {"orienter"} and len(names) >= 3
+    up = calls[-1][1]                                                       # ... by the orienter; the rigger read it standing
+    assert np.ptp(up[:, 1]) > 2 * np.ptp(up[:, 2])
+    calls.clear()
+    upright = rig_character(replace(src, rig=None), rigger)
+    assert [n for n, _ in calls] == ["rigger"] and upright.report["turned_deg"] == 0  # nothing in question
+
+
 def test_a_lying_character_no_turn_reads_better_is_flagged():
     from animatable.predict import Predictor
     from animatable.rigging import rig_character
@@ -621,10 +655,24 @@ def test_surface_edges_are_triangle_sides_or_nearest_neighbours_within_the_limit
 
 
 def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
+    """The sample rigs cleanly; with its predicted joints scattered (a misplaced skeleton, whatever the weights),
+    the T-pose tears the surface and the report says so."""
+    from animatable.predict import Predictor, Predictors
+    from animatable.rigging import rig_character
+
     _, report = sample_rig
     assert report["stretched"] < 0.05 and not any("stretches" in w for w in report["warnings"])
-    src = shared_file("characters", "humanoid", "quaternius_platformer_character.glb")  # chibi: head half its height
-    result = animatable.rig(replace(read_character(src), rig=None))
+    shipped = Predictors()("standard")
+    rng = np.random.default_rng(0)
+
+    class Scattered(Predictor):                                             # every joint off by ~10 % of the height
+        def __call__(self, points, *args, **kwargs):
+            pred = super().__call__(points, *args, **kwargs)
+            shift = rng.normal(0, 0.1 * np.ptp(points[:, 1]), pred.heads.shape)
+            return replace(pred, heads=pred.heads + shift,
+                           regressed=None if pred.regressed is None else pred.regressed + shift)
+
+    result = rig_character(replace(read_character(SAMPLE), rig=None), Scattered(shipped.model, shipped.orienter))
     assert result.report["stretched"] > STRETCHED
     assert any("skeleton is likely misplaced" in w for w in result.report["warnings"])
 
