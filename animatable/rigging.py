@@ -28,9 +28,9 @@ from .skeleton import Skeleton
 from .skinning.heat import pruned
 
 STRETCHED = 0.10        # unposing that stretches more of the surface than this (by 1.5x) warns: on the dev set a
-                        # good rig stretches <= 0.05 of it (seventh weights; fifth: <= 0.10) from rest inputs and
-                        # random poses, the platformer's misplaced skeleton 0.12 at rest and 0.22 posed, the posed
-                        # frog's 0.18 (benchmarks/results/stretch.md)
+                        # good rig stretches <= 0.05 of it (eighth and seventh weights; fifth: <= 0.10) from rest
+                        # inputs and random poses, the platformer's misplaced skeleton 0.07 at rest and 0.21 posed
+                        # (seventh: 0.12, 0.22; the posed frog's 0.18) (benchmarks/results/stretch.md)
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
 FACING_DOUBT = ("facing uncertain: its toes, feet and blend weights disagree on which way it faces; if the rig's left and "
                 "right look swapped, turn the input to face +Z and rig it again")
