@@ -97,17 +97,33 @@ def in_question(reading: Reading, predictor: Predictor) -> bool:
     """Whether the turn search or the facing check would look further at this reading: the gates of `stood_up`
     (stance warnings, an unsure body, a shape deeper than wide) and of `turned_around` (toes short of SURE_FACING,
     weights surer than FACING_ENTROPY, and a quick look by the orientation network not clearly surer as it is)."""
-    pred, s = reading.pred, predictor.skeleton
-    warnings, body, _ = stance_warnings(reading.character, s, pred.heads, pred.spread, reading.samples)
-    if warnings or body < BODY_UNSURE or deeper_than_wide(reading.samples):
+    pred = reading.pred
+    warnings, body, _ = stance_warnings(reading.character, predictor.skeleton, pred.heads, pred.spread, reading.samples)
+    if stance_in_question(warnings, body, reading.samples):
         return True
-    if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
-        return False
-    if (toe_reach(pred, reading.character.points, s) >= SURE_FACING
-            or mean_entropy(pred.weights[decoded_rows(len(pred.weights))]) >= FACING_ENTROPY):
+    if facing_cues_as_is(reading, predictor.skeleton) is None:
         return False
     as_is, half = quick_look(reading, predictor.orienter)
     return bool(half < as_is + QUICK_MARGIN)
+
+
+def stance_in_question(warnings: list[str], body: float, samples: np.ndarray) -> bool:
+    """The turn search's gate: a reading that warns, is unsure overall or stands deeper than wide."""
+    return bool(warnings) or body < BODY_UNSURE or deeper_than_wide(samples)
+
+
+def facing_cues_as_is(reading: Reading, skeleton: Skeleton) -> tuple[float, np.ndarray, float] | None:
+    """The facing check's gate: (toe reach, decoded rows, their mean entropy) of a reading whose toes reach less
+    than SURE_FACING forward and whose weights are surer than FACING_ENTROPY, else None (also for a reading
+    without weights or a skeleton without toes)."""
+    pred = reading.pred
+    if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(skeleton.names):
+        return None
+    reach = toe_reach(pred, reading.character.points, skeleton)
+    rows = decoded_rows(len(pred.weights))                                   # entropy at the decoded vertices
+    if reach >= SURE_FACING or (entropy := mean_entropy(pred.weights[rows])) >= FACING_ENTROPY:
+        return None
+    return reach, rows, entropy
 
 
 def quick_look(reading: Reading, predictor: Predictor) -> tuple[float, float]:
@@ -144,7 +160,7 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     turns about the up axis are tried (it may stand sideways). Half the samples serve the search."""
     character, samples, normals, pred = reading.character, reading.samples, reading.normals, reading.pred
     warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
-    if not warnings and as_is >= BODY_UNSURE and not deeper_than_wide(samples):
+    if not stance_in_question(warnings, as_is, samples):
         return None
     turns = np.concatenate([SEARCHED_TURNS, HALF_TURN[None]]) if warnings else SEARCHED_TURNS
     entropy = predictor.entropy(samples[::2], normals[::2], np.concatenate([np.eye(3)[None], turns]))  # (1 + T,)
@@ -227,12 +243,9 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     QUICK_MARGIN) as it is. On a big mesh it decodes the same vertices but blends weights to CHECK_POINTS of the
     rest only, and a turn it takes is read again in full. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
-    if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(s.names):
+    if (cues := facing_cues_as_is(reading, s)) is None:
         return None
-    reach = toe_reach(pred, reading.character.points, s)
-    rows = decoded_rows(len(pred.weights))                                   # entropy at the decoded vertices
-    if reach >= SURE_FACING or (entropy := mean_entropy(pred.weights[rows])) >= FACING_ENTROPY:
-        return None
+    reach, rows, entropy = cues
     as_is, half = quick_look(reading, predictor)
     if half >= as_is + QUICK_MARGIN:
         return None
