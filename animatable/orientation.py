@@ -42,6 +42,9 @@ QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 8, 256, 128  # the quick check: every
 CHECK_POINTS = 100_000   # the facing check reads the character turned round with weights at this many of its
                         # points (spread); only a turn it takes is read again at all of them (a 3.4M-vertex mesh:
                         # 6.4 s for a look it then threw away; benchmarks/rig_speed.py --one 7000000)
+QUICK_UNSURE = 1.0      # the quick look's entropy (nats) at or above which a character is in question: on held-out
+                        # synthetic characters it puts 21 of 23 tipped ones and 6 of 41 upright ones in question
+                        # (benchmarks/results/quick_stance_20000.md; fresh seed: quick_stance_30000.md)
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
                         # was rightly turned round by the full reading (docs/evaluation.md's turned row)
@@ -95,16 +98,19 @@ def settled(reading: Reading, predictor: Predictor) -> Reading:
 
 def in_question(reading: Reading, predictor: Predictor) -> bool:
     """Whether the turn search or the facing check would look further at this reading: the gates of `stood_up`
-    (stance warnings, an unsure body, a shape deeper than wide) and of `turned_around` (toes short of SURE_FACING,
-    weights surer than FACING_ENTROPY, and a quick look by the orientation network not clearly surer as it is)."""
+    (stance warnings, an unsure body, a shape deeper than wide), the orientation network's own quick look unsure of
+    the character as it stands (QUICK_UNSURE: the rigging network can read a character calmly that the orientation
+    network would not — the ninth candidate read the dev set's upside-down robot at body 0.42, the orientation
+    network at 0.37), and the gates of `turned_around` (toes short of SURE_FACING, weights surer than
+    FACING_ENTROPY, and the quick look not clearly surer as it is than turned half round)."""
     pred = reading.pred
     warnings, body, _ = stance_warnings(reading.character, predictor.skeleton, pred.heads, pred.spread, reading.samples)
     if stance_in_question(warnings, body, reading.samples):
         return True
-    if facing_cues_as_is(reading, predictor.skeleton) is None:
-        return False
     as_is, half = quick_look(reading, predictor.orienter)
-    return bool(half < as_is + QUICK_MARGIN)
+    if as_is >= QUICK_UNSURE:
+        return True
+    return facing_cues_as_is(reading, predictor.skeleton) is not None and bool(half < as_is + QUICK_MARGIN)
 
 
 def stance_in_question(warnings: list[str], body: float, samples: np.ndarray) -> bool:

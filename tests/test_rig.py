@@ -311,6 +311,28 @@ def test_the_orientation_network_stands_the_character_and_the_rigging_network_ri
     assert [n for n, _ in calls] == ["rigger"] and upright.report["turned_deg"] == 0  # nothing in question
 
 
+def test_the_orientation_networks_doubt_puts_a_calm_reading_in_question():
+    """The rigging network can read a character calmly (no stance warning, a sure body) that the orientation network
+    would not stand as it is (the ninth candidate read the dev set's upside-down robot so): the orientation network's
+    quick look at or above QUICK_UNSURE puts it in question, one below leaves it as it is."""
+    from animatable import orientation
+    from animatable.predict import Predictor, Predictors
+    from animatable.rigging import surface_samples
+
+    class Quick(Predictor):                                                   # the quick look's entropy, set
+        def entropy(self, points, normals, rotations, n_queries=None, n_latents=None):
+            return np.array([self.as_is, self.as_is + 0.5])[:len(rotations)]  # turned round: less sure
+
+    shipped = Predictors()("standard")
+    src = replace(read_character(SAMPLE), rig=None)
+    samples, normals = surface_samples(src, shipped.n_points, np.random.default_rng(0))
+    reading = orientation.Reading(src, samples, normals, shipped(samples, normals, src.points))
+    for as_is, doubted in ((orientation.QUICK_UNSURE - 0.2, False), (orientation.QUICK_UNSURE + 0.2, True)):
+        orienter = Quick(shipped.orienter.model)
+        orienter.as_is = as_is
+        assert orientation.in_question(reading, Predictor(shipped.model, orienter)) is doubted
+
+
 def test_a_lying_character_no_turn_reads_better_is_flagged():
     from animatable.predict import Predictor
     from animatable.rigging import rig_character
