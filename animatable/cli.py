@@ -30,8 +30,9 @@ def build_parser() -> argparse.ArgumentParser:
     rig.add_argument("--keep-pose", action="store_true", help="bind in the input pose instead of the T-pose")
     rig.add_argument("--pose", choices=("input", "rest"), default="input",
                      help="the pose the file opens in: the input's (default) or the T-pose")
-    rig.add_argument("--weights", choices=("learned", "heat"), default="learned",
-                     help="blend weights from the network, or by bone heat on the predicted skeleton")
+    rig.add_argument("--weights", choices=("learned", "heat", "blend"), default="learned",  # rigging.WEIGHT_SOURCES
+                     help="blend weights from the network, by bone heat on the predicted skeleton, or their mean "
+                          "(blend: the closest to artists' weights, but slower on big meshes, as heat is)")
     rig.add_argument("--influences", type=int, choices=(4, 8), default=4, help="joints kept per vertex")
     rig.add_argument("--motion", "-m", default=None, help="also carry this motion: a BVH file or a built-in name (animatable motions)")
     rig.add_argument("--report", nargs="?", const="", default=None, metavar="JSON",

@@ -42,7 +42,8 @@ FLOOR = 0.002           # the floor is this low quantile of the heights, not the
 class RigOptions:
     fingers: bool = True            # False: finger weights merge into the hands (Mixamo's 22+ bone layout)
     keep_pose: bool = False         # True: bind in the input pose instead of the T-pose
-    weights: str = "learned"        # "learned" (the network) or "heat" (bone heat on the predicted skeleton)
+    weights: str = "learned"        # "learned" (the network), "heat" (bone heat on the predicted skeleton) or "blend"
+                                    # (their mean: closer than either on the dev set, at heat's cost; WEIGHT_SOURCES)
     influences: int = 4             # joints per vertex, 4 or 8
     seed: int = 0                   # surface sampling
 
@@ -137,6 +138,7 @@ def floaters(points: np.ndarray, k: int = 8) -> np.ndarray:
     return (d > np.median(d) + 8 * mad) | (r > 2 * np.quantile(r, 0.9))
 
 
+WEIGHT_SOURCES = ("learned", "heat", "blend")  # RigOptions.weights; benchmarks/validate_real.py scores all three
 STAGES = ("sample", "network", "stand", "weights", "unpose")   # rig_character's stages, timed in the report
 
 
@@ -171,7 +173,12 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     lap("stand")
     back = transforms.rigid_inverse(reading.turn)                                   # standing frame -> input frame
     skeleton = predictor.skeleton
-    weights = pred.weights if options.weights == "learned" else _heat(character, pred, skeleton, options.influences)
+    if options.weights not in WEIGHT_SOURCES:
+        raise ValueError(f"weights must be one of {WEIGHT_SOURCES}, not {options.weights!r}")
+    weights = pred.weights
+    if options.weights != "learned":
+        heat = _heat(character, pred, skeleton, options.influences)
+        weights = heat if options.weights == "heat" else 0.5 * (weights + heat)
     lap("weights")
     # Rest rotations come from the predicted joints alone: the network's pose-to-rest head is not yet accurate
     # enough to trust its twist (MODEL_CARD.md), so the rotation before the swing is the identity. They swing the

@@ -26,14 +26,14 @@ def main():
     rows = evaluate_real(Predictor.load(args.weights), args.data)
     print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/validate_real.py --weights {args.weights}\n")
     print("Predictions as `animatable rig` makes them (mirror-averaged). Weight errors on the character's vertices, bones it "
-          "lacks rolled up to their nearest present ancestor; heat = bone heat on the *predicted* skeleton.\n")
-    print("| character | input | bones present | bone error (% height) | weight error, learned | weight error, heat |\n|---|---|---|---|---|---|")
+          "lacks rolled up to their nearest present ancestor; heat = bone heat on the *predicted* skeleton; blend = the mean of learned and heat (`animatable rig --weights blend`).\n")
+    print("| character | input | bones present | bone error (% height) | weight error, learned | weight error, heat | weight error, blend |\n|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['character']} | {r['input']} | {r['bones']} | {r['joint_err_pct']:.1f} | {r['weight_err']:.3f} | {r['heat_weight_err']:.3f} |")
+        print(f"| {r['character']} | {r['input']} | {r['bones']} | {r['joint_err_pct']:.1f} | {r['weight_err']:.3f} | {r['heat_weight_err']:.3f} | {r['blend_weight_err']:.3f} |")
     for kind in ("rest", "posed"):
         sel = [r for r in rows if r["input"] == kind]
         mean = lambda key: np.mean([r[key] for r in sel])
-        print(f"| **mean** | {kind} | | {mean('joint_err_pct'):.1f} | {mean('weight_err'):.3f} | {mean('heat_weight_err'):.3f} |")
+        print(f"| **mean** | {kind} | | {mean('joint_err_pct'):.1f} | {mean('weight_err'):.3f} | {mean('heat_weight_err'):.3f} | {mean('blend_weight_err'):.3f} |")
 
 
 if __name__ == "__main__":

@@ -114,6 +114,19 @@ def test_no_fingers_merges_finger_weights_into_the_hands():
     assert np.allclose(merged.sum(1), W.sum(1))
 
 
+def test_blend_weights_are_the_mean_of_the_networks_and_bone_heats():
+    """`--weights blend` keeps the network's skeleton and skins with the mean of its weights and bone heat's on that
+    skeleton (pruned to 4 influences, so near the mean of the two pruned rigs, not equal to it)."""
+    learned, heat, blend = (animatable.rig(SAMPLE, weights=w) for w in ("learned", "heat", "blend"))
+    assert np.allclose(blend.heads, learned.heads) and np.allclose(heat.heads, learned.heads)
+    mean = 0.5 * (learned.weights + heat.weights)
+    off = lambda W: float(np.abs(blend.weights - W).sum(1).mean())
+    assert off(mean) < 0.5 * min(off(learned.weights), off(heat.weights))
+    assert np.allclose(blend.weights.sum(1), 1, atol=1e-5) and ((blend.weights > 0).sum(1) <= 4).all()
+    with pytest.raises(ValueError, match="weights must be one of"):
+        animatable.rig(SAMPLE, weights="mixed")
+
+
 def test_motion_report_and_api(tmp_path, sample_rig):
     _, report = sample_rig
     assert len(report["bones"]) == 52

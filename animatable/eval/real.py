@@ -39,7 +39,8 @@ def real_inputs(bodies: str | Path | list, n_points: int, seed: int = 0):
 
 def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0, heat: bool = True) -> list[dict]:
     """Per character and input kind (rest, posed): mean bone-head error (% of height), learned weight error and
-    (with ``heat``) bone-heat weight error on the predicted skeleton, both on the character's vertices (`real_inputs`)."""
+    (with ``heat``) the weight error of bone heat on the predicted skeleton and of the mean of both
+    (`RigOptions.weights` "blend"), all on the character's vertices (`real_inputs`)."""
     skeleton = predictor.skeleton
     rows = []
     for body, mask, kind, s, vertices, truth in real_inputs(bodies, predictor.n_points, seed):
@@ -53,5 +54,6 @@ def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0
         if heat:
             W = heat_weights(vertices, body.faces, p.heads, p.tails, options=HeatOptions()).weights
             row["heat_weight_err"] = weight_error(rolled_up(W, skeleton, mask), truth)
+            row["blend_weight_err"] = weight_error(rolled_up(0.5 * (p.weights + W), skeleton, mask), truth)
         rows.append(row)
     return rows
