@@ -11,6 +11,7 @@ from pathlib import Path
 from . import pipeline
 from .io import InputError
 from .skeleton import SpecError
+from .skinning import WEIGHT_SOURCES
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -30,7 +31,7 @@ def build_parser() -> argparse.ArgumentParser:
     rig.add_argument("--keep-pose", action="store_true", help="bind in the input pose instead of the T-pose")
     rig.add_argument("--pose", choices=("input", "rest"), default="input",
                      help="the pose the file opens in: the input's (default) or the T-pose")
-    rig.add_argument("--weights", choices=("learned", "heat", "blend"), default="learned",  # rigging.WEIGHT_SOURCES
+    rig.add_argument("--weights", choices=WEIGHT_SOURCES, default="learned",
                      help="blend weights from the network, by bone heat on the predicted skeleton, or their mean "
                           "(blend: the closest to artists' weights, but slower on big meshes, as heat is)")
     rig.add_argument("--influences", type=int, choices=(4, 8), default=4, help="joints kept per vertex")

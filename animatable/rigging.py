@@ -25,12 +25,13 @@ from .orientation import Reading, facing_turn, settled, turned
 from .predict import Prediction, Predictor
 from .rigs import Rig, rig_from_bones
 from .skeleton import Skeleton
+from .skinning import WEIGHT_SOURCES
 from .skinning.heat import pruned
 
 STRETCHED = 0.10        # unposing that stretches more of the surface than this (by 1.5x) warns: on the dev set a
-                        # good rig stretches <= 0.05 of it (eighth and seventh weights; fifth: <= 0.10) from rest
-                        # inputs and random poses, the platformer's misplaced skeleton 0.07 at rest and 0.21 posed
-                        # (seventh: 0.12, 0.22; the posed frog's 0.18) (benchmarks/results/stretch.md)
+                        # good rig stretches <= 0.06 of it (ninth, eighth and seventh weights; fifth: <= 0.10) from
+                        # rest inputs and random poses, the platformer's misplaced skeleton 0.05 at rest and 0.20
+                        # posed (seventh: 0.12, 0.22; the posed frog's 0.18) (benchmarks/results/stretch.md)
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
 FACING_DOUBT = ("facing uncertain: its toes, feet and blend weights disagree on which way it faces; if the rig's left and "
                 "right look swapped, turn the input to face +Z and rig it again")
@@ -138,7 +139,6 @@ def floaters(points: np.ndarray, k: int = 8) -> np.ndarray:
     return (d > np.median(d) + 8 * mad) | (r > 2 * np.quantile(r, 0.9))
 
 
-WEIGHT_SOURCES = ("learned", "heat", "blend")  # RigOptions.weights; benchmarks/validate_real.py scores all three
 STAGES = ("sample", "network", "stand", "weights", "unpose")   # rig_character's stages, timed in the report
 
 

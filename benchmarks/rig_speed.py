@@ -6,10 +6,12 @@ Each size runs in a fresh process, so its peak memory (max RSS) is its own. Repo
 (`animatable rig FILE -o OUT`: Python start, imports, model load, read, rig, write).
 
     .venv/bin/python benchmarks/rig_speed.py            # writes benchmarks/results/rig_speed.md
+    .venv/bin/python benchmarks/rig_speed.py --weights blend   # `animatable rig --weights blend`: rig_speed_blend.md
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import resource
 import subprocess
@@ -22,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from animatable.model.precision import has_fast_bf16
+from animatable.skinning import WEIGHT_SOURCES
 from tables import write_results
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -59,27 +62,28 @@ def resized(target: int):
                 frame=Frame("bench", "glb", unit="m"))
 
 
-def timed_rigs(mesh, n: int) -> list[tuple[float, object]]:
-    """(seconds, result) of ``n`` in-process rigs of ``mesh`` with the shipped weights, after a warm-up."""
+def timed_rigs(mesh, n: int, weights: str) -> list[tuple[float, object]]:
+    """(seconds, result) of ``n`` in-process rigs of ``mesh`` with the shipped networks and a weight source
+    (`RigOptions.weights`), after a warm-up."""
     from animatable.predict import Predictors
-    from animatable.rigging import rig_character
+    from animatable.rigging import RigOptions, rig_character
 
-    predictor = Predictors()("standard")                                   # the shipped networks, as `animatable rig`
-    rig_character(mesh, predictor)                                          # warm-up
+    predictor, options = Predictors()("standard"), RigOptions(weights=weights)  # the shipped networks, as `animatable rig`
+    rig_character(mesh, predictor, options)                                 # warm-up
     runs = []
     for _ in range(n):
         start = time.perf_counter()
-        result = rig_character(mesh, predictor)
+        result = rig_character(mesh, predictor, options)
         runs.append((time.perf_counter() - start, result))
     return runs
 
 
-def one(target: int) -> dict:
+def one(target: int, weights: str) -> dict:
     """Run inside a fresh process: time the rig stages on one size."""
     from animatable.io.gltf_export import write_glb
 
     mesh = resized(target)
-    total, result = sorted(timed_rigs(mesh, 3), key=lambda r: r[0])[1]     # the median of 3
+    total, result = sorted(timed_rigs(mesh, 3, weights), key=lambda r: r[0])[1]     # the median of 3
     stages = result.report["timings"]
     with tempfile.TemporaryDirectory() as tmp:
         start = time.perf_counter()
@@ -87,35 +91,39 @@ def one(target: int) -> dict:
         write_s = time.perf_counter() - start
         path = write_glb(Path(tmp) / "in.glb", mesh)
         start = time.perf_counter()
-        subprocess.run([str(ROOT / ".venv/bin/animatable"), "rig", str(path), "-o", str(Path(tmp) / "cli.glb"), "-q"],
+        subprocess.run([str(ROOT / ".venv/bin/animatable"), "rig", str(path), "-o", str(Path(tmp) / "cli.glb"), "-q",
+                        "--weights", weights],
                        check=True, capture_output=True)
         command_s = time.perf_counter() - start
     return {"vertices": len(mesh.vertices), "faces": len(mesh.faces), "rig_s": total, **stages, "write_s": write_s,
             "command_s": command_s, "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 2**20}
 
 
-def main() -> None:
+def main(weights: str) -> None:
     rows = []
     for label, target in SIZES:
-        out = subprocess.run([sys.executable, __file__, "--one", str(target)], check=True, capture_output=True, text=True)
+        out = subprocess.run([sys.executable, __file__, "--one", str(target), weights], check=True, capture_output=True, text=True)
         row = {"size": label, **json.loads(out.stdout.strip().splitlines()[-1])}
         rows.append(row)
         print(row, flush=True)
     lines = ["# `animatable rig` speed and memory", "",
-             f"Machine: the project's, 2 CPU cores, no GPU; {'bf16 autocast (native)' if has_fast_bf16() else 'fp32 (no native bf16 on this CPU)'}; weights `fine_cpu.pt`. Command: "
-             "`.venv/bin/python benchmarks/rig_speed.py`. In-process times are the median of 3 runs after a warm-up; "
-             "the command time is one run of `animatable rig IN.glb -o OUT.glb` (Python start, imports, model load, "
+             f"Machine: the project's, 2 CPU cores, no GPU; {'bf16 autocast (native)' if has_fast_bf16() else 'fp32 (no native bf16 on this CPU)'}; weights `fine_cpu.pt`, "
+             f"`--weights {weights}`. Command: `.venv/bin/python benchmarks/rig_speed.py"
+             f"{'' if weights == 'learned' else ' --weights ' + weights}`. In-process times are the median of 3 runs after a warm-up; "
+             f"the command time is one run of `animatable rig IN.glb -o OUT.glb --weights {weights}` (Python start, imports, model load, "
              "read, rig, write); peak memory is the max RSS of the process that ran the size (the subprocess command not included).", "",
              "| mesh | vertices | faces | rig in process (s) | sample | network | orientation | weights | unpose | write GLB (s) | whole command (s) | peak memory (GB) |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r['size']} | {r['vertices']:,} | {r['faces']:,} | {r['rig_s']:.3f} | {r['sample']:.3f} | {r['network']:.3f} | {r['stand']:.3f} | "
                      f"{r['weights']:.3f} | {r['unpose']:.3f} | {r['write_s']:.3f} | {r['command_s']:.2f} | {r['peak_rss_gb']:.2f} |")
-    write_results("rig_speed", lines)
+    write_results("rig_speed" if weights == "learned" else f"rig_speed_{weights}", lines)
 
 
 if __name__ == "__main__":
-    if len(sys.argv) == 3 and sys.argv[1] == "--one":
-        print(json.dumps(one(int(sys.argv[2]))))
+    if len(sys.argv) == 4 and sys.argv[1] == "--one":
+        print(json.dumps(one(int(sys.argv[2]), sys.argv[3])))
     else:
-        main()
+        parser = argparse.ArgumentParser()
+        parser.add_argument("--weights", choices=WEIGHT_SOURCES, default="learned")
+        main(parser.parse_args().weights)

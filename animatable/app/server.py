@@ -18,6 +18,7 @@ from starlette.routing import Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from ..io.read import INPUT_SUFFIXES
+from ..skinning import WEIGHT_SOURCES
 from .assets import have_assets
 from .jobs import Busy, Job, JobQueue
 
@@ -107,7 +108,7 @@ def create_app(workdir: str | Path | None = None, max_upload_mb: float = 200.0, 
             return JSONResponse({"error": f"upload larger than {max_upload_mb:g} MB"}, 413)
         options = {"skeleton": form.get("skeleton", "standard"), "fingers": form.get("fingers", "1") == "1",
                    "keep_pose": form.get("keep_pose", "0") == "1", "weights": form.get("weights", "learned")}
-        if options["skeleton"] not in ("standard", "ears-tail") or options["weights"] not in ("learned", "heat"):
+        if options["skeleton"] not in ("standard", "ears-tail") or options["weights"] not in WEIGHT_SOURCES:
             return JSONResponse({"error": "unknown skeleton or weights option"}, 400)
         try:
             job = jobs.submit(data, suffix, options)
