@@ -100,7 +100,7 @@ def in_question(reading: Reading, predictor: Predictor) -> bool:
     """Whether the turn search or the facing check would look further at this reading: the gates of `stood_up`
     (stance warnings, an unsure body, a shape deeper than wide), the orientation network's own quick look unsure of
     the character as it stands (QUICK_UNSURE: the rigging network can read a character calmly that the orientation
-    network would not — the ninth candidate read the dev set's upside-down robot at body 0.42, the orientation
+    network would not — the fine_cpu_s14 candidate read the dev set's upside-down robot at body 0.42, the orientation
     network at 0.37), and the gates of `turned_around` (toes short of SURE_FACING, weights surer than
     FACING_ENTROPY, and the quick look not clearly surer as it is than turned half round)."""
     pred = reading.pred

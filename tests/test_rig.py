@@ -326,7 +326,7 @@ def test_the_orientation_network_stands_the_character_and_the_rigging_network_ri
 
 def test_the_orientation_networks_doubt_puts_a_calm_reading_in_question():
     """The rigging network can read a character calmly (no stance warning, a sure body) that the orientation network
-    would not stand as it is (the ninth candidate read the dev set's upside-down robot so): the orientation network's
+    would not stand as it is (the fine_cpu_s14 candidate read the dev set's upside-down robot so): the orientation network's
     quick look at or above QUICK_UNSURE puts it in question, one below leaves it as it is."""
     from animatable import orientation
     from animatable.predict import Predictor, Predictors
