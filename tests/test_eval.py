@@ -87,6 +87,9 @@ def test_eval_command_writes_page_json_and_figures(tmp_path):
     rest = next(r for r in rows if r["input"] == "rest")
     assert 0 <= rest["ours_f1"] <= 1 and rest["ours_joint_err_pct"] > 0
     assert rest["heat_weight_err"] < rest["template_weight_err"]               # the true skeleton beats the template
+    mean = 0.5 * (rest["ours_weight_err"] + rest["ours_heat_weight_err"])       # L1 to the truth: the mean's error is
+    assert rest["ours_blend_weight_err"] <= mean + 0.01                         # at most the errors' mean (pruning aside)
+    assert "`--weights blend` | predicted" in page
     for png in ("evaluation_bars.png", "evaluation_sheet.png"):
         assert (out.parent / "images" / png).stat().st_size > 10_000
     assert main(["eval", "--data", str(tmp_path / "none"), "-o", str(out)]) == 2

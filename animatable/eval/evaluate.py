@@ -87,6 +87,10 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
             rest_result = result
             cols = [s.index(b) for b in VISUAL_BONES]
             row["ours_deform_pct"] = deformation(truth_rig, ph, pt, W, body, poses, height)
+            for source in ("heat", "blend"):                               # the other weight sources, same skeleton
+                other = rolled_up(rig_character(character, predictor, RigOptions(weights=source)).weights, s, mask)
+                row[f"ours_{source}_weight_err"] = weight_error(other, body.weights)
+                row[f"ours_{source}_deform_pct"] = deformation(truth_rig, ph, pt, other, body, poses, height)
             row["_visual"] = {"vertices": body.vertices, "truth_heads": body.heads, "heads": ph, "mask": mask,
                               "weights": W[:, cols], "truth_weights": body.weights[:, cols]}
             row.update(_baselines(mesh, body, mask, truth_rig, poses, height, scale, blender))

@@ -57,7 +57,9 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
              f"{p['recall']} | | {p['cd_j2j']} | {p['cd_j2b']} | {p['cd_b2b']} | *{PAPER_ERRORS['joints']} (Mixamo test split)* | |")
     L += ["", "## Skinning (rest inputs)", "",
           "| method | skeleton | weight error | deformation error % |", "|---|---|---|---|",
-          f"| animatable, learned weights | predicted | {f(_mean(rest, 'ours_weight_err'), 3)} | {f(_mean(rest, 'ours_deform_pct'))} |",
+          f"| animatable, learned weights (default) | predicted | {f(_mean(rest, 'ours_weight_err'), 3)} | {f(_mean(rest, 'ours_deform_pct'))} |",
+          f"| animatable, `--weights heat` | predicted | {f(_mean(rest, 'ours_heat_weight_err'), 3)} | {f(_mean(rest, 'ours_heat_deform_pct'))} |",
+          f"| animatable, `--weights blend` | predicted | {f(_mean(rest, 'ours_blend_weight_err'), 3)} | {f(_mean(rest, 'ours_blend_deform_pct'))} |",
           f"| bone heat (`animatable skin`) | true | {f(_mean(rest, 'heat_weight_err'), 3)} | {f(_mean(rest, 'heat_deform_pct'))} |"]
     if any("blender_weight_err" in r for r in rest):
         L.append(f"| Blender 3.4 automatic weights | true | {f(_mean(rest, 'blender_weight_err'), 3)} | {f(_mean(rest, 'blender_deform_pct'))} |")
