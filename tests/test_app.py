@@ -77,6 +77,19 @@ def test_refusals(rigged, tmp_path):
     assert small.post("/api/jobs", files={"file": ("hero.glb", SAMPLE.read_bytes())}).status_code == 413
     res = client.post("/api/jobs", files={"file": ("broken.obj", b"not an obj")})
     assert wait_done(client, res.json()["id"])["status"] == "failed"
+    hero = {"file": ("hero.glb", SAMPLE.read_bytes())}
+    assert client.post("/api/jobs", files=hero, data={"weights": "mixed"}).status_code == 400
+
+
+def test_blend_weights_from_the_form(rigged):
+    """The form's blend choice reaches the rig: its weights stage runs bone heat (tenths of a second on the sample)
+    where the learned weights' takes about a millisecond."""
+    client, learned = rigged
+    res = client.post("/api/jobs", files={"file": ("hero.glb", SAMPLE.read_bytes())}, data={"weights": "blend"})
+    assert res.status_code == 202
+    job = wait_done(client, res.json()["id"])
+    assert job["status"] == "done", job["error"]
+    assert dict(job["stages"])["weights"] > 10 * dict(learned["stages"])["weights"] + 0.02
 
 
 def test_splat_upload_gets_a_viewable_mesh_and_a_rigged_ply(tmp_path):
