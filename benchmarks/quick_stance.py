@@ -15,13 +15,10 @@ import torch
 
 from animatable import orientation
 from animatable.data.poses import random_pose, whole_body_turn
-from animatable.data.real import standard_body
-from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig, posed_sample
-from animatable.io import read_character
 from animatable.predict import Predictor
 from standing_turn import tipped
-from tables import character_parser, write_results
+from tables import character_parser, dev_bodies, synthetic_samples, write_results
 
 THRESHOLDS = (0.8, 0.9, 1.0, 1.1, 1.2, 1.3)
 
@@ -42,17 +39,11 @@ def main():
     rng = np.random.default_rng(0)
     cfg = SampleConfig(n_points=predictor.n_points, n_queries=16)
     rows = []                                                               # (set, name, entropy, tipped)
-    source = AnnySource()
-    for i in range(args.synthetic):
-        s = sample_at(source, args.seed, i, cfg)
+    for i, s in enumerate(synthetic_samples(args.seed, args.synthetic, cfg)):
         T = whole_body_turn(rng)
         rows += [("synthetic", f"#{i}", quick_entropy(predictor, s, np.eye(3)), False),
                  ("synthetic", f"#{i} turned", quick_entropy(predictor, s, T), tipped(T))]
-    for path in sorted(args.data.glob("*.glb")) if args.data.exists() else []:
-        try:
-            body, mask = standard_body(read_character(path), predictor.skeleton)
-        except ValueError:                                                  # no hips joint: not comparable
-            continue
+    for path, _, body, mask in dev_bodies(args.data, predictor.skeleton):
         rest = posed_sample(body, random_pose(body.skeleton, rng, intensity=0.0), rng, cfg, mask)
         posed = posed_sample(body, random_pose(body.skeleton, rng, intensity=0.5), rng, cfg, mask)
         T = whole_body_turn(rng)

@@ -18,14 +18,12 @@ import numpy as np
 import torch
 
 from animatable.data.poses import random_pose, whole_body_turn
-from animatable.data.real import standard_body
-from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig, posed_sample
 from animatable.geometry.rotations import nearest_quarter_turn
-from animatable.io import Frame, Splats, read_character
+from animatable.io import Frame, Splats
 from animatable.predict import Predictor
 from animatable.orientation import STANDING_ENTROPY, Reading, stood_up
-from tables import character_parser
+from tables import character_parser, dev_bodies, synthetic_samples
 
 
 
@@ -56,16 +54,10 @@ def main():
     rng = np.random.default_rng(0)
     cfg = SampleConfig(n_points=predictor.n_points, n_queries=16)
     rows = []
-    source = AnnySource()
-    for i in range(args.synthetic):
-        s = sample_at(source, args.seed, i, cfg)
+    for i, s in enumerate(synthetic_samples(args.seed, args.synthetic, cfg)):
         T = whole_body_turn(rng)
         rows.append(("synthetic", f"#{i}", *stands(predictor, s, T), *stands(predictor, s, np.eye(3)), tipped(T)))
-    for path in sorted(args.data.glob("*.glb")) if args.data.exists() else []:
-        try:
-            body, mask = standard_body(read_character(path), predictor.skeleton)
-        except ValueError:                                                  # no hips joint: not comparable
-            continue
+    for path, _, body, mask in dev_bodies(args.data, predictor.skeleton):
         s = posed_sample(body, random_pose(body.skeleton, rng, intensity=0.5), rng, cfg, mask)
         T = whole_body_turn(rng)
         rows.append(("real", path.stem, *stands(predictor, s, T), *stands(predictor, s, np.eye(3)), tipped(T)))

@@ -14,13 +14,11 @@ import numpy as np
 import torch
 
 from animatable.data.poses import random_pose
-from animatable.data.real import standard_body
 from animatable.data.synthetic import pose_transforms
 from animatable.geometry.skinning import linear_blend
-from animatable.io import read_character
 from animatable.predict import Predictors
 from animatable.rigging import STRETCHED, RigOptions, rig_character
-from tables import DEV_SET, write_results
+from tables import DEV_SET, dev_bodies, write_results
 
 
 
@@ -34,12 +32,7 @@ def main():
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/stretch.py`. "
              f"Share of edge length stretched or shrunk by more than 1.5x; the warning fires above {STRETCHED}.", "",
              "| character | rest input | posed input |", "|---|---|---|"]
-    for path in sorted(args.data.glob("*.glb")):
-        mesh = read_character(path)
-        try:
-            body, _ = standard_body(mesh, predictor.skeleton)
-        except ValueError:                                                  # no hips joint: not comparable
-            continue
+    for path, mesh, body, _ in dev_bodies(args.data, predictor.skeleton):
         bare = replace(mesh, rig=None)
         M = pose_transforms(body, random_pose(body.skeleton, rng, intensity=0.5))
         posed = replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)

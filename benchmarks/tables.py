@@ -1,5 +1,6 @@
-"""What the benchmarks share: where the dev set lies (`--data` defaults to it), and the ending every one has — its
-markdown lines written to results/NAME.md, and printed."""
+"""What the benchmarks share: where the dev set lies (`--data` defaults to it), its characters that have a standard
+body, held-out synthetic samples, and the ending every one has — its markdown lines written to results/NAME.md, and
+printed."""
 
 from __future__ import annotations
 
@@ -22,6 +23,29 @@ def character_parser(seed: int, seed_help: str | None = None) -> argparse.Argume
     parser.add_argument("--synthetic", type=int, default=32)
     parser.add_argument("--seed", type=int, default=seed, help=seed_help)
     return parser
+
+
+def synthetic_samples(seed: int, n: int, config):
+    """The first ``n`` held-out synthetic samples of data seed ``seed`` (`data.shards.sample_at`; needs anny)."""
+    from animatable.data.shards import AnnySource, sample_at
+
+    source = AnnySource()
+    return (sample_at(source, seed, i, config) for i in range(n))
+
+
+def dev_bodies(folder: Path, skeleton):
+    """(path, mesh, standard body, bone mask) of each .glb in ``folder`` (none if it is absent), in name order,
+    leaving out characters without a hips joint (not comparable)."""
+    from animatable.data.real import standard_body
+    from animatable.io import read_character
+
+    for path in sorted(folder.glob("*.glb")) if folder.exists() else []:
+        mesh = read_character(path)
+        try:
+            body, mask = standard_body(mesh, skeleton)
+        except ValueError:
+            continue
+        yield path, mesh, body, mask
 
 
 def write_results(name: str, lines: list[str]) -> Path:
