@@ -21,7 +21,7 @@ import torch
 import animatable
 from animatable.io import read_character
 from animatable.skeleton import load_skeleton
-from tables import DEV_SET
+from tables import DEV_SET, synthetic_samples
 
 CHAINS = {"LeftEar": (r"ear.*(\.l|_l|left)$|left.*ear", ("LeftEar1", "LeftEar2")),
           "RightEar": (r"ear.*(\.r|_r|right)$|right.*ear", ("RightEar1", "RightEar2")),
@@ -40,17 +40,15 @@ def own_chain(rig, pattern: str) -> tuple[np.ndarray, np.ndarray] | None:
 
 def synthetic(n: int):
     """Extra-bone and body errors (% of height) on n held-out synthetic characters with ears and a tail."""
-    from animatable.data.shards import AnnySource, sample_at
     from animatable.data.synthetic import SampleConfig
     from animatable.predict import SHIPPED, Predictor
 
     extra = Predictor.load(SHIPPED["ears-tail"], load_skeleton("ears-tail"))
     standard = Predictor.load()
     body = ~standard.skeleton.fingers
-    source, cfg = AnnySource(), SampleConfig(n_points=extra.n_points, n_queries=2048, extra_bones=True)
+    cfg = SampleConfig(n_points=extra.n_points, n_queries=2048, extra_bones=True)
     rows = []
-    for i in range(n):
-        s = sample_at(source, 30_000, i, cfg)
+    for s in synthetic_samples(30_000, n, cfg):
         height = float(s["posed_height"])
         a = extra(s["points"].astype(np.float64), s["normals"].astype(np.float64), s["query_points"].astype(np.float64))
         b = standard(s["points"].astype(np.float64), s["normals"].astype(np.float64))

@@ -6,7 +6,8 @@ each in turn): how many end up rigged facing +Z (synthetic: `orientation.settled
 hand on its left).
 
     .venv/bin/python benchmarks/facing.py [--weights FILE] [--synthetic 32] [--seed 30000]
-                                          # writes benchmarks/results/facing.md (facing_WEIGHTS.md for other weights)
+                                          # writes benchmarks/results/facing.md (facing_WEIGHTS.md for weights other than
+                                          # the shipped orientation network's)
 
 The rule (`orientation.turned_around`: toes short of SURE_FACING, the quick entropy not clearly lower as it stands,
 the second reading's weights surer and its toes or the surface below its ankles further forward) was chosen on
@@ -20,14 +21,13 @@ from dataclasses import replace
 import numpy as np
 import torch
 
-from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig
 from animatable.io import Frame, Splats, read_character
-from animatable.predict import WEIGHTS, Predictor, mean_entropy
+from animatable.predict import ORIENTERS, Predictor, mean_entropy
 from animatable.geometry.rotations import axis_angle_to_matrix, nearest_quarter_turn
 from animatable.orientation import HALF_TURN as HALF, Reading, settled, turned_around
 from animatable.rigging import FACING_DOUBT, rig_character
-from tables import character_parser, write_results
+from tables import character_parser, synthetic_samples, write_results
 
 
 
@@ -73,9 +73,8 @@ def main():
     torch.set_num_threads(2)
     predictor = Predictor.load(args.weights)
     rows, surer = [], 0
-    source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
-    for i in range(args.synthetic):
-        s = sample_at(source, args.seed, i, cfg)
+    cfg = SampleConfig(n_points=predictor.n_points, n_queries=16)
+    for i, s in enumerate(synthetic_samples(args.seed, args.synthetic, cfg)):
         (away, away_doubt, away_entropy), (wrong, doubt, entropy) = synthetic_turned(predictor, s, HALF), synthetic_turned(predictor, s, np.eye(3))
         rows.append(("synthetic", f"#{i}", away, away_doubt, wrong, doubt, synthetic_sideways(predictor, s, sideways(i))))
         surer += entropy < away_entropy
@@ -100,7 +99,7 @@ def main():
             lines.append(f"| **{kind}, {len(sel)}** | | " + " | ".join(f"**{sum(r[c] for r in sel)} of {len(sel)}**"
                                                                       for c in (2, 3, 4, 5, 6)) + " |")
     lines += ["", f"Mean weight entropy lower facing +Z than facing away: {surer} of {args.synthetic} synthetic characters."]
-    write_results("facing" if args.weights.resolve() == WEIGHTS.resolve() else f"facing_{args.weights.stem}", lines)
+    write_results("facing" if args.weights.resolve() == ORIENTERS["standard"].resolve() else f"facing_{args.weights.stem}", lines)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from animatable.data.shards import AnnySource, sample_at
 from animatable.data.real import standard_body
 from animatable.data.synthetic import SampleConfig
 from animatable.eval.evaluate import character_rng, posed_input
@@ -26,7 +25,7 @@ from animatable.data.batches import unit_frame
 from animatable.pipeline import SAMPLE
 from animatable.predict import Predictor, decoded_rows, mean_entropy
 from animatable.rigging import surface_samples
-from tables import character_parser, write_results
+from tables import character_parser, synthetic_samples, write_results
 
 
 def cues(predictor: Predictor, reading: Reading) -> tuple[float, ...]:
@@ -92,9 +91,8 @@ def main():
     torch.set_num_threads(2)
     predictor = Predictor.load(args.weights)
     rows = []                                                                 # (set, name, facing, 4 cues)
-    source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
-    for i in range(0 if args.posed else args.synthetic):
-        s = sample_at(source, args.seed, i, cfg)
+    cfg = SampleConfig(n_points=predictor.n_points, n_queries=16)
+    for i, s in enumerate(synthetic_samples(args.seed, 0 if args.posed else args.synthetic, cfg)):
         p, n = s["points"].astype(np.float64), s["normals"].astype(np.float64)
         rows += both_ways("synthetic", f"#{i}", cues(predictor, splat_reading(predictor, p, n)))
     meshes = [] if args.posed else [("sample", SAMPLE)]

@@ -15,23 +15,17 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from animatable.data.real import standard_body
-from animatable.io import read_character
 from animatable.predict import ORIENTERS, WEIGHTS, Predictor
 from animatable.rigging import RigOptions, rig_character
-from tables import DEV_SET, write_results
+from tables import DEV_SET, dev_bodies, write_results
 
 MISREAD = 2.0   # a character whose body-joint error is over this many times the median is misread as a whole:
                 # its offsets say nothing of conventions and are left out of the shared offset
 
 
-def offsets(path: Path, predictor: Predictor) -> tuple[np.ndarray, np.ndarray] | None:
-    """(K, 3) predicted minus true bone heads in % of height, and (K,) the body bones the character has."""
-    mesh = read_character(path)
-    try:
-        body, mask = standard_body(mesh, predictor.skeleton)
-    except ValueError:                                                      # no hips joint: not comparable
-        return None
+def offsets(mesh, body, mask: np.ndarray, predictor: Predictor) -> tuple[np.ndarray, np.ndarray]:
+    """(K, 3) predicted minus true bone heads in % of height, and (K,) the body bones the character has, for a dev
+    mesh with its standard body and bone mask (`tables.dev_bodies`)."""
     heads, _ = rig_character(replace(mesh, rig=None), predictor, RigOptions()).posed_bones()
     return 100 * (heads - body.heads) / np.ptp(body.vertices[:, 1]), mask & ~predictor.skeleton.fingers
 
@@ -56,7 +50,7 @@ def main():
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor = Predictor.load(args.weights, orienter=ORIENTERS["standard"])  # stood and faced as `animatable rig` does
-    d = {p.stem: o for p in sorted(args.data.glob("*.glb")) if (o := offsets(p, predictor)) is not None}
+    d = {p.stem: offsets(mesh, body, mask, predictor) for p, mesh, body, mask in dev_bodies(args.data, predictor.skeleton)}
     names = predictor.skeleton.names
     raw = {n: mean_error(*d[n]) for n in d}
     misread = {n for n in d if raw[n] > MISREAD * np.median(list(raw.values()))}

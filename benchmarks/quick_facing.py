@@ -17,13 +17,12 @@ import torch
 
 from animatable import orientation
 from animatable.data.batches import unit_frame
-from animatable.data.shards import AnnySource, sample_at
 from animatable.data.synthetic import SampleConfig
 from animatable.geometry import transforms
 from animatable.io import read_character
 from animatable.predict import ORIENTERS, Predictor
 from animatable.rigging import surface_samples
-from tables import DEV_SET, write_results
+from tables import DEV_SET, synthetic_samples, write_results
 
 SETTINGS = ((2, 1024, 256), (4, 512, 256), (4, 1024, 256), (4, 512, 128), (4, 256, 128), (4, 512, 64), (8, 256, 128),
             (8, 256, 64))  # (every n-th sample, queries, latents)
@@ -48,11 +47,10 @@ def main():
             wrong[j] += (half < as_is) != away
             passed[j, int(away)] += half < as_is + orientation.QUICK_MARGIN  # the filter lets it through
 
-    source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=16)
+    cfg = SampleConfig(n_points=predictor.n_points, n_queries=16)
     n = 0
     for seed in (20_000, 30_000):
-        for i in range(args.synthetic):
-            s = sample_at(source, seed, i, cfg)
+        for s in synthetic_samples(seed, args.synthetic, cfg):
             for away, R in ((False, np.eye(3)), (True, orientation.HALF_TURN)):
                 check(s["points"].astype(np.float64) @ R.T, s["normals"].astype(np.float64) @ R.T, away)
                 n += 1
