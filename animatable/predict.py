@@ -1,8 +1,8 @@
 """The learned stage: surface samples of one character -> bones, pose-to-rest rotations and blend weights, in the
 input's own frame. The shape is encoded once; its mirror image rides in the same batch, and the two answers are
 averaged (left and right swapped back) — their disagreement per bone is the confidence the report gives. Where
-weights are asked for, they are decoded at up to DECODED_QUERIES of the query points; there each limb, neck, head
-and finger joint moves to the centroid of its parent's and its own weight boundary (`geometry.joints`;
+weights are asked for, they are decoded at up to DECODED_QUERIES of the query points; there each limb and finger
+joint (not the torso's, neck's and head's: NETWORK_JOINTS) moves to the centroid of its parent's and its own weight boundary (`geometry.joints`;
 MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on the bones so placed
 (`skinning.proximity`), and every other query point blends its nearest decoded ones."""
 
@@ -34,8 +34,11 @@ SHIPPED = {"standard": WEIGHTS, "ears-tail": Path(__file__).parent / "weights" /
 ORIENTERS = {"standard": Path(__file__).parent / "weights" / "orient_cpu.pt"}
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 # Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine
-# and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over.
-NETWORK_JOINTS = ("Hips", "Spine", "Spine1", "Spine2", "LeftShoulder", "RightShoulder")
+# and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over; the
+# neck and head joints sit where the weights hand over at a slant (chin, hair, helmets), so the ring's centre misses
+# them too (benchmarks/joint_readoff.py: with the ninth weights, neck 2.2 -> 2.0 and head 2.6 -> 2.1 % of height on
+# synthetic seed 30,000; the dev set's rest inputs 4.3 -> 4.0 and 4.4 -> 3.9).
+NETWORK_JOINTS = ("Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "LeftShoulder", "RightShoulder")
 REACH = 0.5                         # a boundary ring's radius may be at most this share of the longer of its two bones
 ENTROPY_QUERIES = 1024              # the turn search scores the weights' entropy at this many samples
 ENTROPY_BATCH = 8                   # turns encoded together

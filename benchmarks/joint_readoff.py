@@ -1,11 +1,13 @@
-"""Joints read off the learned weights (`geometry.joints`, what `animatable rig` does) against the network's own
-joint regression, on held-out synthetic characters and the dev set's real humanoids (rest and posed inputs).
+"""Joints read off the learned weights (`geometry.joints`) against the network's own joint regression, bone by bone,
+on held-out synthetic characters and the dev set's real humanoids (rest and posed inputs, as `eval.real` makes
+them): what `predict.NETWORK_JOINTS` is chosen from. Each input is read once with every joint read off where its
+weight boundary is clear; a bone without a clear boundary (the root, and rings too wide for the bone) keeps the
+network's joint in both columns.
 
     .venv/bin/python benchmarks/joint_readoff.py [--weights animatable/weights/fine_cpu.pt] [--synthetic 40]
-        [--data ../shared/data/characters/humanoid]
+        [--seed 20000] [--data ../shared/data/characters/humanoid]   # writes results/joint_readoff[_SEED].md
 
-Errors: mean bone-head distance in % of the character's height, pooled over every (character, bone it has) pair, by group; the torso group
-(hips, spine, clavicles) keeps the network's joints in both columns (`predict.NETWORK_JOINTS`).
+Errors: mean bone-head distance in % of the character's height over the inputs that have the bone.
 """
 
 import argparse
@@ -15,65 +17,67 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from animatable.data.poses import random_pose
-from animatable.data.real import real_bodies
-from animatable.data.shards import AnnySource, sample_at
-from animatable.data.synthetic import SampleConfig, posed_sample
-from animatable.predict import NETWORK_JOINTS, Predictor
-from tables import DEV_SET
-
-
-
-def groups(skeleton) -> dict[str, np.ndarray]:
-    bare = np.array([n.split(":")[-1] for n in skeleton.names])
-    torso = np.isin(bare, NETWORK_JOINTS)
-    return {"torso": torso, "limbs, neck, head": ~torso & ~skeleton.fingers, "fingers": skeleton.fingers,
-            "body (not fingers)": ~skeleton.fingers, "all": np.ones(len(bare), bool)}
+from animatable.data.synthetic import SampleConfig
+from animatable.eval.real import real_inputs
+from animatable.predict import NETWORK_JOINTS, WEIGHTS, Predictor
+from tables import DEV_SET, synthetic_samples, write_results
 
 
 def errors(predictor: Predictor, cases) -> np.ndarray:
-    """(2, cases, K) head errors in % of height, network then read-off; NaN where a bone is missing."""
-    out = []
-    for points, normals, queries, truth, mask, height in cases:
-        net = predictor(points, normals).heads
-        read = predictor(points, normals, queries).heads
-        e = np.stack([np.linalg.norm(net - truth, axis=1), np.linalg.norm(read - truth, axis=1)]) / height * 100
-        e[:, ~mask] = np.nan
-        out.append(e)
+    """(2, C, K) head errors in % of height, the network's joints then those read off its weights, for cases of
+    (points, normals, queries, true heads, bone mask, height); NaN where a bone is missing."""
+    shipped, out = predictor.read_off.copy(), []
+    predictor.read_off[:] = True
+    try:
+        for points, normals, queries, truth, mask, height in cases:
+            p = predictor(points, normals, queries)
+            e = np.stack([np.linalg.norm(p.regressed - truth, axis=1), np.linalg.norm(p.heads - truth, axis=1)])
+            e[:, ~mask] = np.nan
+            out.append(100 * e / height)
+    finally:
+        predictor.read_off[:] = shipped
     return np.stack(out, 1)
 
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--weights", type=Path, default=None)
+    parser.add_argument("--weights", type=Path, default=WEIGHTS)
     parser.add_argument("--synthetic", type=int, default=40)
+    parser.add_argument("--seed", type=int, default=20_000, help="synthetic data seed (no training run uses it)")
     parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor = Predictor.load(args.weights) if args.weights else Predictor.load()
-    sets = {}
-    source, cfg = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=4096)
-    synthetic = [sample_at(source, 20_000, i, cfg) for i in range(args.synthetic)]   # a seed no training run uses
-    sets["synthetic held-out"] = [(s["points"], s["normals"], s["query_points"].astype(np.float64), s["heads"],
-                                   s["bone_mask"], float(s["posed_height"])) for s in synthetic]
+    predictor = Predictor.load(args.weights)
+    s = predictor.skeleton
+    cfg = SampleConfig(n_points=predictor.n_points, n_queries=4096)
+    sets = {f"synthetic {args.seed}": [(x["points"], x["normals"], x["query_points"].astype(np.float64), x["heads"],
+                                        x["bone_mask"], float(x["posed_height"]))
+                                       for x in synthetic_samples(args.seed, args.synthetic, cfg)]}
     if args.data.is_dir():
-        rng = np.random.default_rng(0)
-        for kind, intensity in (("real, rest", 0.0), ("real, posed", 0.5)):
-            sets[kind] = []
-            for body, mask in real_bodies(args.data):
-                s = posed_sample(body, random_pose(body.skeleton, rng, intensity=intensity), rng,
-                                 SampleConfig(n_points=predictor.n_points, n_queries=len(body.vertices)), mask)
-                sets[kind].append((s["points"], s["normals"], s["query_points"].astype(np.float64), s["heads"], mask,
-                                   float(np.ptp(body.vertices[:, 1]))))
-    print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/joint_readoff.py "
-          f"--weights {args.weights or 'animatable/weights/fine_cpu.pt'} --synthetic {args.synthetic}\n")
-    print("Mean bone-head error, % of height: the network's joints → joints read off its weights.\n")
-    by_group = groups(predictor.skeleton)
-    print("| inputs | characters | " + " | ".join(by_group) + " |\n|---|---|" + "---|" * len(by_group))
-    for name, cases in sets.items():
-        E = errors(predictor, cases)                                           # (2, C, K)
-        cells = [f"{np.nanmean(E[0][:, m]):.2f} → **{np.nanmean(E[1][:, m]):.2f}**" for m in by_group.values()]
-        print(f"| {name} | {len(cases)} | " + " | ".join(cells) + " |")
+        for body, mask, kind, x, vertices, _ in real_inputs(args.data, predictor.n_points):
+            sets.setdefault(f"real {kind}", []).append((x["points"], x["normals"], vertices, x["heads"], mask,
+                                                        float(np.ptp(body.vertices[:, 1]))))
+    E = {name: errors(predictor, cases) for name, cases in sets.items()}     # (2, C, K) each
+    used = ~predictor.read_off                                                # (K,) bones that keep the network's joint
+    body = ~s.fingers
+    lines = ["# Joints read off the weights against the network's own", "",
+             f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/joint_readoff.py "
+             f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}`. Mean bone-head error, % of "
+             f"height, the network's joint / the one read off its weights; **bold**: the one `animatable rig` uses "
+             f"(`predict.NETWORK_JOINTS` keep the network's). Inputs: " +
+             ", ".join(f"{name} {len(cases)}" for name, cases in sets.items()) + ".", "",
+             "| bone | " + " | ".join(E) + " |", "|---|" + "---|" * len(E)]
+    cell = lambda e, k: " / ".join(f"**{v:.2f}**" if j == (0 if used[k] else 1) else f"{v:.2f}"
+                                   for j, v in enumerate(np.nanmean(e[:, :, k], axis=1)))
+    for k in np.flatnonzero(body):
+        lines.append(f"| {s.names[k].split(':')[-1]} | " + " | ".join(cell(e, k) for e in E.values()) + " |")
+    mean = lambda e, pick: f"{np.nanmean(np.where(pick[None], e[0], e[1])[:, body]):.2f}"
+    for label, pick in (("body, all the network's", np.ones_like(used)), ("body, all read off", np.zeros_like(used)),
+                        ("**body, as `animatable rig`**", used)):
+        lines.append(f"| {label} | " + " | ".join(mean(e, pick) for e in E.values()) + " |")
+    lines += ["", f"Body means pool every (input, bone) pair; fingers (read off) are left out. "
+              f"NETWORK_JOINTS: {', '.join(NETWORK_JOINTS)}."]
+    write_results("joint_readoff" + ("" if args.seed == 20_000 else f"_{args.seed}"), lines)
 
 
 if __name__ == "__main__":
