@@ -28,7 +28,7 @@ from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
 from .data.synthetic import SampleConfig, rotated_sample
 from .model.allocator import keep_freed_memory
 from .model.config import PRESETS, ModelConfig
-from .model.network import Rigger
+from .model.network import LOSS_WEIGHTS, Rigger
 from .model.precision import autocast
 from .skeleton import load_skeleton
 
@@ -50,6 +50,7 @@ class TrainConfig:
     weight_decay: float = 0.01
     parent_noise: float = 0.01      # jitter on teacher-forced parent attributes (unit frame)
     self_feed: float = 0.3          # share of steps that feed the model's own parent predictions
+    joint_weight: float = 1.0       # the joint L1's weight in the total loss (the others: model.network.LOSS_WEIGHTS)
     bf16: bool = True               # bf16 autocast where the device runs it natively (model.precision), else fp32
     val_every: int = 250
     val_samples: int = 32
@@ -277,13 +278,15 @@ def main(cfg: TrainConfig) -> Path:
     data = batches(cfg, model_cfg, rank, world)
     rng = np.random.default_rng(cfg.seed + step)
     start, first_step = time.perf_counter(), step
+    loss_weights = {**LOSS_WEIGHTS, "joints": cfg.joint_weight}
     with (log_path.open("a") if lead else open(os.devnull, "w")) as log:
         while step < cfg.steps:
             batch = {k: v.to(device) for k, v in next(data).items()}
             for group in opt.param_groups:
                 group["lr"] = learning_rate(step, cfg)
             with autocast(device, cfg.bf16):
-                _, losses = net(batch, parent_noise=cfg.parent_noise, self_feed=rng.random() < cfg.self_feed)
+                _, losses = net(batch, parent_noise=cfg.parent_noise, self_feed=rng.random() < cfg.self_feed,
+                                loss_weights=loss_weights)
             opt.zero_grad(set_to_none=True)
             losses["total"].backward()
             torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from animatable.model.config import PRESETS
-from animatable.model.network import Rigger
+from animatable.model.network import LOSS_WEIGHTS, Rigger
 from animatable.model.structure import unit_dual_quaternion
 from animatable.skeleton import load_skeleton
 
@@ -47,6 +47,20 @@ def test_coarse_model_decodes_bones_only():
     assert torch.allclose(taught["joints"], out["joints"], atol=1e-5)          # no parent attributes: nothing leaks in
     losses["total"].backward()
 
+
+
+def test_loss_weights_scale_each_term_in_the_total():
+    torch.manual_seed(0)
+    model = Rigger(CFG, SKELETON)
+    K = SKELETON.n_bones
+    batch = {**fake_batch(), "query_weights": torch.softmax(torch.randn(2, 64, K), -1), "heads": torch.rand(2, K, 3),
+             "tails": torch.rand(2, K, 3), "rest_heads": torch.rand(2, K, 3), "rest_tails": torch.rand(2, K, 3),
+             "pose_to_rest": unit_dual_quaternion(torch.randn(2, K, 8)), "bone_mask": torch.ones(2, K, dtype=torch.bool)}
+    _, plain = model(batch)
+    _, heavy = model(batch, loss_weights={**LOSS_WEIGHTS, "joints": 5.0})
+    assert torch.allclose(plain["joints"], heavy["joints"])
+    assert torch.allclose(heavy["total"] - plain["total"], 4 * plain["joints"], atol=1e-5)
+    assert torch.allclose(plain["total"], sum(LOSS_WEIGHTS[k] * v for k, v in plain.items() if k != "total"))
 
 def test_dual_quaternion_head_is_unit_rigid():
     dq = unit_dual_quaternion(torch.randn(100, 8) * 3)

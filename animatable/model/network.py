@@ -35,13 +35,14 @@ class Rigger(nn.Module):
     def extra_repr(self) -> str:
         return f"params={sum(p.numel() for p in self.parameters()) / 1e6:.1f}M, K={self.cfg.n_bones}"
 
-    def forward(self, batch: dict, parent_noise: float = 0.0, self_feed: bool = False) -> tuple[dict, dict | None]:
+    def forward(self, batch: dict, parent_noise: float = 0.0, self_feed: bool = False,
+                loss_weights: dict = LOSS_WEIGHTS) -> tuple[dict, dict | None]:
         """batch: points, normals (B, N, 3), latent_idx (B, M), queries (B, Q, 3); with targets also query_weights
         (B, Q, K), heads, tails, rest_heads, rest_tails (B, K, 3), pose_to_rest (B, K, 8), bone_mask (B, K).
 
         Training feeds ground-truth parent attributes, jittered by ``parent_noise``; with ``self_feed`` the parents
         are the model's own level-by-level predictions (scheduled sampling), so training sees what inference sees.
-        Without targets the bones are decoded level by level."""
+        ``loss_weights``: each loss term's weight in the total. Without targets the bones are decoded level by level."""
         latents = self.encoder(batch["points"], batch["normals"], batch["latent_idx"])  # (B, M, C), once per shape
         out = {} if self.weights is None else {"weight_logits": self.weights(batch["queries"], latents)}  # (B, Q, K)
         tokens = self.bones(latents)                                                # (B, K, C)
@@ -57,9 +58,9 @@ class Rigger(nn.Module):
             joints, dq = self.structure.decode(tokens.detach())
             attrs = torch.cat([joints, dq], -1).to(attrs.dtype)
         out["joints"], out["pose"] = self.structure(tokens, attrs)
-        return out, self.losses(out, batch)
+        return out, self.losses(out, batch, loss_weights)
 
-    def losses(self, out: dict, batch: dict) -> dict:
+    def losses(self, out: dict, batch: dict, loss_weights: dict = LOSS_WEIGHTS) -> dict:
         mask = batch["bone_mask"]
         joints, dq = out["joints"].float(), out["pose"]
         rest = torch.cat([dq_apply(dq, joints[..., :3]), dq_apply(dq, joints[..., 3:])], -1)  # predicted rest bones
@@ -69,7 +70,7 @@ class Rigger(nn.Module):
                  "prior": prior_loss(joints, rest, self.skeleton, mask)}
         if "weight_logits" in out:
             terms["weights"] = weight_loss(out["weight_logits"], batch["query_weights"])
-        terms["total"] = sum(LOSS_WEIGHTS[k] * v for k, v in terms.items())
+        terms["total"] = sum(loss_weights[k] * v for k, v in terms.items())
         return terms
 
 
