@@ -45,7 +45,7 @@ ENTROPY_BATCH = 8                   # turns encoded together
 # Weights are decoded at most at this many queries (each with its mirror image); the others blend their 4 nearest
 # decoded ones. Against decoding all of 24k surface points, the weight error of held-out synthetic characters rises
 # 0.0079 at 2,048 (0.0045 at 4,096, 0.0022 at 8,192), the dev set's 0.0009 / 0.0015 rest / posed (0.0008 / 0.0011 at
-# 4,096; benchmarks/weight_queries.py); the dev set's joints, read off the decoded ones, moved by 0.02 % of the height
+# 4,096; benchmarks/weight_queries.py, fourth weights; with the ninth 0.0056 and 0.0021 / 0.0034 at 2,048); the dev set's joints, read off the decoded ones, moved by 0.02 % of the height
 # at most, and a 10k-vertex mesh's network pass took ~0.29 s instead of ~0.35 (development A/Bs, ninth session).
 DECODED_QUERIES = 2048
 
