@@ -2,9 +2,9 @@
 input's own frame. The shape is encoded once; its mirror image rides in the same batch, and the two answers are
 averaged (left and right swapped back) — their disagreement per bone is the confidence the report gives. Where
 weights are asked for, they are decoded at up to DECODED_QUERIES of the query points; there each limb and finger
-joint (not the torso's, neck's and head's: NETWORK_JOINTS) moves to the centroid of its parent's and its own weight boundary (`geometry.joints`;
-MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on the bones so placed
-(`skinning.proximity`), and every other query point blends its nearest decoded ones."""
+joint (not the torso's, neck's and head's: NETWORK_JOINTS) moves to the centroid of its parent's and its own weight
+boundary (`geometry.joints`; MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on
+the bones so placed (`skinning.proximity`), and every other query point blends its nearest decoded ones."""
 
 from __future__ import annotations
 
@@ -45,8 +45,9 @@ ENTROPY_BATCH = 8                   # turns encoded together
 # Weights are decoded at most at this many queries (each with its mirror image); the others blend their 4 nearest
 # decoded ones. Against decoding all of 24k surface points, the weight error of held-out synthetic characters rises
 # 0.0079 at 2,048 (0.0045 at 4,096, 0.0022 at 8,192), the dev set's 0.0009 / 0.0015 rest / posed (0.0008 / 0.0011 at
-# 4,096; benchmarks/weight_queries.py, fourth weights; with the ninth 0.0056 and 0.0021 / 0.0034 at 2,048); the dev set's joints, read off the decoded ones, moved by 0.02 % of the height
-# at most, and a 10k-vertex mesh's network pass took ~0.29 s instead of ~0.35 (development A/Bs, ninth session).
+# 4,096; benchmarks/weight_queries.py, fourth weights; with the ninth 0.0056 and 0.0021 / 0.0034 at 2,048); the dev
+# set's joints, read off the decoded ones, moved by 0.02 % of the height at most, and a 10k-vertex mesh's network
+# pass took ~0.29 s instead of ~0.35 (development A/Bs, ninth session).
 DECODED_QUERIES = 2048
 
 
