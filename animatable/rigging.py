@@ -25,7 +25,7 @@ from .orientation import Reading, facing_turn, settled, turned
 from .predict import Prediction, Predictor
 from .rigs import Rig, rig_from_bones
 from .skeleton import Skeleton
-from .skinning import WEIGHT_SOURCES
+from .skinning import WEIGHT_SOURCES, blended
 from .skinning.heat import pruned
 
 STRETCHED = 0.10        # unposing that stretches more of the surface than this (by 1.5x) warns: on the dev set a
@@ -47,6 +47,10 @@ class RigOptions:
                                     # (their mean: closer than either on the dev set, at heat's cost; WEIGHT_SOURCES)
     influences: int = 4             # joints per vertex, 4 or 8
     seed: int = 0                   # surface sampling
+
+    def __post_init__(self):
+        if self.weights not in WEIGHT_SOURCES:
+            raise ValueError(f"weights must be one of {WEIGHT_SOURCES}, not {self.weights!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -173,12 +177,10 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     lap("stand")
     back = transforms.rigid_inverse(reading.turn)                                   # standing frame -> input frame
     skeleton = predictor.skeleton
-    if options.weights not in WEIGHT_SOURCES:
-        raise ValueError(f"weights must be one of {WEIGHT_SOURCES}, not {options.weights!r}")
     weights = pred.weights
     if options.weights != "learned":
         heat = _heat(character, pred, skeleton, options.influences)
-        weights = heat if options.weights == "heat" else 0.5 * (weights + heat)
+        weights = heat if options.weights == "heat" else blended(weights, heat)
     lap("weights")
     # Rest rotations come from the predicted joints alone: the network's pose-to-rest head is not yet accurate
     # enough to trust its twist (MODEL_CARD.md), so the rotation before the swing is the identity. They swing the

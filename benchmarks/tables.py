@@ -34,18 +34,11 @@ def synthetic_samples(seed: int, n: int, config):
 
 
 def dev_bodies(folder: Path, skeleton):
-    """(path, mesh, standard body, bone mask) of each .glb in ``folder`` (none if it is absent), in name order,
-    leaving out characters without a hips joint (not comparable)."""
-    from animatable.data.real import standard_body
-    from animatable.io import read_character
+    """(path, mesh, standard body, bone mask) of each rigged character in ``folder`` (none if it is absent), in name
+    order, leaving out characters without a hips joint (not comparable): `data.real.rigged_characters`."""
+    from animatable.data.real import rigged_characters
 
-    for path in sorted(folder.glob("*.glb")) if folder.exists() else []:
-        mesh = read_character(path)
-        try:
-            body, mask = standard_body(mesh, skeleton)
-        except ValueError:
-            continue
-        yield path, mesh, body, mask
+    return rigged_characters(folder, skeleton) if folder.exists() else iter(())
 
 
 def write_results(name: str, lines: list[str]) -> Path:

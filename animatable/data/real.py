@@ -72,12 +72,19 @@ def _scale(heads, skeleton, mask) -> float:
     return 1.0
 
 
-def real_bodies(folder: str | Path, skeleton: Skeleton | None = None) -> list[tuple[Body, np.ndarray]]:
-    """Every rigged GLB/VRM in a folder as (Body, mask); files without a usable rig are skipped with a message."""
-    out = []
+def rigged_characters(folder: str | Path, skeleton: Skeleton | None = None):
+    """(path, mesh as read, Body, mask) of every rigged GLB/glTF/VRM in a folder, in name order; files without a
+    usable rig are skipped with a message."""
     for path in sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in (".glb", ".gltf", ".vrm")):
         try:
-            out.append(standard_body(read_character(path), skeleton))
+            mesh = read_character(path)
+            body, mask = standard_body(mesh, skeleton)
         except ValueError as err:
             logging.getLogger(__name__).warning("skipping %s", err)
-    return out
+            continue
+        yield path, mesh, body, mask
+
+
+def real_bodies(folder: str | Path, skeleton: Skeleton | None = None) -> list[tuple[Body, np.ndarray]]:
+    """Every rigged GLB/glTF/VRM in a folder as (Body, mask) (`rigged_characters`)."""
+    return [(body, mask) for _, _, body, mask in rigged_characters(folder, skeleton)]

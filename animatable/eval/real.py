@@ -12,6 +12,7 @@ from ..data.poses import random_pose
 from ..data.real import real_bodies
 from ..data.synthetic import SampleConfig, posed_sample
 from ..predict import Predictor
+from ..skinning import blended
 from ..skinning.heat import HeatOptions, heat_weights
 from .metrics import weight_error
 
@@ -54,6 +55,6 @@ def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0
         if heat:
             W = heat_weights(vertices, body.faces, p.heads, p.tails, options=HeatOptions()).weights
             row["heat_weight_err"] = weight_error(rolled_up(W, skeleton, mask), truth)
-            row["blend_weight_err"] = weight_error(rolled_up(0.5 * (p.weights + W), skeleton, mask), truth)
+            row["blend_weight_err"] = weight_error(rolled_up(blended(p.weights, W), skeleton, mask), truth)
         rows.append(row)
     return rows
