@@ -71,6 +71,7 @@ class TrainConfig:
                                     # the validation samples keep the default generator, so runs compare
     short_legged: float = 0.0       # share given a long torso on short legs (data.bodies.SHORT_LEGGED_LENGTHS)
     animal_parts: float = 0.0       # share of training characters grown ears and a tail weighted to head and hips
+    segmented: float = 0.0          # share cut into rigid pieces with gaps at the joints (robots, modular characters)
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
 
@@ -121,7 +122,7 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
     disjoint samples."""
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones,
                               chibi=cfg.chibi, short_legged=cfg.short_legged,
-                              animal_parts=cfg.animal_parts)
+                              animal_parts=cfg.animal_parts, segmented=cfg.segmented)
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world) if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])
 

@@ -113,6 +113,23 @@ def test_chibi_limbs_are_stubby_short_but_not_thin(body):
     assert np.median(chibi[:, 1] / chibi[:, 0]) > 2 * np.median(plain[:, 1] / plain[:, 0])
 
 
+def test_chibi_legs_may_stand_far_apart_on_a_wide_pelvis(body):
+    """Chibi draws widen the Hips bone alone (across), so the thighs' heads sit further from the midline for the
+    height than plain draws put them (the dev set's platformer: 14 % of its height)."""
+    from animatable.data.bodies import on_the_floor
+
+    rng = np.random.default_rng(8)
+    s = body.skeleton
+    hips, legs = s.index("mixamorig:Hips"), [s.index("mixamorig:LeftUpLeg"), s.index("mixamorig:RightUpLeg")]
+    def spread(build):  # half the distance between the thighs' heads, as a share of the height; the pelvis' width
+        scales = random_bone_scales(s, rng, build=build)
+        b = on_the_floor(stylised(body, scales))
+        return np.ptp(b.heads[legs, 0]) / 2 / np.ptp(b.vertices[:, 1]), scales[hips, 1] / scales[s.index("mixamorig:Spine"), 1]
+    plain, chibi = (np.array([spread(b) for _ in range(40)]) for b in ("plain", "chibi"))
+    assert np.allclose(plain[:, 1], 1) and np.median(chibi[:, 1]) > 1.3     # the pelvis its own width only in chibi
+    assert np.percentile(chibi[:, 0], 90) > 1.5 * np.percentile(plain[:, 0], 90)
+
+
 def test_symmetric_body_gives_mirrored_ground_truth(body):
     rng = np.random.default_rng(4)
     R = random_pose(body.skeleton, rng)
@@ -322,6 +339,22 @@ def test_mesh_variety_and_mittens_keep_ground_truth_exact(body):
     assert np.allclose(mitt.weights.sum(1), 1, atol=1e-5)
     for b in (fine, with_noise(body, rng, 0.002), with_inner_faces(body, rng, 0.1), mitt):
         check_ground_truth(b, random_pose(b.skeleton, rng), rng)
+
+
+def test_rigid_pieces_follow_one_bone_each_with_gaps_at_the_joints(body):
+    from animatable.data.accessories import segmented
+    rng = np.random.default_rng(10)
+    cut = segmented(body, rng)
+    own = body.weights.argmax(1)
+    assert np.array_equal(cut.weights.argmax(1), own) and (cut.weights.max(1) == 1).all()   # rigid: one bone each
+    assert (own[cut.faces] == own[cut.faces[:, :1]]).all()                  # no face bridges two pieces
+    assert len(body.faces) > len(cut.faces) > 0.5 * len(body.faces)
+    for k in np.unique(own):                                                # each piece shrunk about its own centre
+        piece = own == k
+        assert np.allclose(cut.vertices[piece].mean(0), body.vertices[piece].mean(0), atol=1e-9)
+        spread = lambda v: np.linalg.norm(v - v.mean(0), axis=1).sum()
+        assert 0.75 - 1e-9 <= spread(cut.vertices[piece]) / max(spread(body.vertices[piece]), 1e-12) <= 1 + 1e-9
+    check_ground_truth(cut, random_pose(cut.skeleton, rng), rng)
 
 
 def test_turning_a_sample_equals_generating_it_turned(body):

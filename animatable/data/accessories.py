@@ -1,6 +1,6 @@
 """Geometry real assets have and the bare body lacks, added as separate parts with exact weights: clothing shells,
 robes and capes draped across the body, hair and hats, props held in a hand, eyeballs and teeth, mittens; ear and tail tubes
-for the extra-bone skeleton; and mesh variety (vertex-cluster decimation, subdivision, remeshing, holes, noise,
+for the extra-bone skeleton; rigid pieces with gaps at the joints (robots); and mesh variety (vertex-cluster decimation, subdivision, remeshing, holes, noise,
 inner faces). Every change keeps rest mesh, bones and weights consistent."""
 
 from __future__ import annotations
@@ -317,6 +317,19 @@ def with_inner_faces(body: Body, rng: np.random.Generator, fraction: float) -> B
     remap[used] = np.arange(len(used))
     inward = -0.01 * np.ptp(body.vertices[:, 1]) * vertex_normals(body.vertices, body.faces)[used]
     return with_part(body, body.vertices[used] + inward, remap[pick][:, ::-1], body.weights[used])
+
+
+def segmented(body: Body, rng: np.random.Generator) -> Body:
+    """Rigid pieces, as robots and modular game characters are built: every vertex bound wholly to its dominant
+    bone, the faces spanning two bones removed, and each bone's piece shrunk 0-25 % towards its own centre, so gaps
+    open at the joints (the dev set's robot has floating hands and thighs hidden between pelvis and knees)."""
+    own = body.weights.argmax(1)                                               # (V,) the bone each vertex follows
+    counts = np.bincount(own, minlength=body.skeleton.n_bones)
+    centres = cluster_means(body.vertices, own, np.maximum(counts, 1))         # (K, 3) each piece's centre
+    shrink = rng.uniform(0.75, 1.0)
+    return replace(body, vertices=centres[own] + shrink * (body.vertices - centres[own]),
+                   faces=body.faces[(own[body.faces] == own[body.faces[:, :1]]).all(1)],
+                   weights=np.eye(body.skeleton.n_bones, dtype=np.float32)[own])
 
 
 def mittens(body: Body) -> tuple[Body, np.ndarray]:

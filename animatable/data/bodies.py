@@ -120,7 +120,10 @@ CHIBI_LENGTHS = {**LENGTHS, "Head": (2.5, 4.5), "Neck": (0.4, 1.0), "Spine": (0.
                  "Arm": (0.45, 0.9), "Leg": (0.1, 0.7), "Foot": (0.8, 1.8), "Hand": (0.8, 1.8)}
 # chibi limbs are stubby: short, but as thick as a plain limb or thicker (these are not relative to the length), as
 # the dev set's platformer character (hips at 13 % of its height) has them
-CHIBI_LIMB_WIDTHS = {"Arm": (0.8, 1.8), "Leg": (0.8, 1.8)}
+# and the pelvis (the Hips bone alone, across) may be wide, setting the legs far apart: the dev set's platformer,
+# frog and robot have their thighs' heads 13-14 % of the height from the midline, where chibi draws reached 10 % at
+# the 95th percentile without it (benchmarks/results/proportions.md, "leg spread")
+CHIBI_LIMB_WIDTHS = {"Arm": (0.8, 1.8), "Leg": (0.8, 1.8), "Hips": (1.0, 2.4)}
 # short-legged: cartoon bodies between the two (aliens, robots, frogs, dwarves): a long torso and a plain-to-big head
 # on short, thick legs, so the hips sit at a quarter to two fifths of the height with the head's base still high up
 # (the plain draw never puts the hips below a third, and the chibi one keeps the head's base below two thirds)
@@ -136,7 +139,8 @@ def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: f
     """(K, 2) per-bone scales along and across each bone for a random cartoon character, symmetric left/right.
     ``build`` (BUILDS): "plain": heads up to 3x, limbs, torso, hands and feet from 0.6x to 1.6x long, limbs up to
     2.2x as thick for their length (short stout limbs, wide torsos); "chibi": heads 2.5-4.5x on short bodies with
-    stubby limbs; "short-legged": a long torso on short thick legs. ``strength`` 0 gives all ones."""
+    stubby limbs and a pelvis up to 2.4x wide; "short-legged": a long torso on short thick legs. ``strength`` 0 gives all
+    ones."""
     def pick(lo, hi):
         return float(np.exp(rng.uniform(np.log(lo), np.log(hi)) * strength))
 
@@ -146,9 +150,10 @@ def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: f
     width.update({g: pick(*r) for g, r in limb_widths.items()})             # absolute: not thinner for being short
     out = np.ones((skeleton.n_bones, 2))
     for k, name in enumerate(skeleton.names):
-        group = BONE_GROUPS.get(name.split(":")[-1].replace("Left", "").replace("Right", ""))
+        bare = name.split(":")[-1].replace("Left", "").replace("Right", "")
+        group = BONE_GROUPS.get(bare)
         if group is not None:
-            out[k] = length[group], width[group]
+            out[k] = length[group], width[bare if bare in width else group]  # a bone of its own width (Hips)
     return out
 
 

@@ -12,7 +12,7 @@ from ..geometry.dual_quaternions import dq_from_matrix, dq_to_matrix
 from ..geometry.sampling import face_normals, interpolate, sample_surface
 from ..geometry.skinning import linear_blend
 from ..skeleton import load_skeleton
-from .accessories import animal_parts, chain_tubes, dressed, mittens
+from .accessories import animal_parts, chain_tubes, dressed, mittens, segmented
 from .bodies import Body, on_the_floor, random_bone_scales, rest_local, stylised
 from .poses import PoseLibrary, random_pose
 
@@ -28,6 +28,7 @@ class SampleConfig:
     chibi: float = 0.0              # share of samples with chibi proportions (a big head on a short body)
     short_legged: float = 0.0       # share of samples with a long torso on short legs (data.bodies.BUILDS)
     animal_parts: float = 0.0       # share of samples grown ears and a tail weighted to the head and hips
+    segmented: float = 0.0          # share of samples cut into rigid pieces, one per bone (data.accessories.segmented)
     extra_bones: bool = False       # grow ears and a tail (the ears-tail skeleton, for the extra-bone fine-tune)
     motion_fraction: float = 0.5    # share of posed samples taking a frame of a motion clip (when a library is given)
 
@@ -76,7 +77,10 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
         scales = random_bone_scales(skeleton, rng, strength=config.stylise, build=build)
     else:
         scales = random_bone_scales(skeleton, rng, strength=config.stylise * np.sqrt(rng.random()))  # skewed to strong
-    body = dressed(on_the_floor(stylised(body, scales)), rng, config.accessories)
+    body = stylised(body, scales)
+    if config.segmented and rng.random() < config.segmented:
+        body = segmented(body, rng)
+    body = dressed(on_the_floor(body), rng, config.accessories)
     if config.animal_parts and not config.extra_bones and rng.random() < config.animal_parts:
         body = animal_parts(body, rng)
     if rng.random() < config.accessories / 8:                               # mitten hands: no finger bones
