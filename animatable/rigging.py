@@ -143,45 +143,71 @@ def floaters(points: np.ndarray, k: int = 8) -> np.ndarray:
     return (d > np.median(d) + 8 * mad) | (r > 2 * np.quantile(r, 0.9))
 
 
-STAGES = ("sample", "network", "stand", "weights", "unpose")   # rig_character's stages, timed in the report
+STAGES = ("sample", "network", "stand", "weights", "unpose")   # the stages of rigging, timed in the report
 
 
-@threadpool_limits.wrap(limits=1, user_api="blas")
+class Clock:
+    """Times the stages of rigging (`STAGES`) and tells ``progress`` the name of each as it ends."""
+
+    def __init__(self, progress: Callable[[str], None] | None = None):
+        self.timings, self.progress, self.last = {}, progress, time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.timings[name] = round(now - self.last, 4)
+        self.last = now
+        if self.progress is not None:
+            self.progress(name)
+
+
+# numpy's BLAS runs on one thread while rigging: its threads spin for ~0.1 s after a call, taking the cores from the
+# network's next pass (the facing check's quick look took 0.17 s instead of 0.05 after the 10k-vertex sample's pass)
+one_blas_thread = threadpool_limits.wrap(limits=1, user_api="blas")
+
+
+@one_blas_thread
 def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
                   progress: Callable[[str], None] | None = None) -> RiggedCharacter:
     """The whole rig of one character read from a file (see `io.read_character`); ``progress`` is told the name
-    of each stage (`STAGES`) as it ends. numpy's BLAS runs on one thread meanwhile: its threads spin for ~0.1 s after
-    a call, taking the cores from the network's next pass (the facing check's quick look took 0.17 s instead of
-    0.05 after the 10k-vertex sample's main pass)."""
-    timings = {}
-    clock = time.perf_counter()
+    of each stage (`STAGES`) as it ends."""
+    clock = Clock(progress)
+    return rig_reading(character, read_character(character, predictor, options, clock), predictor, options, clock)
 
-    def lap(name):
-        nonlocal clock
-        now = time.perf_counter()
-        timings[name] = round(now - clock, 4)
-        clock = now
-        if progress is not None:
-            progress(name)
 
+@one_blas_thread
+def read_character(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
+                   clock: Clock | None = None) -> Reading:
+    """The network's reading of a character, turned to face +Z and stood up where it came otherwise (stages
+    sample, network, stand). One reading serves every weight source (`rig_reading`)."""
+    clock = clock or Clock()
     rng = np.random.default_rng(options.seed)
-    given, turn = character, facing_turn(character)
+    turn = facing_turn(character)
     if not np.array_equal(turn, np.eye(4)):
         character = turned(character, turn)
     samples, normals = surface_samples(character, predictor.n_points, rng)
-    lap("sample")
+    clock.lap("sample")
     reading = Reading(character, samples, normals, predictor(samples, normals, character.points), turn=turn)
-    lap("network")
+    clock.lap("network")
     reading = settled(reading, predictor)
+    clock.lap("stand")
+    return reading
+
+
+@one_blas_thread
+def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, options: RigOptions = RigOptions(),
+                clock: Clock | None = None) -> RiggedCharacter:
+    """The rig of ``given`` from its reading (`read_character`, with the same predictor): weights by
+    ``options.weights``, then the T-pose character (stages weights, unpose)."""
+    clock = clock or Clock()
+    rng = np.random.default_rng([options.seed, 1])
     character, samples, pred = reading.character, reading.samples, reading.pred
-    lap("stand")
     back = transforms.rigid_inverse(reading.turn)                                   # standing frame -> input frame
     skeleton = predictor.skeleton
     weights = pred.weights
     if options.weights != "learned":
         heat = _heat(character, pred, skeleton, options.influences)
         weights = heat if options.weights == "heat" else blended(weights, heat)
-    lap("weights")
+    clock.lap("weights")
     # Rest rotations come from the predicted joints alone: the network's pose-to-rest head is not yet accurate
     # enough to trust its twist (MODEL_CARD.md), so the rotation before the swing is the identity. They swing the
     # network's own joints, which hold steadier from pose to pose than joints read off the weights (the dev set's
@@ -199,7 +225,7 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
         rig, rest_character = rig_from_bones(skeleton, transforms.apply(back, heads), transforms.apply(back, tails), weights), given
     else:
         rig, rest_character = _rest_rig(character, skeleton, heads, tails, to_rest, weights, back)
-    lap("unpose")
+    clock.lap("unpose")
     report = build_report(character, skeleton, heads, tails, spread, samples, back)
     if not options.keep_pose:
         stretch = stretched_share(given.points, rest_character.points,
@@ -211,7 +237,7 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     if reading.facing_doubt:
         report["warnings"].append(FACING_DOUBT)
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(reading.angle, 1),
-                  turned_sideways=reading.sideways, turned_around=reading.around, timings=timings)
+                  turned_sideways=reading.sideways, turned_around=reading.around, timings=clock.timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
 
 

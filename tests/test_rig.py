@@ -127,6 +127,22 @@ def test_blend_weights_are_the_mean_of_the_networks_and_bone_heats():
         animatable.rig(SAMPLE, weights="mixed")
 
 
+def test_one_reading_rigs_every_weight_source_as_rigging_anew_does():
+    """The eval reads a character once and rigs it with each weight source (`rig_reading`): the same rigs as
+    `rig_character` reading it each time."""
+    from animatable.predict import Predictor
+    from animatable.rigging import RigOptions, read_character as read_once, rig_character, rig_reading
+
+    character, predictor = read_character(SAMPLE), Predictor.load()
+    reading = read_once(character, predictor)
+    for source in ("learned", "heat"):
+        options = RigOptions(weights=source)
+        a, b = rig_reading(character, reading, predictor, options), rig_character(character, predictor, options)
+        assert np.array_equal(a.heads, b.heads) and np.array_equal(a.weights, b.weights)
+        assert np.array_equal(a.character.points, b.character.points)
+        assert set(a.report["timings"]) == {"weights", "unpose"} and set(b.report["timings"]) >= {"sample", "network"}
+
+
 def test_motion_report_and_api(tmp_path, sample_rig):
     _, report = sample_rig
     assert len(report["bones"]) == 52

@@ -22,7 +22,7 @@ from ..geometry import transforms
 from ..geometry.skinning import linear_blend
 from ..io import Mesh, read_character
 from ..predict import Predictor
-from ..rigging import RigOptions, rig_character
+from ..rigging import RigOptions, read_character, rig_reading
 from ..rigs import rig_from_bones
 from ..skinning.heat import HeatOptions, heat_weights
 from .metrics import test_poses, weight_error
@@ -76,7 +76,8 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
     rows, rest_result = [], None
     for kind, (character, heads, tails) in inputs.items():
         start = time.perf_counter()
-        result = rig_character(character, predictor, RigOptions())
+        reading = read_character(character, predictor)
+        result = rig_reading(character, reading, predictor)
         seconds = time.perf_counter() - start
         ph, pt = result.posed_bones()
         W = rolled_up(result.weights, s, mask)
@@ -87,8 +88,8 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
             rest_result = result
             cols = [s.index(b) for b in VISUAL_BONES]
             row["ours_deform_pct"] = deformation(truth_rig, ph, pt, W, body, poses, height)
-            for source in ("heat", "blend"):                               # the other weight sources, same skeleton
-                other = rolled_up(rig_character(character, predictor, RigOptions(weights=source)).weights, s, mask)
+            for source in ("heat", "blend"):                               # the other weight sources, same reading
+                other = rolled_up(rig_reading(character, reading, predictor, RigOptions(weights=source)).weights, s, mask)
                 row[f"ours_{source}_weight_err"] = weight_error(other, body.weights)
                 row[f"ours_{source}_deform_pct"] = deformation(truth_rig, ph, pt, other, body, poses, height)
             row["_visual"] = {"vertices": body.vertices, "truth_heads": body.heads, "heads": ph, "mask": mask,
