@@ -171,12 +171,12 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     """The whole rig of one character read from a file (see `io.read_character`); ``progress`` is told the name
     of each stage (`STAGES`) as it ends."""
     clock = Clock(progress)
-    return rig_reading(character, read_character(character, predictor, options, clock), predictor, options, clock)
+    return rig_reading(character, character_reading(character, predictor, options, clock), predictor, options, clock)
 
 
 @one_blas_thread
-def read_character(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
-                   clock: Clock | None = None) -> Reading:
+def character_reading(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
+                      clock: Clock | None = None) -> Reading:
     """The network's reading of a character, turned to face +Z and stood up where it came otherwise (stages
     sample, network, stand). One reading serves every weight source (`rig_reading`)."""
     clock = clock or Clock()
@@ -196,7 +196,7 @@ def read_character(character: Mesh | Splats, predictor: Predictor, options: RigO
 @one_blas_thread
 def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, options: RigOptions = RigOptions(),
                 clock: Clock | None = None) -> RiggedCharacter:
-    """The rig of ``given`` from its reading (`read_character`, with the same predictor): weights by
+    """The rig of ``given`` from its reading (`character_reading`, with the same predictor): weights by
     ``options.weights``, then the T-pose character (stages weights, unpose)."""
     clock = clock or Clock()
     rng = np.random.default_rng([options.seed, 1])

@@ -131,10 +131,10 @@ def test_one_reading_rigs_every_weight_source_as_rigging_anew_does():
     """The eval reads a character once and rigs it with each weight source (`rig_reading`): the same rigs as
     `rig_character` reading it each time."""
     from animatable.predict import Predictor
-    from animatable.rigging import RigOptions, read_character as read_once, rig_character, rig_reading
+    from animatable.rigging import RigOptions, character_reading, rig_character, rig_reading
 
     character, predictor = read_character(SAMPLE), Predictor.load()
-    reading = read_once(character, predictor)
+    reading = character_reading(character, predictor)
     for source in ("learned", "heat"):
         options = RigOptions(weights=source)
         a, b = rig_reading(character, reading, predictor, options), rig_character(character, predictor, options)
