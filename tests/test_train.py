@@ -112,4 +112,4 @@ def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
     assert "ranks 2" in run.stdout
     log = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
     assert [r["step"] for r in log] == [1, 2] and "val_joint_err_pct" in log[-1]       # one log, rank 0's
-    assert (tmp_path / "run" / "ckpt.pt").exists()
+    assert (tmp_path / "run" / "ckpt.pt").exists() and (tmp_path / "run" / "step2_fp16.pt").exists()
