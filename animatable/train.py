@@ -301,8 +301,9 @@ def main(cfg: TrainConfig) -> Path:
                 record.update({f"val_{k}": v for k, v in validate(model, val, cfg, device).items()})
                 if real:
                     record.update(validate_real(model, real))
-                meta = {"step": step, "config": asdict(cfg), "val": {k: v for k, v in record.items() if k.startswith("val_")}}
-                export_weights(model, out / f"step{step}_fp16.pt", meta)          # every validated step, to compare or average
+                meta = {"step": step, "config": asdict(cfg),
+                        "val": {k: v for k, v in record.items() if k.startswith("val_")}}
+                export_weights(model, out / f"step{step}_fp16.pt", meta)          # every validated step: to compare, average
                 if record["val_joint_err_pct"] < best:
                     best = record["val_joint_err_pct"]
                     export_weights(model, out / "best_fp16.pt", meta)

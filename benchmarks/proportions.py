@@ -1,6 +1,6 @@
 """Body proportions the synthetic engine draws against the dev set's: the heights of the hips and of the head's base
-and the legs' spread (half the distance between the thighs' heads) as shares of the character's height, for each build of the cartoon draw (`data.bodies.random_bone_scales`: plain,
-chibi, short-legged), over random anny bodies stood on the floor in the T-pose; and for each real humanoid.
+and the legs' spread (half the distance between the thighs' heads) as shares of the character's height, for each
+build of the cartoon draw (`data.bodies.random_bone_scales`: plain, chibi, short-legged), over random anny bodies stood on the floor in the T-pose; and for each real humanoid.
 
     .venv/bin/python benchmarks/proportions.py --n 200      # writes benchmarks/results/proportions.md
 """
@@ -20,7 +20,7 @@ def shares(body) -> tuple[float, float, float]:
     s = body.skeleton
     y = body.heads[[s.index("mixamorig:Hips"), s.index("mixamorig:Head")], 1] - body.vertices[:, 1].min()
     spread = np.ptp(body.heads[[s.index("mixamorig:LeftUpLeg"), s.index("mixamorig:RightUpLeg")], 0]) / 2
-    return (*(y / np.ptp(body.vertices[:, 1])), spread / np.ptp(body.vertices[:, 1]))
+    return tuple(np.append(y, spread) / np.ptp(body.vertices[:, 1]))
 
 
 def main() -> None:
@@ -35,9 +35,11 @@ def main() -> None:
     lines = ["# Body proportions: synthetic draws against the dev set", "",
              f"Machine: the project's, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/proportions.py --n {args.n}`. "
              "Heights of the hips joint and of the head bone's base above the feet, and the legs' spread (half the "
-             "distance between the thighs' heads), as shares of the character's height; synthetic: {args.n} draws over 8 random anny bodies in the T-pose (strength as in training: "
+             f"distance between the thighs' heads), as shares of the character's height; synthetic: {args.n} draws over "
+             "8 random anny bodies in the T-pose (strength as in training: "
              "√U for the plain draw, 1 for the others; `data.bodies.BUILDS`).", "",
-             "| draw | hips: min | 5 % | median | 95 % | head base: min | 5 % | median | 95 % | leg spread: min | 5 % | median | 95 % | max |",
+             "| draw | hips: min | 5 % | median | 95 % | head base: min | 5 % | median | 95 % "
+             "| leg spread: min | 5 % | median | 95 % | max |",
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for build in BUILDS:
         got = np.array([shares(on_the_floor(stylised(bodies[i % 8], random_bone_scales(

@@ -1,7 +1,7 @@
 """Geometry real assets have and the bare body lacks, added as separate parts with exact weights: clothing shells,
 robes and capes draped across the body, hair and hats, props held in a hand, eyeballs and teeth, mittens; ear and tail tubes
-for the extra-bone skeleton; rigid pieces with gaps at the joints (robots); and mesh variety (vertex-cluster decimation, subdivision, remeshing, holes, noise,
-inner faces). Every change keeps rest mesh, bones and weights consistent."""
+for the extra-bone skeleton; rigid pieces with gaps at the joints (robots); and mesh variety (vertex-cluster
+decimation, subdivision, remeshing, holes, noise, inner faces). Every change keeps rest mesh, bones and weights consistent."""
 
 from __future__ import annotations
 

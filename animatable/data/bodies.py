@@ -139,8 +139,8 @@ def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: f
     """(K, 2) per-bone scales along and across each bone for a random cartoon character, symmetric left/right.
     ``build`` (BUILDS): "plain": heads up to 3x, limbs, torso, hands and feet from 0.6x to 1.6x long, limbs up to
     2.2x as thick for their length (short stout limbs, wide torsos); "chibi": heads 2.5-4.5x on short bodies with
-    stubby limbs and a pelvis up to 2.4x wide; "short-legged": a long torso on short thick legs. ``strength`` 0 gives all
-    ones."""
+    stubby limbs and a pelvis up to 2.4x wide; "short-legged": a long torso on short thick legs. ``strength`` 0 gives
+    all ones."""
     def pick(lo, hi):
         return float(np.exp(rng.uniform(np.log(lo), np.log(hi)) * strength))
 

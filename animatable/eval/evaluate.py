@@ -89,7 +89,8 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
             cols = [s.index(b) for b in VISUAL_BONES]
             row["ours_deform_pct"] = deformation(truth_rig, ph, pt, W, body, poses, height)
             for source in ("heat", "blend"):                               # the other weight sources, same reading
-                other = rolled_up(rig_reading(character, reading, predictor, RigOptions(weights=source)).weights, s, mask)
+                other = rig_reading(character, reading, predictor, RigOptions(weights=source))
+                other = rolled_up(other.weights, s, mask)
                 row[f"ours_{source}_weight_err"] = weight_error(other, body.weights)
                 row[f"ours_{source}_deform_pct"] = deformation(truth_rig, ph, pt, other, body, poses, height)
             row["_visual"] = {"vertices": body.vertices, "truth_heads": body.heads, "heads": ph, "mask": mask,
