@@ -61,6 +61,9 @@ class TrainConfig:
     rotations: str = "any"          # with global_rotation: "any" (uniform 3D rotations) or "cube" (the 24 quarter-turn
                                     # orientations files come in, each jittered by up to 20 degrees)
     real_val: str = ""              # a folder of rigged characters also scored at each validation (skipped if absent)
+    real_train: str = ""            # a folder of rigged characters posed for ``real_share`` of the training samples
+    real_share: float = 0.0         # (their own proportions: `data.shards.real_config`), but those in ``holdout``
+    holdout: tuple[str, ...] = ()   # file stems of real characters never trained on; validation scores them apart
     init: str = ""                  # start from these weights (a shipped fp16 file or a checkpoint)
     extra_bones: bool = False       # fine-tune the ears-tail skeleton onto ``init`` (paper §3.5) on characters grown
                                     # ears and a tail; what learns is ``tune``
@@ -81,6 +84,7 @@ class TrainConfig:
                              f"(got {self.tune!r})")
         if not 0 <= self.seed < VAL_SEED:
             raise ValueError(f"seed must lie in 0..{VAL_SEED - 1} (the validation samples use {VAL_SEED}), got {self.seed}")
+        object.__setattr__(self, "holdout", tuple(self.holdout))                # a JSON list
         if self.batch_size % self.views or (self.views > 1 and not self.global_rotation):
             raise ValueError(f"views={self.views} needs global_rotation and must divide batch_size={self.batch_size}")
 
@@ -123,7 +127,8 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones,
                               chibi=cfg.chibi, short_legged=cfg.short_legged,
                               animal_parts=cfg.animal_parts, segmented=cfg.segmented)
-    dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world) if cfg.data == "onthefly" else ShardDataset(cfg.data))
+    dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world, cfg.real_train, cfg.real_share, cfg.holdout)
+               if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])
 
     def collate_fn(samples):
@@ -186,17 +191,22 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
     return {k: float(np.mean(v)) for k, v in out.items() if v}
 
 
-def validate_real(model: Rigger, bodies: list) -> dict:
+def validate_real(model: Rigger, bodies: list, holdout: tuple[str, ...] = ()) -> dict:
     """Bone-head error (% of height) and weight error on real rigged characters (`data.real.real_bodies`), rest and
-    posed inputs, predicted as `animatable rig` predicts (`eval.real`); on a CPU copy of the model."""
+    posed inputs, predicted as `animatable rig` predicts (`eval.real`); on a CPU copy of the model. The characters
+    named in ``holdout`` (never trained on) are also scored on their own (``val_real_heldout_*``)."""
     import copy
 
     from .eval.real import evaluate_real
     from .predict import Predictor
 
     rows = evaluate_real(Predictor(copy.deepcopy(model).float().cpu().eval()), bodies, heat=False)
-    out = {f"val_real_{kind}_joint_err_pct": float(np.mean([r["joint_err_pct"] for r in rows if r["input"] == kind]))
-           for kind in ("rest", "posed")}
+    out = {}
+    for prefix, keep in (("val_real", lambda r: True), ("val_real_heldout", lambda r: r["character"] in holdout)):
+        for kind in ("rest", "posed"):
+            errs = [r["joint_err_pct"] for r in rows if r["input"] == kind and keep(r)]
+            if errs:
+                out[f"{prefix}_{kind}_joint_err_pct"] = float(np.mean(errs))
     if all("weight_err" in r for r in rows):
         out["val_real_weight_err"] = float(np.mean([r["weight_err"] for r in rows]))
     return out
@@ -249,6 +259,8 @@ def fine_tuned_parameters(model: Rigger, n_standard: int, tune: str = "last") ->
 
 
 def main(cfg: TrainConfig) -> Path:
+    if cfg.real_share and not Path(cfg.real_train).is_dir():                   # before any worker starts
+        raise ValueError(f"real_share={cfg.real_share} needs real_train, a folder of rigged characters (got {cfg.real_train!r})")
     keep_freed_memory()
     rank, world, device = distributed()
     torch.manual_seed(cfg.seed)
@@ -300,7 +312,7 @@ def main(cfg: TrainConfig) -> Path:
             if step % cfg.val_every == 0 or step == cfg.steps:
                 record.update({f"val_{k}": v for k, v in validate(model, val, cfg, device).items()})
                 if real:
-                    record.update(validate_real(model, real))
+                    record.update(validate_real(model, real, cfg.holdout))
                 meta = {"step": step, "config": asdict(cfg),
                         "val": {k: v for k, v in record.items() if k.startswith("val_")}}
                 export_weights(model, out / f"step{step}_fp16.pt", meta)          # every validated step: to compare, average

@@ -1,4 +1,5 @@
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -51,6 +52,30 @@ def test_real_character_validation_runs_on_a_rigged_folder(tmp_path, capsule):
     logged = validate_real(model, str(tmp_path))                                  # what a training run logs
     assert set(logged) == {"val_real_rest_joint_err_pct", "val_real_posed_joint_err_pct", "val_real_weight_err"}
     assert logged["val_real_rest_joint_err_pct"] == pytest.approx(rows[0]["joint_err_pct"], rel=1e-4)
+    held = validate_real(model, str(tmp_path), holdout=("capsule",))              # the one character, held out
+    assert held["val_real_heldout_posed_joint_err_pct"] == pytest.approx(held["val_real_posed_joint_err_pct"])
+    assert "val_real_heldout_rest_joint_err_pct" not in validate_real(model, str(tmp_path), holdout=("other",))
+
+
+def test_real_characters_join_the_training_stream_but_the_held_out_ones_never(tmp_path, capsule):
+    from dataclasses import replace
+    from animatable.data.shards import OnTheFlyDataset, RealSource
+    from animatable.data.synthetic import SampleConfig
+    from animatable.io.gltf_export import write_glb
+    mesh, rig = capsule
+    write_glb(tmp_path / "kept.glb", mesh, rig)
+    bind = rig.bind.copy()
+    bind[:, :3, 3] *= 3
+    write_glb(tmp_path / "held.glb", replace(mesh, vertices=mesh.vertices * 3), replace(rig, bind=bind, tails=rig.tails * 3))
+    assert [Path(b.info["source"]).stem for b, _ in RealSource(tmp_path, skip=("held",)).items] == ["kept"]
+    with pytest.raises(ValueError, match="left to train on"):
+        RealSource(tmp_path, skip=("held", "kept"))
+    stream = iter(OnTheFlyDataset(0, SampleConfig(n_points=256, n_queries=64), real=str(tmp_path), real_share=1.0,
+                                  skip=("held",)))
+    samples = [next(stream) for _ in range(6)]
+    assert all(s["phenotype"][0] == -1 for s in samples)                         # every one a real character
+    heights = [float(np.ptp(s["heads"][:, 1])) for s in samples]                   # posed: about the rest height
+    assert max(heights) < 1.5 * np.ptp(rig.bind[:, 1, 3])                         # the kept one only, never 3x
 
 
 def test_extra_bone_fine_tune_trains_only_the_extra_queries_and_the_weight_layer(tmp_path):

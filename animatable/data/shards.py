@@ -24,14 +24,15 @@ from .synthetic import SampleConfig, random_sample
 
 
 class RealSource:
-    """Draws from a folder of real rigged characters (see `data.real`); ``phenotype`` is -1 for them."""
+    """Draws from a folder of real rigged characters (see `data.real`) but those whose file stem is in ``skip`` (held
+    out for validation); ``phenotype`` is -1 for them."""
 
-    def __init__(self, folder: str | Path):
+    def __init__(self, folder: str | Path, skip: tuple[str, ...] = ()):
         from .real import real_bodies
 
-        self.items = real_bodies(folder)
+        self.items = [(b, m) for b, m in real_bodies(folder) if Path(b.info["source"]).stem not in skip]
         if not self.items:
-            raise ValueError(f"{folder}: no rigged character with a hips joint")
+            raise ValueError(f"{folder}: no rigged character with a hips joint" + (" left to train on" if skip else ""))
 
     def draw(self, rng: np.random.Generator):
         body, mask = self.items[rng.integers(len(self.items))]
@@ -94,8 +95,8 @@ def write_shards(out: str | Path, n: int, seed: int = 0, shard_size: int = 256, 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     source = RealSource(real) if real is not None else AnnySource()
-    if real is not None:  # real rigs place joints their own way; cartoon scaling assumes well-placed ones
-        config = replace(config, stylise=0.0)
+    if real is not None:
+        config = real_config(config)
     library = PoseLibrary(motions, load_skeleton("standard")) if motions else None
     paths = []
     bar = tqdm(total=n, desc="samples", unit="sample", disable=not progress)
@@ -146,17 +147,31 @@ class ShardDataset:
 
 class OnTheFlyDataset(torch.utils.data.IterableDataset):
     """An endless stream of fresh samples for torch's DataLoader; each worker of each rank (DDP) draws its own
-    indices."""
+    indices. With a ``real`` folder of rigged characters, ``real_share`` of the samples pose one of them (but those
+    in ``skip``) instead of the anny body."""
 
-    def __init__(self, seed: int = 0, config: SampleConfig = SampleConfig(), rank: int = 0, world: int = 1):
+    def __init__(self, seed: int = 0, config: SampleConfig = SampleConfig(), rank: int = 0, world: int = 1,
+                 real: str = "", real_share: float = 0.0, skip: tuple[str, ...] = ()):
         super().__init__()
         self.seed, self.config, self.rank, self.world = seed, config, rank, world
+        self.real, self.real_share, self.skip = real, real_share, skip
 
     def __iter__(self):
         info = torch.utils.data.get_worker_info()
         worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
         source = AnnySource()
+        real = RealSource(self.real, self.skip) if self.real and self.real_share > 0 else None
         index, stride = self.rank * workers + worker, self.world * workers
         while True:
-            yield sample_at(source, self.seed, index, self.config, reuse=BODY_REUSE)
+            if real is not None and np.random.default_rng([self.seed, index, 2]).random() < self.real_share:
+                yield sample_at(real, self.seed, index, real_config(self.config))
+            else:
+                yield sample_at(source, self.seed, index, self.config, reuse=BODY_REUSE)
             index += stride
+
+
+def real_config(config: SampleConfig) -> SampleConfig:
+    """The sample config for a real rigged character: posed as drawn, but as it is made — its own proportions and
+    clothes (real rigs place joints their own way, which cartoon scaling and rigid cutting assume are well placed;
+    the accessories are sized for anny's body in metres)."""
+    return replace(config, stylise=0.0, chibi=0.0, short_legged=0.0, segmented=0.0, animal_parts=0.0, accessories=0.0)
