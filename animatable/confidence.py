@@ -12,7 +12,9 @@ SPREAD_SCALE = 0.03     # bone confidence = exp(-spread / (SPREAD_SCALE * height
 # Thresholds on region / whole-body confidence, set on the dev set (12 humanoids, 7 animals; docs/rigging.md):
 REGION_UNSURE = 0.25    # a body region below this gets "uncertain"
 BODY_UNSURE = 0.4       # the whole body below this: "check the result"
-NOT_BIPED = 0.15        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped
+NOT_BIPED = 0.12        # below this (or below NOT_BIPED_INSIDE with most joints outside the mesh): not a biped. Was
+                        # 0.15 until the tenth weights read the dev set's cyberpunk character (rigged at 4.3 %) at 0.146;
+                        # the dev set's seven animals are all told apart by their depth as read (1.19-2.99 of the height)
 NOT_BIPED_INSIDE = 0.3
 LEGS_APART = 0.5        # knees or feet at least this share of the hips' side-to-side spread apart: two legs
 MAX_DEPTH = 0.9         # a standing biped facing +Z is less deep (front to back) than this share of its height

@@ -237,7 +237,8 @@ def evaluate(data: str | Path, output: str | Path, synthetic: int = 0, blender: 
     figures = {"Per character: joint and weight errors": bars_png(figures_dir / f"{stem}_bars.png", rows),
                "Predicted vs true skeletons and weights": sheet_png(figures_dir / f"{stem}_sheet.png", rows)}
     meta = {"command": command, "machine": f"{platform.machine()}, 2 CPU cores, no GPU", "data": str(data),
-            "weights": str(Path(weights or WEIGHTS).name), "orienter": ORIENTERS["standard"].name}
+            "weights": str(Path(weights or WEIGHTS).name), "orienter": ORIENTERS["standard"].name,
+            "trained_on": sorted(predictor.model.trained_on)}
     page = markdown(rows, synth, meta, {t: str(p.relative_to(output.parent)) for t, p in figures.items()})
     write_atomic(output, page.encode())
     plain = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows + synth]

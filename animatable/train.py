@@ -24,7 +24,7 @@ import torch
 from .data.batches import collate
 from .data.poses import whole_body_turn
 from .data.real import real_bodies
-from .data.shards import OnTheFlyDataset, ShardDataset, sample_at, AnnySource
+from .data.shards import AnnySource, OnTheFlyDataset, RealSource, ShardDataset, sample_at
 from .data.synthetic import SampleConfig, rotated_sample
 from .model.allocator import keep_freed_memory
 from .model.config import PRESETS, ModelConfig
@@ -258,6 +258,14 @@ def fine_tuned_parameters(model: Rigger, n_standard: int, tune: str = "last") ->
     return [p for p in model.parameters() if p.requires_grad]
 
 
+def real_trained_on(cfg: TrainConfig) -> list[str]:
+    """File stems of the real characters a run trains on (none without ``real_share``); exported with the weights
+    so an evaluation can tell them from the held-out ones."""
+    if not cfg.real_share:
+        return []
+    return sorted(Path(body.info["source"]).stem for body, _ in RealSource(cfg.real_train, cfg.holdout).items)
+
+
 def main(cfg: TrainConfig) -> Path:
     if cfg.real_share and not Path(cfg.real_train).is_dir():                   # before any worker starts
         raise ValueError(f"real_share={cfg.real_share} needs real_train, a folder of rigged characters (got {cfg.real_train!r})")
@@ -288,6 +296,7 @@ def main(cfg: TrainConfig) -> Path:
         print(f"model {model.extra_repr()}, ranks {world} on {device}, config {cfg}")
     val = validation_set(cfg, model_cfg) if lead else []
     real = real_bodies(cfg.real_val) if lead and cfg.real_val and Path(cfg.real_val).is_dir() else []  # read once
+    trained_on = real_trained_on(cfg) if lead else []
     data = batches(cfg, model_cfg, rank, world)
     rng = np.random.default_rng(cfg.seed + step)
     start, first_step = time.perf_counter(), step
@@ -313,7 +322,7 @@ def main(cfg: TrainConfig) -> Path:
                 record.update({f"val_{k}": v for k, v in validate(model, val, cfg, device).items()})
                 if real:
                     record.update(validate_real(model, real, cfg.holdout))
-                meta = {"step": step, "config": asdict(cfg),
+                meta = {"step": step, "config": asdict(cfg), "real_trained_on": trained_on,
                         "val": {k: v for k, v in record.items() if k.startswith("val_")}}
                 export_weights(model, out / f"step{step}_fp16.pt", meta)          # every validated step: to compare, average
                 if record["val_joint_err_pct"] < best:

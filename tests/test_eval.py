@@ -93,3 +93,10 @@ def test_eval_command_writes_page_json_and_figures(tmp_path):
     for png in ("evaluation_bars.png", "evaluation_sheet.png"):
         assert (out.parent / "images" / png).stat().st_size > 10_000
     assert main(["eval", "--data", str(tmp_path / "none"), "-o", str(out)]) == 2
+    from animatable.eval.report import markdown                                # weights trained on one of two
+    meta = json.loads(out.with_suffix(".json").read_text())["meta"]
+    assert "mannequin" not in meta["trained_on"]                                 # the sample: never trained on
+    other = [{**r, "character": "other", "ours_joint_err_pct": 9.876} for r in rows if r["input"] in ("rest", "posed")]
+    page = markdown(rows + other, [], {**meta, "trained_on": ["mannequin"]}, {})
+    assert "| mannequin † |" in page and "| other |" in page
+    assert "| animatable | rest, never trained on (1) |" in page and page.count("| 9.88 |") == 2  # rest and posed

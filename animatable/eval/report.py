@@ -44,7 +44,15 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
          "## Skeleton", "",
          "| method | input | IoU % | precision % | recall % | F1 | CD-J2J % | CD-J2B % | CD-B2B % | body joint err % | finger joint err % |",
          "|---|---|---|---|---|---|---|---|---|---|---|"]
+    trained = set(meta.get("trained_on", ()))
+    unseen = lambda sel: [r for r in sel if r["character"] not in trained] if trained else []
+    n_unseen = len(unseen(rest))
+    if trained:
+        L[2] += (f" The weights were trained on {len(trained & {r['character'] for r in rest})} of these characters "
+                 f"(marked † below); the rows \"never trained on\" score the other {n_unseen} alone.")
     for name, prefix, sel, kind in (("animatable", "ours", rest, "rest"), ("animatable", "ours", posed, "posed"),
+                                    ("animatable", "ours", unseen(rest), f"rest, never trained on ({n_unseen})"),
+                                    ("animatable", "ours", unseen(posed), f"posed, never trained on ({n_unseen})"),
                                     ("animatable", "ours", turned, "posed, turned"),
                                     ("animatable", "ours", synthetic, "synthetic held-out"),
                                     ("template scaled to the bbox (floor)", "template", rest, "rest")):
@@ -58,6 +66,8 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
     L += ["", "## Skinning (rest inputs)", "",
           "| method | skeleton | weight error | deformation error % |", "|---|---|---|---|",
           f"| animatable, learned weights (default) | predicted | {f(_mean(rest, 'ours_weight_err'), 3)} | {f(_mean(rest, 'ours_deform_pct'))} |",
+          *([f"| animatable, learned weights, never trained on ({n_unseen}) | predicted | "
+             f"{f(_mean(unseen(rest), 'ours_weight_err'), 3)} | {f(_mean(unseen(rest), 'ours_deform_pct'))} |"] if trained else []),
           f"| animatable, `--weights heat` | predicted | {f(_mean(rest, 'ours_heat_weight_err'), 3)} | {f(_mean(rest, 'ours_heat_deform_pct'))} |",
           f"| animatable, `--weights blend` | predicted | {f(_mean(rest, 'ours_blend_weight_err'), 3)} | {f(_mean(rest, 'ours_blend_deform_pct'))} |",
           f"| bone heat (`animatable skin`) | true | {f(_mean(rest, 'heat_weight_err'), 3)} | {f(_mean(rest, 'heat_deform_pct'))} |"]
@@ -81,7 +91,7 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
           "|---|---|---|---|---|---|---|---|---|" + ("---|" if any("blender_weight_err" in r for r in rest) else "") + "---|---|---|"]
     for r in rest:
         q = next((x for x in posed if x["character"] == r["character"]), {})
-        line = (f"| {r['character']} | {r['vertices']} | {r['bones']} | {f(r['ours_joint_err_pct'], 1)} | {f(q.get('ours_joint_err_pct'), 1)} | "
+        line = (f"| {r['character']}{' †' if r['character'] in trained else ''} | {r['vertices']} | {r['bones']} | {f(r['ours_joint_err_pct'], 1)} | {f(q.get('ours_joint_err_pct'), 1)} | "
                 f"{f(r['template_joint_err_pct'], 1)} | {f(r['ours_f1'])} | {f(r['ours_weight_err'], 3)} | {f(r['heat_weight_err'], 3)} | ")
         if "blender_weight_err" in r:
             line += f"{f(r['blender_weight_err'], 3)} | "

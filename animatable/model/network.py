@@ -27,6 +27,7 @@ class Rigger(nn.Module):
         if cfg.n_bones != skeleton.n_bones:
             raise ValueError(f"weights do not fit the skeleton: the model has {cfg.n_bones} bones, {skeleton.name} {skeleton.n_bones}")
         self.cfg, self.skeleton = cfg, skeleton
+        self.trained_on: tuple[str, ...] = ()  # real characters in its training data (file stems; `load_rigger`)
         self.encoder = ShapeEncoder(cfg)
         self.weights = WeightDecoder(cfg) if cfg.weights else None
         self.bones = BoneQueries(cfg)
@@ -91,4 +92,5 @@ def load_rigger(path, skeleton: Skeleton) -> Rigger:
         if value.shape != own[key].shape:
             raise ValueError(f"{path}: {key} has shape {tuple(value.shape)}, the model wants {tuple(own[key].shape)}")
     model.load_state_dict({k: v.float() for k, v in state["model"].items()})
+    model.trained_on = tuple(state.get("meta", {}).get("real_trained_on", ()))
     return model.eval()
