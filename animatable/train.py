@@ -24,7 +24,7 @@ import torch
 from .data.batches import collate
 from .data.poses import whole_body_turn
 from .data.real import real_bodies
-from .data.shards import AnnySource, OnTheFlyDataset, RealSource, ShardDataset, sample_at
+from .data.shards import AnnySource, OnTheFlyDataset, ShardDataset, sample_at
 from .data.synthetic import SampleConfig, rotated_sample
 from .model.allocator import keep_freed_memory
 from .model.config import PRESETS, ModelConfig
@@ -258,12 +258,17 @@ def fine_tuned_parameters(model: Rigger, n_standard: int, tune: str = "last") ->
     return [p for p in model.parameters() if p.requires_grad]
 
 
-def real_trained_on(cfg: TrainConfig) -> list[str]:
+def real_trained_on(cfg: TrainConfig, read: list | None = None) -> list[str]:
     """File stems of the real characters a run trains on (none without ``real_share``); exported with the weights
-    so an evaluation can tell them from the held-out ones."""
+    so an evaluation can tell them from the held-out ones. ``read``: `real_bodies` of ``real_train`` if already
+    read (the validation folder is usually the same one)."""
     if not cfg.real_share:
         return []
-    return sorted(Path(body.info["source"]).stem for body, _ in RealSource(cfg.real_train, cfg.holdout).items)
+    bodies = read if read is not None else real_bodies(cfg.real_train)
+    stems = sorted(stem for body, _ in bodies if (stem := Path(body.info["source"]).stem) not in cfg.holdout)
+    if not stems:
+        raise ValueError(f"{cfg.real_train}: no rigged character with a hips joint left to train on")
+    return stems
 
 
 def main(cfg: TrainConfig) -> Path:
@@ -296,7 +301,8 @@ def main(cfg: TrainConfig) -> Path:
         print(f"model {model.extra_repr()}, ranks {world} on {device}, config {cfg}")
     val = validation_set(cfg, model_cfg) if lead else []
     real = real_bodies(cfg.real_val) if lead and cfg.real_val and Path(cfg.real_val).is_dir() else []  # read once
-    trained_on = real_trained_on(cfg) if lead else []
+    same = bool(real) and Path(cfg.real_train).resolve() == Path(cfg.real_val).resolve()
+    trained_on = real_trained_on(cfg, real if same else None) if lead else []
     data = batches(cfg, model_cfg, rank, world)
     rng = np.random.default_rng(cfg.seed + step)
     start, first_step = time.perf_counter(), step

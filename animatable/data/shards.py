@@ -160,11 +160,12 @@ class OnTheFlyDataset(torch.utils.data.IterableDataset):
         info = torch.utils.data.get_worker_info()
         worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
         source = AnnySource()
-        real = RealSource(self.real, self.skip) if self.real and self.real_share > 0 else None
+        rigged = RealSource(self.real, self.skip) if self.real and self.real_share > 0 else None
+        rigged_config = real_config(self.config)
         index, stride = self.rank * workers + worker, self.world * workers
         while True:
-            if real is not None and np.random.default_rng([self.seed, index, 2]).random() < self.real_share:
-                yield sample_at(real, self.seed, index, real_config(self.config))
+            if rigged is not None and np.random.default_rng([self.seed, index, 2]).random() < self.real_share:
+                yield sample_at(rigged, self.seed, index, rigged_config)
             else:
                 yield sample_at(source, self.seed, index, self.config, reuse=BODY_REUSE)
             index += stride
