@@ -75,6 +75,9 @@ class TrainConfig:
     short_legged: float = 0.0       # share given a long torso on short legs (data.bodies.SHORT_LEGGED_LENGTHS)
     animal_parts: float = 0.0       # share of training characters grown ears and a tail weighted to head and hips
     segmented: float = 0.0          # share cut into rigid pieces with gaps at the joints (robots, modular characters)
+    frame: float = 1.0              # the model's unit-frame shrink at inference (model.config.ModelConfig.frame)
+    frame_jitter: float = 0.0       # training draws each sample's shrink from frame ± frame_jitter, so the network
+                                    # reads a body's size from its shape rather than from the box it fills
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
 
@@ -137,7 +140,8 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
         for s in samples:  # shards hold more queries than a step uses
             pick = rng.choice(len(s["query_points"]), cfg.n_queries, replace=False) if len(s["query_points"]) > cfg.n_queries else slice(None)
             s["query_points"], s["query_weights"] = s["query_points"][pick], s["query_weights"][pick]
-        return collate(samples, model_cfg.n_points, model_cfg.n_latents, rng)
+        return collate(samples, model_cfg.n_points, model_cfg.n_latents, rng, frame=model_cfg.frame,
+                       frame_jitter=cfg.frame_jitter)
 
     loader = torch.utils.data.DataLoader(dataset, batch_size=cfg.batch_size // cfg.views, collate_fn=collate_fn, num_workers=cfg.workers,
                                          shuffle=cfg.data != "onthefly", persistent_workers=cfg.workers > 0,
@@ -169,7 +173,8 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
     body = torch.as_tensor(~model.skeleton.fingers, device=device)                 # (K,) the bones that are not fingers
     for start in range(0, len(samples), cfg.batch_size):
         chunk = samples[start: start + cfg.batch_size]
-        batch = {k: v.to(device) for k, v in collate(chunk, model.cfg.n_points, model.cfg.n_latents, rng, train=False).items()}
+        batch = {k: v.to(device) for k, v in collate(chunk, model.cfg.n_points, model.cfg.n_latents, rng, train=False,
+                                                           frame=model.cfg.frame).items()}
         scale = batch["scale"][:, None]
         height = torch.tensor([float(s["posed_height"]) for s in chunk], device=device)[:, None]
         to_pct = 100 * scale / height
@@ -278,7 +283,7 @@ def main(cfg: TrainConfig) -> Path:
     rank, world, device = distributed()
     torch.manual_seed(cfg.seed)
     skeleton = load_skeleton("ears-tail" if cfg.extra_bones else "standard")
-    model_cfg = replace(PRESETS[cfg.model], n_bones=skeleton.n_bones)
+    model_cfg = replace(PRESETS[cfg.model], n_bones=skeleton.n_bones, frame=cfg.frame)
     model = Rigger(model_cfg, skeleton)
     out = Path(cfg.out)
     ckpt, log_path = out / "ckpt.pt", out / "log.jsonl"

@@ -139,3 +139,17 @@ def test_exported_weights_load_back_exactly(tmp_path):
     assert torch.allclose(a["joints"], b["joints"], atol=5e-2)                 # fp16 rounding of the weights only
     with pytest.raises(ValueError, match="do not fit"):
         load_rigger(path, load_skeleton("ears-tail"))
+
+
+def test_predictor_shrinks_the_input_by_the_models_frame_and_answers_in_the_input_frame():
+    from animatable.predict import Predictor
+    torch.manual_seed(0)
+    model = Rigger(replace(CFG, frame=1.25), SKELETON).eval()
+    seen = []
+    model.encoder.register_forward_hook(lambda module, args, out: seen.append(float(args[0].abs().max())))
+    points = np.random.default_rng(0).normal(size=(256, 3)) * [0.3, 0.9, 0.2] + [5.0, 1.0, -2.0]
+    normals = np.zeros_like(points)
+    a = Predictor(model)(points, normals)
+    assert seen[0] == pytest.approx(0.8, abs=1e-5)                                  # [-1/1.25, 1/1.25]
+    b = Predictor(model)(2 * points + 1, normals)                                   # the answer follows the input
+    assert np.allclose(b.heads, 2 * a.heads + 1, atol=1e-3 * np.ptp(points))

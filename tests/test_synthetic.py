@@ -324,6 +324,19 @@ def test_batches_are_reproducible_and_in_the_unit_frame(body):
     assert float(a["points"].abs().max()) == pytest.approx(1.0, abs=1e-5)
 
 
+def test_the_unit_frame_shrinks_by_the_models_frame_and_training_jitters_it(body):
+    from animatable.data.batches import collate
+    rng = np.random.default_rng(0)
+    samples = [posed_sample(body, random_pose(body.skeleton, rng), rng, SampleConfig(n_points=300, n_queries=50)) for _ in range(16)]
+    fixed = collate(samples, 256, 32, np.random.default_rng(5), train=False, frame=1.25, frame_jitter=0.2)
+    assert np.allclose(fixed["points"].abs().amax((1, 2)).numpy(), 0.8, atol=1e-5)      # [-1/1.25, 1/1.25]
+    for k in ("heads", "queries"):                                                     # every position maps back
+        world = fixed[k].numpy() * fixed["scale"].numpy()[:, None, None] + fixed["centre"].numpy()[:, None]
+        assert np.allclose(world, np.stack([s["heads" if k == "heads" else "query_points"] for s in samples]), atol=1e-4)
+    drawn = 1 / collate(samples, 256, 32, np.random.default_rng(5), frame=1.25, frame_jitter=0.2)["points"].abs().amax((1, 2)).numpy()
+    assert drawn.min() >= 1.05 - 1e-4 and drawn.max() <= 1.45 + 1e-4 and np.ptp(drawn) > 0.1  # frame ± jitter, drawn
+
+
 def torch_equal(x, y):
     import torch
     return bool(torch.equal(x, y))

@@ -52,14 +52,17 @@ def latent_indices(points: np.ndarray, m: int) -> np.ndarray:
     return fpsample.bucket_fps_kdline_sampling(np.ascontiguousarray(points, np.float32), m, h=5, start_idx=0).astype(np.int64)
 
 
-def collate(samples: list[dict], n_points: int, n_latents: int, rng: np.random.Generator, train: bool = True) -> dict:
-    """Torch batch for `Rigger.forward` from samples: ``n_points`` of each sample's surface points, unit frame,
+def collate(samples: list[dict], n_points: int, n_latents: int, rng: np.random.Generator, train: bool = True,
+            frame: float = 1.0, frame_jitter: float = 0.0) -> dict:
+    """Torch batch for `Rigger.forward` from samples: ``n_points`` of each sample's surface points, unit frame
+    shrunk by ``frame`` (`ModelConfig.frame`; in training each sample's factor is drawn from frame ± frame_jitter),
     FPS latents, and (in training) corrupted normals."""
     rows = []
     for s in samples:
         pick = rng.choice(len(s["points"]), n_points, replace=len(s["points"]) < n_points)
         s = {**s, "points": s["points"][pick], "normals": s["normals"][pick]}
         centre, scale = unit_frame(s["points"])
+        scale *= frame + (rng.uniform(-frame_jitter, frame_jitter) if train and frame_jitter else 0.0)
         s = {**to_unit(s, centre, scale), "centre": centre.astype(np.float32), "scale": np.float32(scale)}
         if train:
             s["normals"] = corrupted_normals(s["normals"], rng)

@@ -19,6 +19,8 @@ class ModelConfig:
     parents: bool = True      # bones see their parents' attributes (structure-aware, level by level); the coarse
                               # stage predicts every bone at once from the shape: a parent's pose-to-rest rotation
                               # would hand the children the very orientation it has to learn to read
+    frame: float = 1.0        # inputs are shrunk by this factor inside the unit frame (they fill [-1/frame, 1/frame]):
+                              # real characters, bare of the synthetic data's props, read best a little smaller
 
     def __post_init__(self):
         if self.dim % self.n_heads:
