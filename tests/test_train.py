@@ -128,7 +128,8 @@ def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
     import sys
     from animatable.train import CONFIG_DIR
     config = json.loads((CONFIG_DIR / "tiny.json").read_text())
-    config.update(out=str(tmp_path / "run"), steps=2, val_every=2, val_samples=2, ckpt_every=2, batch_size=2)
+    config.update(out=str(tmp_path / "run"), steps=2, val_every=2, val_samples=2, ckpt_every=2, batch_size=2,
+                  frame=1.2, frame_jitter=0.1)
     (tmp_path / "tiny.json").write_text(json.dumps(config))
     run = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
                           "-m", "animatable", "train", "--config", str(tmp_path / "tiny.json")],
@@ -138,3 +139,5 @@ def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
     log = [json.loads(line) for line in (tmp_path / "run" / "log.jsonl").read_text().splitlines()]
     assert [r["step"] for r in log] == [1, 2] and "val_joint_err_pct" in log[-1]       # one log, rank 0's
     assert (tmp_path / "run" / "ckpt.pt").exists() and (tmp_path / "run" / "step2_fp16.pt").exists()
+    exported = torch.load(tmp_path / "run" / "step2_fp16.pt", weights_only=False)
+    assert exported["model_config"]["frame"] == 1.2                              # inference shrinks as trained
