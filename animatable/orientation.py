@@ -236,8 +236,8 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     follow the feet, which point the way the character faces), and the surface below the ankles reaches further
     forward (`foot_reach`: feet are longer before the ankle than behind it, whatever the weights say). No cue is
     right every time: on 45 characters read both ways (benchmarks/results/facing_cues_*.md) the entropy was wrong for
-    4, the toes for 7-8, the feet for 4-5; the two foot cues rest on the same predicted ankles and were wrong together
-    for 3-4, the entropy with either only for the 2 where all three were. So the turn is taken where the weights are
+    4-5, the toes for 6-8, the feet for 3-5; the two foot cues rest on the same predicted ankles and were wrong together
+    for 2-4, the entropy with either only for the 2 where all three were. So the turn is taken where the weights are
     surer and the toes or the feet agree, reaching forward (`facing_vote`), and any split marks the reading doubtful
     (the report warns), turned or not.
 
