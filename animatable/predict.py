@@ -92,8 +92,7 @@ class Predictor:
         m = self.model
         if m.weights is None:
             queries = None
-        centre, scale = unit_frame(points)
-        scale *= m.cfg.frame
+        centre, scale = unit_frame(points, m.cfg.frame)
         unit = (points - centre) / scale
         both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
         idx = latent_indices(unit, self.model.cfg.n_latents)
@@ -134,8 +133,8 @@ class Predictor:
         out = []
         for chunk in np.array_split(rotations, -(-len(rotations) // ENTROPY_BATCH)):
             turned = (points - centre) @ chunk.transpose(0, 2, 1)                   # (r, N, 3)
-            frames = [unit_frame(t) for t in turned]                                # each turn's own unit frame
-            x = torch.as_tensor(np.stack([(t - c) / (s * m.cfg.frame) for t, (c, s) in zip(turned, frames)]), dtype=torch.float32)
+            frames = [unit_frame(t, m.cfg.frame) for t in turned]                   # each turn's own unit frame
+            x = torch.as_tensor(np.stack([(t - c) / scale for t, (c, scale) in zip(turned, frames)]), dtype=torch.float32)
             with autocast():
                 latents = m.encoder(x, torch.as_tensor(normals @ chunk.transpose(0, 2, 1), dtype=torch.float32),
                                     idx.expand(len(chunk), -1))                     # (r, M, C)

@@ -87,6 +87,9 @@ class TrainConfig:
                              f"(got {self.tune!r})")
         if not 0 <= self.seed < VAL_SEED:
             raise ValueError(f"seed must lie in 0..{VAL_SEED - 1} (the validation samples use {VAL_SEED}), got {self.seed}")
+        if not 0 <= self.frame_jitter < self.frame:
+            raise ValueError(f"frame_jitter={self.frame_jitter} must lie in [0, frame={self.frame}) (each sample's shrink "
+                             "is drawn from frame ± frame_jitter)")
         object.__setattr__(self, "holdout", tuple(self.holdout))                # a JSON list
         if self.batch_size % self.views or (self.views > 1 and not self.global_rotation):
             raise ValueError(f"views={self.views} needs global_rotation and must divide batch_size={self.batch_size}")

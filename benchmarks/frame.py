@@ -16,7 +16,7 @@ import torch
 from animatable.data.real import real_bodies
 from animatable.eval.real import evaluate_real
 from animatable.predict import Predictor
-from tables import DEV_SET
+from tables import DEV_SET, TRAINED_NOTE, mean_groups
 
 
 def main():
@@ -38,13 +38,13 @@ def main():
     print(f"# Unit-frame shrink\n\nMachine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/frame.py "
           f"--weights {args.weights} --frames {' '.join(map(str, args.frames))} --seeds {args.seeds}`. The weights' own frame: "
           f"{own}. Mean over pose seeds 0–{args.seeds - 1} (`eval.real.evaluate_real`): bone-head error, % of height, rest / "
-          "posed input; the last rows: learned weight error." + (" † marks the characters these weights were trained on." if trained else "") + "\n")
+          "posed input; the last rows: learned weight error." + (TRAINED_NOTE if trained else "") + "\n")
     print("| character | " + " | ".join(f"frame {f}" for f in args.frames) + " |\n|---|" + "---|" * len(args.frames))
     mean = lambda frame, key, kind, keep: np.mean([r[key] for r in rows[frame] if r["input"] == kind and keep(r["character"])])
     cell = lambda frame, key, keep, fmt: " / ".join(format(mean(frame, key, kind, keep), fmt) for kind in ("rest", "posed"))
     for name in names:
         print(f"| {name}{' †' if name in trained else ''} | " + " | ".join(cell(f, "joint_err_pct", lambda c: c == name, ".1f") for f in args.frames) + " |")
-    groups = [("**mean**", lambda c: True)] + ([("**mean, never trained on**", lambda c: c not in trained)] if trained else [])
+    groups = mean_groups(trained)
     for label, keep in groups:
         print(f"| {label} | " + " | ".join(cell(f, "joint_err_pct", keep, ".2f") for f in args.frames) + " |")
     for label, keep in groups:

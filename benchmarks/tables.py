@@ -9,6 +9,14 @@ from pathlib import Path
 
 RESULTS = Path(__file__).resolve().parent / "results"
 DEV_SET = Path(__file__).resolve().parent.parent.parent / "shared/data/characters/humanoid"  # ../shared beside the repo
+TRAINED_NOTE = " † marks the characters these weights were trained on; \"never trained on\" means the others."
+
+
+def mean_groups(trained: set[str]) -> list[tuple[str, callable]]:
+    """The rows a results table averages over: every character, and where the weights were trained on some real
+    characters (`Rigger.trained_on`) those never trained on alone; each (label, keep(character name))."""
+    every = [("**mean**", lambda name: True)]
+    return every + [("**mean, never trained on**", lambda name: name not in trained)] if trained else every
 
 
 def character_parser(seed: int, seed_help: str | None = None) -> argparse.ArgumentParser:

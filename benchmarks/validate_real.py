@@ -13,7 +13,7 @@ import torch
 
 from animatable.eval.real import evaluate_real
 from animatable.predict import Predictor
-from tables import DEV_SET
+from tables import DEV_SET, TRAINED_NOTE, mean_groups
 
 
 
@@ -29,14 +29,13 @@ def main():
     print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/validate_real.py --weights {args.weights}\n")
     print("Predictions as `animatable rig` makes them (mirror-averaged). Weight errors on the character's vertices, bones it "
           "lacks rolled up to their nearest present ancestor; heat = bone heat on the *predicted* skeleton; blend = the mean of learned and heat (`animatable rig --weights blend`)."
-          + (" † marks the characters these weights were trained on; \"never trained on\" means the others." if trained else "") + "\n")
+          + (TRAINED_NOTE if trained else "") + "\n")
     print("| character | input | bones present | bone error (% height) | weight error, learned | weight error, heat | weight error, blend |\n|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['character']}{' †' if r['character'] in trained else ''} | {r['input']} | {r['bones']} | {r['joint_err_pct']:.1f} | {r['weight_err']:.3f} | {r['heat_weight_err']:.3f} | {r['blend_weight_err']:.3f} |")
-    groups = [("**mean**", lambda r: True)] + ([("**mean, never trained on**", lambda r: r["character"] not in trained)] if trained else [])
-    for label, keep in groups:
+    for label, keep in mean_groups(trained):
         for kind in ("rest", "posed"):
-            sel = [r for r in rows if r["input"] == kind and keep(r)]
+            sel = [r for r in rows if r["input"] == kind and keep(r["character"])]
             mean = lambda key: np.mean([r[key] for r in sel])
             print(f"| {label} | {kind} | | {mean('joint_err_pct'):.2f} | {mean('weight_err'):.3f} | {mean('heat_weight_err'):.3f} | {mean('blend_weight_err'):.3f} |")
 

@@ -31,6 +31,9 @@ def test_configs_reject_unknown_keys_and_ship_valid(tmp_path):
     with pytest.raises(ValueError, match="tune"):                                 # at load, not in a worker later
         TrainConfig.load(bad)
     assert main(["train", "--config", str(bad)]) == 2                            # a one-line error, no traceback
+    bad.write_text(json.dumps({"model": "tiny", "frame": 1.1, "frame_jitter": 1.1}))
+    with pytest.raises(ValueError, match="frame_jitter"):                         # no shrink drawn at or below zero
+        TrainConfig.load(bad)
 
 
 def test_real_character_validation_runs_on_a_rigged_folder(tmp_path, capsule):

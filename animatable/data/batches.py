@@ -11,10 +11,11 @@ from ..geometry.dual_quaternions import dq_from_matrix, dq_to_matrix
 POINT_FIELDS = ("points", "queries", "heads", "tails", "rest_heads", "rest_tails")
 
 
-def unit_frame(points: np.ndarray) -> tuple[np.ndarray, float]:
-    """Centre (3,) and scale of the frame in which ``points`` (N, 3) fill [-1, 1] (bounding-box based)."""
+def unit_frame(points: np.ndarray, frame: float = 1.0) -> tuple[np.ndarray, float]:
+    """Centre (3,) and scale of the frame in which ``points`` (N, 3) fill [-1/frame, 1/frame] (bounding-box based;
+    ``frame``: the model's shrink, `ModelConfig.frame`)."""
     lo, hi = points.min(0), points.max(0)
-    return (lo + hi) / 2, float(max((hi - lo).max() / 2, 1e-9))
+    return (lo + hi) / 2, float(max((hi - lo).max() / 2, 1e-9)) * frame
 
 
 def to_unit(sample: dict, centre: np.ndarray, scale: float) -> dict:
@@ -61,8 +62,7 @@ def collate(samples: list[dict], n_points: int, n_latents: int, rng: np.random.G
     for s in samples:
         pick = rng.choice(len(s["points"]), n_points, replace=len(s["points"]) < n_points)
         s = {**s, "points": s["points"][pick], "normals": s["normals"][pick]}
-        centre, scale = unit_frame(s["points"])
-        scale *= frame + (rng.uniform(-frame_jitter, frame_jitter) if train and frame_jitter else 0.0)
+        centre, scale = unit_frame(s["points"], frame + (rng.uniform(-frame_jitter, frame_jitter) if train and frame_jitter else 0.0))
         s = {**to_unit(s, centre, scale), "centre": centre.astype(np.float32), "scale": np.float32(scale)}
         if train:
             s["normals"] = corrupted_normals(s["normals"], rng)

@@ -23,6 +23,8 @@ class ModelConfig:
                               # real characters, bare of the synthetic data's props, read best a little smaller
 
     def __post_init__(self):
+        if self.frame <= 0:
+            raise ValueError(f"frame={self.frame} must be positive (the unit frame's shrink)")
         if self.dim % self.n_heads:
             raise ValueError(f"dim={self.dim} is not divisible by n_heads={self.n_heads}")
 
