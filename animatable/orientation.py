@@ -61,6 +61,7 @@ class Reading:
     sideways: bool = False              # that turn was about the up axis: it stood sideways
     around: bool = False                # turned half round: it faced away
     facing_doubt: bool = False          # read both ways round, the facing cues split (`turned_around`)
+    pool: tuple[np.ndarray, np.ndarray] | None = None  # more surface samples and normals the hand samples come from
 
     def read_turned(self, M: np.ndarray, predictor: Predictor, at: np.ndarray | None = None, **changes) -> "Reading":
         """This reading's character turned by the rigid M (4, 4) about its own frame, and read again: weights at
@@ -68,11 +69,12 @@ class Reading:
         deciding, not a reading to keep)."""
         R = M[:3, :3]
         character, samples, normals = turned(self.character, M), transforms.apply(M, self.samples), self.normals @ R.T
+        pool = None if self.pool is None else (transforms.apply(M, self.pool[0]), self.pool[1] @ R.T)
         points = character.points
-        pred = (predictor(samples, normals, points) if at is None else    # the same decoded points either way
-                predictor(samples, normals, points[at], np.searchsorted(at, decoded_rows(len(points)))))
+        pred = (predictor(samples, normals, points, pool=pool) if at is None else    # the same decoded points either way
+                predictor(samples, normals, points[at], np.searchsorted(at, decoded_rows(len(points))), pool=pool))
         return replace(self, character=character, samples=samples, normals=normals, turn=M @ self.turn, pred=pred,
-                       **changes)
+                       pool=pool, **changes)
 
 
 def settled(reading: Reading, predictor: Predictor) -> Reading:
@@ -87,11 +89,11 @@ def settled(reading: Reading, predictor: Predictor) -> Reading:
     if orienter is not predictor:
         if not in_question(reading, predictor):
             return reading
-        own = replace(reading, pred=orienter(reading.samples, reading.normals, reading.character.points))
+        own = replace(reading, pred=orienter(reading.samples, reading.normals, reading.character.points, pool=reading.pool))
         done = settled(own, orienter)
         if np.array_equal(done.turn, reading.turn):                         # left as it stands
             return replace(reading, facing_doubt=done.facing_doubt)
-        return replace(done, pred=predictor(done.samples, done.normals, done.character.points))
+        return replace(done, pred=predictor(done.samples, done.normals, done.character.points, pool=done.pool))
     reading = stood_up(reading, predictor) or reading
     return reading if reading.around else turned_around(reading, predictor) or reading
 

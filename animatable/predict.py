@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .data.batches import latent_indices, unit_frame
+from .data.batches import POOL, hand_balls, hierarchical_latents, latent_indices, unit_frame, with_hands
 from .geometry.dual_quaternions import dq_to_matrix
 from .geometry.joints import joints_from_weights
 from .geometry.sampling import nearest_blend, spacing, spread_subset
@@ -85,39 +85,65 @@ class Predictor:
 
     @torch.no_grad()
     def __call__(self, points: np.ndarray, normals: np.ndarray, queries: np.ndarray | None = None,
-                 anchors: np.ndarray | None = None) -> Prediction:
+                 anchors: np.ndarray | None = None, pool: tuple[np.ndarray, np.ndarray] | None = None) -> Prediction:
         """Surface samples (N, 3) with normals (N, 3) (zeros when unknown) and query points (Q, 3), input frame;
         without queries (or for a bones-only model) no weights. The network decodes weights at the queries indexed
-        by ``anchors`` (A,) (default: a spread DECODED_QUERIES of them) and blends the rest from them."""
+        by ``anchors`` (A,) (default: a spread DECODED_QUERIES of them) and blends the rest from them. A model with
+        hand samples (`ModelConfig.hand_points`) reads the samples once, then again with samples about each hand it
+        found there, drawn from them and ``pool`` (more surface samples (P, 3) and their normals; `n_pool`)."""
         m = self.model
         if m.weights is None:
             queries = None
         centre, scale = unit_frame(points, m.cfg.frame)
         unit = (points - centre) / scale
-        both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
-        idx = latent_indices(unit, self.model.cfg.n_latents)
-        batch_normals = np.stack([normals, normals @ MIRROR])
+        idx = latent_indices(unit, m.cfg.n_latents)
         if queries is not None and anchors is None:
             anchors = decoded_rows(len(queries))                                    # (A,) decoded queries
+        if m.cfg.hand_points:                                                       # hierarchical sampling
+            first = self._bones(self._latents(unit, normals, idx))[0]               # (K, 2, 3) the first reading
+            extra = (np.zeros((0, 3)), np.zeros((0, 3))) if pool is None else ((pool[0] - centre) / scale, pool[1])
+            balls = hand_balls(first[:, 0], first[:, 1], self.skeleton.hands)
+            unit, normals = with_hands(unit, normals, np.concatenate([unit, extra[0]]), np.concatenate([normals, extra[1]]),
+                                       *balls, m.cfg.hand_points, np.random.default_rng(0))
+            idx = hierarchical_latents(unit, len(points), m.cfg.n_latents, m.cfg.hand_points, m.cfg.hand_latents)
+        latents = self._latents(unit, normals, idx)                                 # (2, M, C)
+        bones, R, R_back, spread = self._bones(latents)
         with autocast():
-            latents = m.encoder(torch.as_tensor(both, dtype=torch.float32), torch.as_tensor(batch_normals, dtype=torch.float32),
-                                torch.as_tensor(np.stack([idx, idx])))                  # (2, M, C)
-            joints, dq = m.structure.decode(m.bones(latents))                          # (2, K, 6), (2, K, 8)
             weights = None if queries is None else self._weights((queries[anchors] - centre) / scale, latents)  # (A, K)
-        joints = joints.float().numpy()
-        R = dq_to_matrix(dq.float().double()).numpy()[..., :3, :3]                 # (2, K, 3, 3), unit frame
-        back = joints[1][self.mirror].reshape(-1, 2, 3) @ MIRROR                   # mirrored answer, sides swapped back
-        direct = joints[0].reshape(-1, 2, 3)
-        R_back = MIRROR @ R[1][self.mirror] @ MIRROR
-        bones = 0.5 * (direct + back) * scale + centre                             # (K, 2, 3)
+        bones = bones * scale + centre                                              # (K, 2, 3)
         heads, tails, regressed = bones[:, 0], bones[:, 1], None
         if weights is not None:
             regressed, at = heads, queries[anchors]
             heads, tails = self._read_off(points, at, weights, heads, tails)
             weights = with_proximity(weights, at, heads, tails)
             weights = weights if len(anchors) == len(queries) else nearest_blend(at, weights, queries)
-        return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R[0], R_back), regressed=regressed,
-                          weights=weights, spread=np.linalg.norm(direct[:, 0] - back[:, 0], axis=1) * scale)
+        return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R, R_back), regressed=regressed,
+                          weights=weights, spread=spread * scale)
+
+    @property
+    def n_pool(self) -> int:
+        """How many surface samples beyond `n_points` the model draws its hand samples from (0: none)."""
+        return (POOL - 1) * self.model.cfg.n_points if self.model.cfg.hand_points else 0
+
+    def _latents(self, unit: np.ndarray, normals: np.ndarray, idx: np.ndarray) -> torch.Tensor:
+        """(2, M, C) shape latents of unit-frame samples (N, 3) with normals and latent indices (M,), and of their
+        mirror image."""
+        both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
+        with autocast():
+            return self.model.encoder(torch.as_tensor(both, dtype=torch.float32),
+                                      torch.as_tensor(np.stack([normals, normals @ MIRROR]), dtype=torch.float32),
+                                      torch.as_tensor(np.stack([idx, idx])))
+
+    def _bones(self, latents: torch.Tensor):
+        """From latents (2, M, C): bones (K, 2, 3) in the unit frame, the mean of the direct and the mirrored answer
+        (sides swapped back); the two answers' pose-to-rest rotations (K, 3, 3) each; their heads' distance (K,)."""
+        with autocast():
+            joints, dq = self.model.structure.decode(self.model.bones(latents))    # (2, K, 6), (2, K, 8)
+        joints = joints.float().numpy()
+        R = dq_to_matrix(dq.float().double()).numpy()[..., :3, :3]                 # (2, K, 3, 3), unit frame
+        back = joints[1][self.mirror].reshape(-1, 2, 3) @ MIRROR                   # mirrored answer, sides swapped back
+        direct = joints[0].reshape(-1, 2, 3)
+        return 0.5 * (direct + back), R[0], MIRROR @ R[1][self.mirror] @ MIRROR, np.linalg.norm(direct[:, 0] - back[:, 0], axis=1)
 
     @torch.no_grad()
     def entropy(self, points: np.ndarray, normals: np.ndarray, rotations: np.ndarray, n_queries: int = ENTROPY_QUERIES,

@@ -64,6 +64,16 @@ class Skeleton:
     def children(self) -> tuple[tuple[int, ...], ...]:
         return tuple(tuple(np.flatnonzero(self.parents == k)) for k in range(self.n_bones))
 
+    @cached_property
+    def hands(self) -> tuple[np.ndarray, np.ndarray]:
+        """Indices of the left and the right hand bone with all their descendants (the fingers); empty for a
+        skeleton without hands."""
+        out = []
+        for side in ("Left", "Right"):
+            hand = [k for k, n in enumerate(self.names) if n.split(":")[-1] == f"{side}Hand"]
+            out.append(np.flatnonzero(np.isin(np.arange(self.n_bones), hand) | self.ancestor_mask[:, hand].any(1)))
+        return out[0], out[1]
+
     @property
     def extra_mask(self) -> np.ndarray:
         """(K,) bool, bones added by this spec on top of the one it extends (ears, tail)."""

@@ -11,6 +11,7 @@ gloo on CPUs); ``batch_size`` is per rank; rank 0 validates, logs and writes che
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -21,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .data.batches import collate
+from .data.batches import POOL, collate
 from .data.poses import whole_body_turn
 from .data.real import real_bodies
 from .data.shards import AnnySource, OnTheFlyDataset, ShardDataset, sample_at
@@ -78,6 +79,11 @@ class TrainConfig:
     frame: float = 1.0              # the model's unit-frame shrink at inference (model.config.ModelConfig.frame)
     frame_jitter: float = 0.0       # training draws each sample's shrink from frame ± frame_jitter, so the network
                                     # reads a body's size from its shape rather than from the box it fills
+    hand_points: int = 0            # the model's hand samples and latents (model.config.ModelConfig.hand_points)
+    hand_latents: int = 0
+    hand_noise: float = 0.03        # training centres each hand's samples on its true hand moved by a normal draw of
+                                    # this (unit frame, per axis): the first reading's error at inference
+    uniform_share: float = 0.25     # share of batches without hand samples, so the first reading stays trained
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
 
@@ -90,6 +96,9 @@ class TrainConfig:
         if not 0 <= self.frame_jitter < self.frame:
             raise ValueError(f"frame_jitter={self.frame_jitter} must lie in [0, frame={self.frame}) (each sample's shrink "
                              "is drawn from frame ± frame_jitter)")
+        if not 0 <= self.uniform_share <= 1 or self.hand_noise < 0:
+            raise ValueError(f"uniform_share={self.uniform_share} must lie in [0, 1] and hand_noise={self.hand_noise} "
+                             "be non-negative")
         object.__setattr__(self, "holdout", tuple(self.holdout))                # a JSON list
         if self.batch_size % self.views or (self.views > 1 and not self.global_rotation):
             raise ValueError(f"views={self.views} needs global_rotation and must divide batch_size={self.batch_size}")
@@ -132,7 +141,8 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
     disjoint samples."""
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones,
                               chibi=cfg.chibi, short_legged=cfg.short_legged,
-                              animal_parts=cfg.animal_parts, segmented=cfg.segmented)
+                              animal_parts=cfg.animal_parts, segmented=cfg.segmented, pool=pool_size(model_cfg))
+    hands = load_skeleton("ears-tail" if cfg.extra_bones else "standard").hands
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world, cfg.real_train, cfg.real_share, cfg.holdout)
                if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])
@@ -143,8 +153,8 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
         for s in samples:  # shards hold more queries than a step uses
             pick = rng.choice(len(s["query_points"]), cfg.n_queries, replace=False) if len(s["query_points"]) > cfg.n_queries else slice(None)
             s["query_points"], s["query_weights"] = s["query_points"][pick], s["query_weights"][pick]
-        return collate(samples, model_cfg.n_points, model_cfg.n_latents, rng, frame=model_cfg.frame,
-                       frame_jitter=cfg.frame_jitter)
+        return collate(samples, model_cfg, rng, frame_jitter=cfg.frame_jitter, hand_noise=cfg.hand_noise,
+                       hands=hands if rng.random() >= cfg.uniform_share else None)
 
     loader = torch.utils.data.DataLoader(dataset, batch_size=cfg.batch_size // cfg.views, collate_fn=collate_fn, num_workers=cfg.workers,
                                          shuffle=cfg.data != "onthefly", persistent_workers=cfg.workers > 0,
@@ -153,11 +163,16 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
         yield from loader
 
 
+def pool_size(model_cfg: ModelConfig) -> int:
+    """Surface samples a sample draws beyond N for a model with hand samples to come from (`predict.Predictor.n_pool`)."""
+    return (POOL - 1) * model_cfg.n_points if model_cfg.hand_points else 0
+
+
 def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:
     """Held-out synthetic samples (seed VAL_SEED, which no training run draws), the same for every run whatever its
     ``seed``, so runs compare; turned like the training data for the coarse stage."""
     source = AnnySource()
-    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, extra_bones=cfg.extra_bones)
+    sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=2048, extra_bones=cfg.extra_bones, pool=pool_size(model_cfg))
     samples = [sample_at(source, VAL_SEED, i, sample_cfg) for i in range(cfg.val_samples)]
     if cfg.global_rotation:
         samples = [rotated_sample(s, whole_body_turn(np.random.default_rng([VAL_SEED, i]), cfg.rotations)) for i, s in enumerate(samples)]
@@ -174,15 +189,21 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
     rng = np.random.default_rng(0)
     out = {"joint_err_pct": [], "weight_err": [], "pose_err_pct": [], "joint_err_teacher_pct": [], "body_joint_err_pct": []}
     body = torch.as_tensor(~model.skeleton.fingers, device=device)                 # (K,) the bones that are not fingers
+    inputs = lambda b: {k: v for k, v in b.items() if k in ("points", "normals", "latent_idx", "queries")}
     for start in range(0, len(samples), cfg.batch_size):
         chunk = samples[start: start + cfg.batch_size]
-        batch = {k: v.to(device) for k, v in collate(chunk, model.cfg.n_points, model.cfg.n_latents, rng, train=False,
-                                                           frame=model.cfg.frame).items()}
+        read = lambda r, **kw: {k: v.to(device) for k, v in collate(chunk, model.cfg, r, train=False, **kw).items()}
+        again = copy.deepcopy(rng)                     # the same draws, for the second reading
+        batch = read(rng)
+        if model.cfg.hand_points:                      # as at inference: hand samples where a first reading put the hands
+            with autocast(device, cfg.bf16):
+                first = model(inputs(batch))[0]["joints"].float().cpu().numpy()
+            batch = read(again, hands=model.skeleton.hands, hand_joints=first)
         scale = batch["scale"][:, None]
         height = torch.tensor([float(s["posed_height"]) for s in chunk], device=device)[:, None]
         to_pct = 100 * scale / height
         with autocast(device, cfg.bf16):
-            free, _ = model({k: v for k, v in batch.items() if k in ("points", "normals", "latent_idx", "queries")})
+            free, _ = model(inputs(batch))
             teacher, _ = model(batch)
         for name, pred in (("joint_err_pct", free), ("joint_err_teacher_pct", teacher)):
             j = pred["joints"].float()
@@ -203,7 +224,6 @@ def validate_real(model: Rigger, bodies: list, holdout: tuple[str, ...] = ()) ->
     """Bone-head error (% of height) and weight error on real rigged characters (`data.real.real_bodies`), rest and
     posed inputs, predicted as `animatable rig` predicts (`eval.real`); on a CPU copy of the model. The characters
     named in ``holdout`` (never trained on) are also scored on their own (``val_real_heldout_*``)."""
-    import copy
 
     from .eval.real import evaluate_real
     from .predict import Predictor
@@ -286,7 +306,8 @@ def main(cfg: TrainConfig) -> Path:
     rank, world, device = distributed()
     torch.manual_seed(cfg.seed)
     skeleton = load_skeleton("ears-tail" if cfg.extra_bones else "standard")
-    model_cfg = replace(PRESETS[cfg.model], n_bones=skeleton.n_bones, frame=cfg.frame)
+    model_cfg = replace(PRESETS[cfg.model], n_bones=skeleton.n_bones, frame=cfg.frame, hand_points=cfg.hand_points,
+                        hand_latents=cfg.hand_latents)
     model = Rigger(model_cfg, skeleton)
     out = Path(cfg.out)
     ckpt, log_path = out / "ckpt.pt", out / "log.jsonl"

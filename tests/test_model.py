@@ -110,7 +110,7 @@ def test_tiny_model_overfits_two_samples(capsule):
     rng = np.random.default_rng(0)
     samples = [posed_sample(body, random_pose(SKELETON, rng, intensity=0.5), rng, SampleConfig(n_points=256, n_queries=64))
                for _ in range(2)]
-    batch = collate(samples, 256, CFG.n_latents, np.random.default_rng(1), train=False)
+    batch = collate(samples, replace(CFG, n_points=256), np.random.default_rng(1), train=False)
     torch.manual_seed(0)
     model = Rigger(CFG, SKELETON)
     opt = torch.optim.AdamW(model.parameters(), lr=3e-3)
@@ -153,3 +153,30 @@ def test_predictor_shrinks_the_input_by_the_models_frame_and_answers_in_the_inpu
     assert seen[0] == pytest.approx(0.8, abs=1e-5)                                  # [-1/1.25, 1/1.25]
     b = Predictor(model)(2 * points + 1, normals)                                   # the answer follows the input
     assert np.allclose(b.heads, 2 * a.heads + 1, atol=1e-3 * np.ptp(points))
+
+
+def test_predictor_with_hand_samples_reads_again_with_samples_about_the_hands_it_found():
+    from animatable.data.batches import hand_balls, unit_frame
+    from animatable.predict import Predictor
+    torch.manual_seed(0)
+    model = Rigger(replace(CFG, hand_points=32, hand_latents=4), SKELETON).eval()
+    plain = Rigger(CFG, SKELETON).eval()
+    plain.load_state_dict(model.state_dict())                                       # the same network, one reading
+    seen = []
+    model.encoder.register_forward_hook(lambda module, args, out: seen.append((args[0][0].numpy(), args[2][0].numpy())))
+    rng = np.random.default_rng(0)
+    points, pool = (rng.normal(size=(n, 3)) * [0.6, 0.9, 0.2] for n in (256, 4000))
+    Predictor(model)(points, np.zeros_like(points), pool=(pool, np.zeros_like(pool)))
+    assert [len(x) for x, _ in seen] == [256, 256 + 64] and [len(i) for _, i in seen] == [32, 32 + 8]
+    assert np.allclose(seen[0][0], seen[1][0][:256])                                # the uniform samples, then the hands'
+    first = Predictor(plain)(points, np.zeros_like(points))                         # what the first reading found
+    centre, scale = unit_frame(points, CFG.frame)
+    centres, radii = hand_balls((first.heads - centre) / scale, (first.tails - centre) / scale, SKELETON.hands)
+    x, idx = seen[1]
+    every = (np.concatenate([points, pool]) - centre) / scale
+    for h in range(2):
+        part = x[256 + 32 * h: 256 + 32 * (h + 1)]
+        d, all_d = np.linalg.norm(part - centres[h], axis=1), np.linalg.norm(every - centres[h], axis=1)
+        assert (d < radii[h]).all() or np.allclose(np.sort(d), np.sort(all_d)[:32])  # in the ball, or its 32 nearest
+        assert np.abs(every[None] - part[:, None]).sum(-1).min(1).max() < 1e-5     # drawn from the samples and the pool
+        assert ((idx[32 + 4 * h: 36 + 4 * h] >= 256 + 32 * h) & (idx[32 + 4 * h: 36 + 4 * h] < 288 + 32 * h)).all()

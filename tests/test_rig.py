@@ -252,7 +252,7 @@ def test_a_sure_reading_without_warnings_is_only_turned_about_the_up_axis():
         class Table(Predictor):                                               # identity, the way back, a tip, the rest
             reads = 0
 
-            def __call__(self, *args):
+            def __call__(self, *args, **kwargs):
                 Table.reads += 1
                 return super().__call__(*args)
 
@@ -461,7 +461,7 @@ def test_the_surest_turn_about_the_up_axis_is_read_where_the_surest_fails_and_ha
     class Table(Predictor):                                                   # unsure as is; two tips, then the side
         reads = 0
 
-        def __call__(self, *args):
+        def __call__(self, *args, **kwargs):
             Table.reads += 1
             return super().__call__(*args)
 
@@ -777,7 +777,7 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_
             self.quick_reads += 1
             return np.array(self.quick)                                       # [as it is, half turned]
 
-        def __call__(self, samples, normals, queries):
+        def __call__(self, samples, normals, queries, pool=None):
             self.reads += 1
             return self.again
 
@@ -911,3 +911,24 @@ def test_the_facing_check_looks_at_a_subset_of_a_big_mesh_and_keeps_a_full_readi
     assert full.report["turned_around"] and small.report["turned_around"]
     assert looks[0] is not None and looks[0] < full.character.vertices.shape[0] and looks[-1] is None  # look, then keep
     assert small.weights.shape == full.weights.shape and np.abs(small.weights - full.weights).max() < 1e-5
+
+
+def test_a_model_with_hand_samples_rigs_a_character_drawing_them_from_its_own_pool(capsule):
+    import torch
+    from animatable.model.config import PRESETS
+    from animatable.model.network import Rigger
+    from animatable.predict import Predictor
+    from animatable.rigging import RigOptions, character_reading, rig_reading
+    torch.manual_seed(0)
+    cfg = replace(PRESETS["tiny"], n_points=256, n_latents=32, hand_points=32, hand_latents=4)
+    predictor = Predictor(Rigger(cfg, load_skeleton("standard")).eval())
+    assert predictor.n_pool == 7 * 256
+    seen = []
+    predictor.model.encoder.register_forward_hook(lambda module, args, out: seen.append(args[0].shape[1]))
+    mesh, _ = capsule
+    reading = character_reading(mesh, predictor, RigOptions(weights="learned"))
+    assert seen[:2] == [256, 256 + 64]                                    # a first reading, then with the hands'
+    assert reading.samples.shape == (256, 3) and reading.pool[0].shape == (7 * 256, 3)
+    assert np.allclose(reading.pool[0][:, 1].min(), mesh.vertices[:, 1].min(), atol=0.05)  # drawn over the whole surface
+    rigged = rig_reading(mesh, reading, predictor, RigOptions(weights="learned"))
+    assert rigged.rig.weights.shape == (mesh.n_verts, 52) and np.isfinite(rigged.heads).all()

@@ -1,5 +1,7 @@
 """The synthetic engine's ground truth is exact: checked on the capsule body (fast) and on the anny body."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -9,6 +11,7 @@ from animatable.data.synthetic import SampleConfig, pose_transforms, posed_sampl
 from animatable.geometry import transforms
 from animatable.geometry.dual_quaternions import dq_to_matrix
 from animatable.geometry.skinning import linear_blend
+from animatable.model.config import ModelConfig
 
 
 @pytest.fixture(scope="module")
@@ -314,12 +317,15 @@ def test_motion_frames_pose_bodies(body):
     assert np.isfinite(sample["heads"]).all()
 
 
+UNIT = ModelConfig(dim=64, n_heads=4, n_points=256, n_latents=32)     # the batch sizes the collate tests ask for
+
+
 def test_batches_are_reproducible_and_in_the_unit_frame(body):
     from animatable.data.batches import collate
     rng = np.random.default_rng(0)
     samples = [posed_sample(body, random_pose(body.skeleton, rng), rng, SampleConfig(n_points=300, n_queries=50)) for _ in range(2)]
-    a = collate(samples, 256, 32, np.random.default_rng(5))
-    b = collate(samples, 256, 32, np.random.default_rng(5))
+    a = collate(samples, UNIT, np.random.default_rng(5))
+    b = collate(samples, UNIT, np.random.default_rng(5))
     assert all(torch_equal(a[k], b[k]) for k in a)
     assert float(a["points"].abs().max()) == pytest.approx(1.0, abs=1e-5)
 
@@ -328,13 +334,52 @@ def test_the_unit_frame_shrinks_by_the_models_frame_and_training_jitters_it(body
     from animatable.data.batches import collate
     rng = np.random.default_rng(0)
     samples = [posed_sample(body, random_pose(body.skeleton, rng), rng, SampleConfig(n_points=300, n_queries=50)) for _ in range(16)]
-    fixed = collate(samples, 256, 32, np.random.default_rng(5), train=False, frame=1.25, frame_jitter=0.2)
+    shrunk = replace(UNIT, frame=1.25)
+    fixed = collate(samples, shrunk, np.random.default_rng(5), train=False, frame_jitter=0.2)
     assert np.allclose(fixed["points"].abs().amax((1, 2)).numpy(), 0.8, atol=1e-5)      # [-1/1.25, 1/1.25]
     for k in ("heads", "queries"):                                                     # every position maps back
         world = fixed[k].numpy() * fixed["scale"].numpy()[:, None, None] + fixed["centre"].numpy()[:, None]
         assert np.allclose(world, np.stack([s["heads" if k == "heads" else "query_points"] for s in samples]), atol=1e-4)
-    drawn = 1 / collate(samples, 256, 32, np.random.default_rng(5), frame=1.25, frame_jitter=0.2)["points"].abs().amax((1, 2)).numpy()
+    drawn = 1 / collate(samples, shrunk, np.random.default_rng(5), frame_jitter=0.2)["points"].abs().amax((1, 2)).numpy()
     assert drawn.min() >= 1.05 - 1e-4 and drawn.max() <= 1.45 + 1e-4 and np.ptp(drawn) > 0.1  # frame ± jitter, drawn
+
+
+def test_hand_samples_lie_in_balls_about_the_hands_and_their_latents_stay_among_them(body):
+    from animatable.data.batches import collate, hand_balls
+    rng = np.random.default_rng(0)
+    config = SampleConfig(n_points=300, n_queries=50, pool=6000)
+    samples = [posed_sample(body, random_pose(body.skeleton, rng), rng, config) for _ in range(2)]
+    cfg = replace(UNIT, hand_points=40, hand_latents=8)
+    b = collate(samples, cfg, np.random.default_rng(5), train=False, hands=body.skeleton.hands)
+    assert b["points"].shape == (2, 256 + 80, 3) and b["normals"].shape == (2, 256 + 80, 3)
+    assert b["latent_idx"].shape == (2, 32 + 16)
+    for i in range(2):
+        centres, radii = hand_balls(b["heads"][i].numpy(), b["tails"][i].numpy(), body.skeleton.hands)
+        assert radii.max() < 0.3                                                   # a hand, not the whole body
+        for h in range(2):
+            rows = slice(256 + 40 * h, 256 + 40 * (h + 1))
+            assert (np.linalg.norm(b["points"][i, rows].numpy() - centres[h], axis=1) < radii[h]).all()
+            idx = b["latent_idx"][i, 32 + 8 * h: 32 + 8 * (h + 1)].numpy()
+            assert ((idx >= rows.start) & (idx < rows.stop)).all() and len(set(idx)) == 8
+        assert (b["latent_idx"][i, :32].numpy() < 256).all()
+    assert collate(samples, cfg, np.random.default_rng(5), train=False)["points"].shape == (2, 256, 3)  # a uniform batch
+
+
+def test_the_pool_leaves_every_other_field_and_later_draw_as_it_was(body):
+    R = random_pose(body.skeleton, np.random.default_rng(1))
+    a_rng, b_rng = np.random.default_rng(2), np.random.default_rng(2)
+    a = posed_sample(body, R, a_rng, SampleConfig(n_points=100, n_queries=20))
+    b = posed_sample(body, R, b_rng, SampleConfig(n_points=100, n_queries=20, pool=500))
+    assert set(b) - set(a) == {"pool_points", "pool_normals"} and b["pool_points"].shape == (500, 3)
+    assert all(np.array_equal(a[k], b[k]) for k in a) and a_rng.random() == b_rng.random()
+
+
+def test_ball_rows_take_the_nearest_where_too_few_lie_inside():
+    from animatable.data.batches import ball_rows
+    points = np.arange(10.0)[:, None] * [1.0, 0.0, 0.0]
+    inside = ball_rows(points, np.zeros(3), 4.5, 3, np.random.default_rng(0))
+    assert len(set(inside)) == 3 and set(inside) <= {0, 1, 2, 3, 4}
+    assert sorted(ball_rows(points, np.zeros(3), 1.5, 5, np.random.default_rng(0))) == [0, 1, 2, 3, 4]
 
 
 def torch_equal(x, y):

@@ -1,12 +1,18 @@
-"""From samples to network batches: the unit frame (re-centred, scaled), FPS latent indices, normal corruption."""
+"""From samples to network batches: the unit frame (re-centred, scaled), hierarchical sampling near the hands, FPS
+latent indices, normal corruption."""
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import numpy as np
 import torch
 
 from ..geometry import transforms
 from ..geometry.dual_quaternions import dq_from_matrix, dq_to_matrix
+
+if TYPE_CHECKING:
+    from ..model.config import ModelConfig
 
 POINT_FIELDS = ("points", "queries", "heads", "tails", "rest_heads", "rest_tails")
 
@@ -53,20 +59,84 @@ def latent_indices(points: np.ndarray, m: int) -> np.ndarray:
     return fpsample.bucket_fps_kdline_sampling(np.ascontiguousarray(points, np.float32), m, h=5, start_idx=0).astype(np.int64)
 
 
-def collate(samples: list[dict], n_points: int, n_latents: int, rng: np.random.Generator, train: bool = True,
-            frame: float = 1.0, frame_jitter: float = 0.0) -> dict:
-    """Torch batch for `Rigger.forward` from samples: ``n_points`` of each sample's surface points, unit frame
-    shrunk by ``frame`` (`ModelConfig.frame`; in training each sample's factor is drawn from frame ± frame_jitter),
-    FPS latents, and (in training) corrupted normals."""
+# Hierarchical sampling (paper §3.3, S2.1): a hand's samples come from a ball about the centroid of its joints (the
+# hand and finger bones' heads and tails) reaching HAND_REACH times as far as its farthest joint plus HAND_PAD of the
+# unit frame, room for the first reading's error. Real characters' hands reach 0.15 of the unit frame from that
+# centroid (median; 0.23 at the 90th percentile; anny's 0.12), and their balls so hold 2-4 % of the surface.
+HAND_REACH = 1.25
+HAND_PAD = 0.03
+POOL = 8                            # a model with hand samples draws them from this many times its N surface samples
+
+
+def hand_balls(heads: np.ndarray, tails: np.ndarray, hands: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (2, 3) and radii (2,) of the balls the hand samples are drawn from, for bones (K, 3) in the unit
+    frame and the skeleton's hand bones (`Skeleton.hands`)."""
+    joints = [np.concatenate([heads[h], tails[h]]) for h in hands]                    # (2J, 3) per hand
+    centres = np.stack([j.mean(0) for j in joints])
+    reach = np.array([np.linalg.norm(j - c, axis=1).max() for j, c in zip(joints, centres)])
+    return centres, HAND_REACH * reach + HAND_PAD
+
+
+def ball_rows(points: np.ndarray, centre: np.ndarray, radius: float, n: int, rng: np.random.Generator) -> np.ndarray:
+    """(n,) indices of points (P, 3): n of those within ``radius`` of ``centre``, drawn without replacement, or
+    the n nearest where fewer lie within."""
+    d = np.linalg.norm(points - centre, axis=1)
+    inside = np.flatnonzero(d < radius)
+    if len(inside) >= n:
+        return rng.choice(inside, n, replace=False)
+    return np.argsort(d)[:n] if len(points) >= n else rng.choice(len(points), n)
+
+
+def with_hands(points: np.ndarray, normals: np.ndarray, pool: np.ndarray, pool_normals: np.ndarray, centres: np.ndarray,
+               radii: np.ndarray, n_hand: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """The uniform samples (N, 3) and normals followed by ``n_hand`` samples of the pool (P, 3) in each hand's ball
+    (`hand_balls`): (N + 2 n_hand, 3) each."""
+    rows = np.concatenate([ball_rows(pool, c, r, n_hand, rng) for c, r in zip(centres, radii)])
+    return np.concatenate([points, pool[rows]]), np.concatenate([normals, pool_normals[rows]])
+
+
+def hierarchical_latents(points: np.ndarray, n_points: int, n_latents: int, n_hand: int, hand_latents: int) -> np.ndarray:
+    """(M + 2 L,) latent indices into points (N + 2 n_hand, 3) laid out as `with_hands` makes them: FPS apart over
+    the uniform samples and over each hand's (FPS over them all would thin the hands back out)."""
+    parts = [latent_indices(points[:n_points], n_latents)]
+    for start in (n_points, n_points + n_hand):
+        parts.append(start + latent_indices(points[start: start + n_hand], hand_latents))
+    return np.concatenate(parts)
+
+
+def sample_pool(sample: dict) -> tuple[np.ndarray, np.ndarray] | None:
+    """A sample's pool of more surface samples and their normals (`SampleConfig.pool`), None without one."""
+    return (sample["pool_points"], sample["pool_normals"]) if "pool_points" in sample else None
+
+
+def collate(samples: list[dict], cfg: "ModelConfig", rng: np.random.Generator, train: bool = True,
+            frame_jitter: float = 0.0, hands: tuple[np.ndarray, ...] | None = None, hand_noise: float = 0.0,
+            hand_joints: np.ndarray | None = None) -> dict:
+    """Torch batch for `Rigger.forward` from samples: ``cfg.n_points`` of each sample's surface points, unit frame
+    shrunk by ``cfg.frame`` (in training each sample's factor is drawn from frame ± frame_jitter), FPS latents,
+    and (in training) corrupted normals. With ``hands`` (`Skeleton.hands`) and a model with hand samples, each
+    sample also gets ``cfg.hand_points`` per hand from its surface samples and pool ("pool_points"), about its
+    true hands moved by a normal draw of ``hand_noise`` (unit frame, per axis), with ``cfg.hand_latents`` each;
+    ``hand_joints`` (B, K, 6), unit-frame heads and tails (a first reading's), put the hands there instead."""
     rows = []
-    for s in samples:
-        pick = rng.choice(len(s["points"]), n_points, replace=len(s["points"]) < n_points)
+    for i, s in enumerate(samples):
+        pick = rng.choice(len(s["points"]), cfg.n_points, replace=len(s["points"]) < cfg.n_points)
+        pool = np.concatenate([s["points"], s.get("pool_points", np.zeros((0, 3), np.float32))])
+        pool_normals = np.concatenate([s["normals"], s.get("pool_normals", np.zeros((0, 3), np.float32))])
         s = {**s, "points": s["points"][pick], "normals": s["normals"][pick]}
-        centre, scale = unit_frame(s["points"], frame + (rng.uniform(-frame_jitter, frame_jitter) if train and frame_jitter else 0.0))
+        centre, scale = unit_frame(s["points"], cfg.frame + (rng.uniform(-frame_jitter, frame_jitter) if train and frame_jitter else 0.0))
         s = {**to_unit(s, centre, scale), "centre": centre.astype(np.float32), "scale": np.float32(scale)}
+        if hands is not None and cfg.hand_points:
+            bones = (s["heads"], s["tails"]) if hand_joints is None else (hand_joints[i][:, :3], hand_joints[i][:, 3:])
+            centres, radii = hand_balls(*bones, hands)
+            centres = centres + rng.normal(scale=hand_noise, size=centres.shape) if hand_noise else centres
+            s["points"], s["normals"] = with_hands(s["points"], s["normals"], ((pool - centre) / scale).astype(np.float32),
+                                                   pool_normals, centres, radii, cfg.hand_points, rng)
+            s["latent_idx"] = hierarchical_latents(s["points"], cfg.n_points, cfg.n_latents, cfg.hand_points, cfg.hand_latents)
+        else:
+            s["latent_idx"] = latent_indices(s["points"], cfg.n_latents)
         if train:
             s["normals"] = corrupted_normals(s["normals"], rng)
-        s["latent_idx"] = latent_indices(s["points"], n_latents)
         rows.append(s)
     keys = ["points", "normals", "latent_idx", "queries", "query_weights", "heads", "tails", "rest_heads",
             "rest_tails", "pose_to_rest", "bone_mask", "centre", "scale"]

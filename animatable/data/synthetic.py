@@ -31,6 +31,8 @@ class SampleConfig:
     segmented: float = 0.0          # share of samples cut into rigid pieces, one per bone (data.accessories.segmented)
     extra_bones: bool = False       # grow ears and a tail (the ears-tail skeleton, for the extra-bone fine-tune)
     motion_fraction: float = 0.5    # share of posed samples taking a frame of a motion clip (when a library is given)
+    pool: int = 0                   # more surface samples, for hierarchical sampling near the hands (drawn from a
+                                    # spawned generator, so every other field and later draw is as without them)
 
 
 def pose_transforms(body: Body, R: np.ndarray) -> np.ndarray:
@@ -54,7 +56,12 @@ def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: Sa
     heads = transforms.apply(M, body.heads[:, None])[:, 0]
     tails = transforms.apply(M, body.tails[:, None])[:, 0]
     f32 = lambda a: np.asarray(a, np.float32)
+    extra = {}
+    if config.pool:
+        pool, pool_face, _ = sample_surface(verts, body.faces, config.pool, rng.spawn(1)[0], areas)
+        extra = {"pool_points": f32(pool), "pool_normals": f32(unit[pool_face])}  # (P, 3) each
     return {
+        **extra,
         "points": f32(points), "normals": f32(normals),                    # (N, 3) each
         "point_weights": f32(interpolate(body.weights, body.faces, face, bary)),  # (N, K)
         "query_points": f32(verts[q]), "query_weights": f32(body.weights[q]),     # (Q, 3), (Q, K)
@@ -106,8 +113,9 @@ def rotated_sample(sample: dict, R: np.ndarray) -> dict:
     """The same sample with the whole posed character turned by the rotation R (3, 3) about the origin: what
     generating it with that extra root rotation gives, without skinning it again (rest fields unchanged)."""
     out = dict(sample)
-    for key in ("points", "normals", "query_points", "heads", "tails"):
-        out[key] = (sample[key] @ R.T).astype(np.float32)
+    for key in ("points", "normals", "pool_points", "pool_normals", "query_points", "heads", "tails"):
+        if key in sample:
+            out[key] = (sample[key] @ R.T).astype(np.float32)
     M = dq_to_matrix(sample["pose_to_rest"].astype(np.float64))                # (K, 4, 4) posed -> rest
     out["pose_to_rest"] = dq_from_matrix(M @ transforms.compose(R.T)).astype(np.float32)
     return out

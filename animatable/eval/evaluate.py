@@ -179,18 +179,20 @@ def _baselines(mesh, body, mask, truth_rig, poses, height, scale, blender: bool)
 def evaluate_synthetic(predictor: Predictor, n: int, seed: int = 10_000) -> list[dict]:
     """Held-out synthetic samples (a seed no training run uses): skeleton metrics and weight error on the sample's
     query vertices. Needs the `anny` package (the train extra)."""
+    from ..data.batches import sample_pool
     from ..data.shards import AnnySource, sample_at
     from ..data.synthetic import SampleConfig
 
     source, rows = AnnySource(), []
-    config = SampleConfig(n_points=predictor.n_points, n_queries=2048)
+    config = SampleConfig(n_points=predictor.n_points, n_queries=2048, pool=predictor.n_pool)
     for i in range(n):
         smp = sample_at(source, seed, i, config)
         mask = smp["bone_mask"]
         heads, tails = smp["heads"].astype(np.float64), smp["tails"].astype(np.float64)
         height = float(smp["posed_height"])
         scale = float(np.ptp(smp["points"], axis=0).max())
-        p = predictor(smp["points"].astype(np.float64), smp["normals"].astype(np.float64), smp["query_points"].astype(np.float64))
+        p = predictor(smp["points"].astype(np.float64), smp["normals"].astype(np.float64), smp["query_points"].astype(np.float64),
+                      pool=sample_pool(smp))
         rows.append({"character": f"synthetic_{i:03d}", "input": "synthetic",
                      **scores(p.heads, p.tails, heads, tails, mask, predictor.skeleton.fingers, height, scale, "ours"),
                      "ours_weight_err": weight_error(rolled_up(p.weights, predictor.skeleton, mask), smp["query_weights"])})

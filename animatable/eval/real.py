@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..data.batches import sample_pool
 from ..data.poses import random_pose
 from ..data.real import real_bodies
 from ..data.synthetic import SampleConfig, posed_sample
@@ -25,15 +26,15 @@ def rolled_up(weights: np.ndarray, skeleton, mask: np.ndarray) -> np.ndarray:
     return out
 
 
-def real_inputs(bodies: str | Path | list, n_points: int, seed: int = 0):
+def real_inputs(bodies: str | Path | list, n_points: int, seed: int = 0, pool: int = 0):
     """Each rigged character as a rest and a posed input (seeded random pose at half the joint limits): yields
-    (body, bone mask, kind, sample with ``n_points`` surface samples, its vertices (V, 3) in mesh order, their true
+    (body, bone mask, kind, sample with ``n_points`` surface samples (and a ``pool`` of more), its vertices (V, 3) in mesh order, their true
     weights (V, K)). ``bodies``: a folder of rigged characters, or what `data.real.real_bodies` read from one."""
     rng = np.random.default_rng(seed)
     for body, mask in real_bodies(bodies) if isinstance(bodies, (str, Path)) else bodies:
         for kind in ("rest", "posed"):
             R = random_pose(body.skeleton, rng, intensity=0.0 if kind == "rest" else 0.5)
-            s = posed_sample(body, R, rng, SampleConfig(n_points=n_points, n_queries=len(body.vertices)), mask)
+            s = posed_sample(body, R, rng, SampleConfig(n_points=n_points, n_queries=len(body.vertices), pool=pool), mask)
             order = np.argsort(s["query_index"])                            # every vertex, back in mesh order
             yield body, mask, kind, s, s["query_points"][order].astype(np.float64), s["query_weights"][order]
 
@@ -44,9 +45,9 @@ def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0
     (`RigOptions.weights` "blend"), all on the character's vertices (`real_inputs`)."""
     skeleton = predictor.skeleton
     rows = []
-    for body, mask, kind, s, vertices, truth in real_inputs(bodies, predictor.n_points, seed):
+    for body, mask, kind, s, vertices, truth in real_inputs(bodies, predictor.n_points, seed, predictor.n_pool):
         height = np.ptp(body.vertices[:, 1])
-        p = predictor(s["points"], s["normals"], vertices)
+        p = predictor(s["points"], s["normals"], vertices, pool=sample_pool(s))
         err = np.linalg.norm(p.heads - s["heads"], axis=1)[mask].mean()
         row = {"character": Path(body.info["source"]).stem, "input": kind, "bones": int(mask.sum()),
                "joint_err_pct": float(100 * err / height)}

@@ -21,10 +21,16 @@ class ModelConfig:
                               # would hand the children the very orientation it has to learn to read
     frame: float = 1.0        # inputs are shrunk by this factor inside the unit frame (they fill [-1/frame, 1/frame]):
                               # real characters, bare of the synthetic data's props, read best a little smaller
+    hand_points: int = 0      # hierarchical sampling (§3.3): surface samples added about each hand, where a first
+                              # reading of the N uniform ones put it (`data.batches.hand_balls`); 0: one reading
+    hand_latents: int = 0     # latents FPS'd among each hand's samples, on top of the M
 
     def __post_init__(self):
         if self.frame <= 0:
             raise ValueError(f"frame={self.frame} must be positive (the unit frame's shrink)")
+        if (self.hand_points > 0) != (self.hand_latents > 0) or not 0 <= self.hand_latents <= self.hand_points:
+            raise ValueError(f"hand_points={self.hand_points} and hand_latents={self.hand_latents}: both zero, or "
+                             "0 < hand_latents <= hand_points")
         if self.dim % self.n_heads:
             raise ValueError(f"dim={self.dim} is not divisible by n_heads={self.n_heads}")
 
