@@ -90,7 +90,8 @@ class Predictor:
         without queries (or for a bones-only model) no weights. The network decodes weights at the queries indexed
         by ``anchors`` (A,) (default: a spread DECODED_QUERIES of them) and blends the rest from them. A model with
         hand samples (`ModelConfig.hand_points`) reads the samples once, then again with samples about each hand it
-        found there, drawn from them and ``pool`` (more surface samples (P, 3) and their normals; `n_pool`)."""
+        found there, drawn from them and ``pool`` (more surface samples (P, 3) and their normals; `n_pool`): the
+        second reading gives the weights and the hands' bones, the first the others (`_hands_from`)."""
         m = self.model
         if m.weights is None:
             queries = None
@@ -99,15 +100,16 @@ class Predictor:
         idx = latent_indices(unit, m.cfg.n_latents)
         if queries is not None and anchors is None:
             anchors = decoded_rows(len(queries))                                    # (A,) decoded queries
+        first = None
         if m.cfg.hand_points:                                                       # hierarchical sampling
-            first = self._bones(self._latents(unit, normals, idx))[0]               # (K, 2, 3) the first reading
+            first = self._bones(self._latents(unit, normals, idx))                  # the first reading
             extra = (np.zeros((0, 3)), np.zeros((0, 3))) if pool is None else ((pool[0] - centre) / scale, pool[1])
-            balls = hand_balls(first[:, 0], first[:, 1], self.skeleton.hands)
+            balls = hand_balls(first[0][:, 0], first[0][:, 1], self.skeleton.hands)
             unit, normals = with_hands(unit, normals, np.concatenate([unit, extra[0]]), np.concatenate([normals, extra[1]]),
                                        *balls, m.cfg.hand_points, np.random.default_rng(0))
             idx = hierarchical_latents(unit, len(points), m.cfg.n_latents, m.cfg.hand_points, m.cfg.hand_latents)
         latents = self._latents(unit, normals, idx)                                 # (2, M, C)
-        bones, R, R_back, spread = self._bones(latents)
+        bones, R, R_back, spread = self._bones(latents) if first is None else self._hands_from(first, self._bones(latents))
         with autocast():
             weights = None if queries is None else self._weights((queries[anchors] - centre) / scale, latents)  # (A, K)
         bones = bones * scale + centre                                              # (K, 2, 3)
@@ -124,6 +126,16 @@ class Predictor:
     def n_pool(self) -> int:
         """How many surface samples beyond `n_points` the model draws its hand samples from (0: none)."""
         return (POOL - 1) * self.model.cfg.n_points if self.model.cfg.hand_points else 0
+
+    def _hands_from(self, first: tuple, second: tuple) -> tuple:
+        """The first reading's bones, rotations and spreads (`_bones`) with the hand and finger bones' rows taken
+        from the second (with hand samples): the hand samples sharpen the fingers but, read from them, the body's
+        bones came out worse (MODEL_CARD.md, twelfth version)."""
+        hands = np.concatenate(self.skeleton.hands)
+        out = tuple(a.copy() for a in first)
+        for mine, theirs in zip(out, second):
+            mine[hands] = theirs[hands]
+        return out
 
     def _latents(self, unit: np.ndarray, normals: np.ndarray, idx: np.ndarray) -> torch.Tensor:
         """(2, M, C) shape latents of unit-frame samples (N, 3) with normals and latent indices (M,), and of their

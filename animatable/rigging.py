@@ -184,9 +184,9 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
     turn = facing_turn(character)
     if not np.array_equal(turn, np.eye(4)):
         character = turned(character, turn)
-    samples, normals = surface_samples(character, predictor.n_points + predictor.n_pool, rng)
-    n, pool = predictor.n_points, (samples[predictor.n_points:], normals[predictor.n_points:]) if predictor.n_pool else None
-    samples, normals = samples[:n], normals[:n]                                  # i.i.d.: the first n are uniform
+    samples, normals = surface_samples(character, predictor.n_points, rng)
+    # the hand samples' pool comes from a generator of its own, so the samples are the same with it or without
+    pool = surface_samples(character, predictor.n_pool, rng.spawn(1)[0]) if predictor.n_pool else None
     clock.lap("sample")
     reading = Reading(character, samples, normals, predictor(samples, normals, character.points, pool=pool), turn=turn,
                       pool=pool)

@@ -166,10 +166,14 @@ def test_predictor_with_hand_samples_reads_again_with_samples_about_the_hands_it
     model.encoder.register_forward_hook(lambda module, args, out: seen.append((args[0][0].numpy(), args[2][0].numpy())))
     rng = np.random.default_rng(0)
     points, pool = (rng.normal(size=(n, 3)) * [0.6, 0.9, 0.2] for n in (256, 4000))
-    Predictor(model)(points, np.zeros_like(points), pool=(pool, np.zeros_like(pool)))
+    two = Predictor(model)(points, np.zeros_like(points), pool=(pool, np.zeros_like(pool)))
     assert [len(x) for x, _ in seen] == [256, 256 + 64] and [len(i) for _, i in seen] == [32, 32 + 8]
     assert np.allclose(seen[0][0], seen[1][0][:256])                                # the uniform samples, then the hands'
     first = Predictor(plain)(points, np.zeros_like(points))                         # what the first reading found
+    hands = np.concatenate(SKELETON.hands)
+    body = np.setdiff1d(np.arange(SKELETON.n_bones), hands)
+    assert np.allclose(two.heads[body], first.heads[body]) and np.allclose(two.spread[body], first.spread[body])
+    assert not np.allclose(two.heads[hands], first.heads[hands])                    # the hands' from the second reading
     centre, scale = unit_frame(points, CFG.frame)
     centres, radii = hand_balls((first.heads - centre) / scale, (first.tails - centre) / scale, SKELETON.hands)
     x, idx = seen[1]

@@ -40,7 +40,8 @@ def real_inputs(bodies: str | Path | list, n_points: int, seed: int = 0, pool: i
 
 
 def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0, heat: bool = True) -> list[dict]:
-    """Per character and input kind (rest, posed): mean bone-head error (% of height), learned weight error and
+    """Per character and input kind (rest, posed): mean bone-head error (% of height; also over the body's bones and
+    the fingers' apart, NaN for a character without fingers), learned weight error and
     (with ``heat``) the weight error of bone heat on the predicted skeleton and of the mean of both
     (`RigOptions.weights` "blend"), all on the character's vertices (`real_inputs`)."""
     skeleton = predictor.skeleton
@@ -48,9 +49,11 @@ def evaluate_real(predictor: Predictor, bodies: str | Path | list, seed: int = 0
     for body, mask, kind, s, vertices, truth in real_inputs(bodies, predictor.n_points, seed, predictor.n_pool):
         height = np.ptp(body.vertices[:, 1])
         p = predictor(s["points"], s["normals"], vertices, pool=sample_pool(s))
-        err = np.linalg.norm(p.heads - s["heads"], axis=1)[mask].mean()
+        err = 100 * np.linalg.norm(p.heads - s["heads"], axis=1) / height                # (K,) % of height
+        fingers = mask & skeleton.fingers
         row = {"character": Path(body.info["source"]).stem, "input": kind, "bones": int(mask.sum()),
-               "joint_err_pct": float(100 * err / height)}
+               "joint_err_pct": float(err[mask].mean()), "body_err_pct": float(err[mask & ~skeleton.fingers].mean()),
+               "finger_err_pct": float(err[fingers].mean()) if fingers.any() else float("nan")}
         if p.weights is not None:                                           # the coarse stage has none
             row["weight_err"] = weight_error(rolled_up(p.weights, skeleton, mask), truth)
         if heat:
