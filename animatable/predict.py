@@ -4,7 +4,9 @@ averaged (left and right swapped back) — their disagreement per bone is the co
 weights are asked for, they are decoded at up to DECODED_QUERIES of the query points; there each limb and finger
 joint (not the torso's, neck's and head's: NETWORK_JOINTS) moves to the centroid of its parent's and its own weight
 boundary (`geometry.joints`; MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on
-the bones so placed (`skinning.proximity`), and every other query point blends its nearest decoded ones."""
+the bones so placed (`skinning.proximity`), and every other query point blends its nearest decoded ones. Weights with
+hand samples (`ModelConfig.hand_points`, paper §3.3) read the shape twice: the second time with more samples about
+each hand the first reading found; that reading gives the weights and the hands' bones, the first the others."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .data.batches import POOL, hand_balls, hierarchical_latents, latent_indices, unit_frame, with_hands
+from .data.batches import hand_balls, hierarchical_latents, latent_indices, pool_size, unit_frame, with_hands
 from .geometry.dual_quaternions import dq_to_matrix
 from .geometry.joints import joints_from_weights
 from .geometry.sampling import nearest_blend, spacing, spread_subset
@@ -125,7 +127,7 @@ class Predictor:
     @property
     def n_pool(self) -> int:
         """How many surface samples beyond `n_points` the model draws its hand samples from (0: none)."""
-        return (POOL - 1) * self.model.cfg.n_points if self.model.cfg.hand_points else 0
+        return pool_size(self.model.cfg)
 
     def _hands_from(self, first: tuple, second: tuple) -> tuple:
         """The first reading's bones, rotations and spreads (`_bones`) with the hand and finger bones' rows taken

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .data.batches import POOL, collate
+from .data.batches import collate, pool_size
 from .data.poses import whole_body_turn
 from .data.real import real_bodies
 from .data.shards import AnnySource, OnTheFlyDataset, ShardDataset, sample_at
@@ -161,11 +161,6 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
                                          generator=torch.Generator().manual_seed(cfg.seed + rank))
     while True:
         yield from loader
-
-
-def pool_size(model_cfg: ModelConfig) -> int:
-    """Surface samples a sample draws beyond N for a model with hand samples to come from (`predict.Predictor.n_pool`)."""
-    return (POOL - 1) * model_cfg.n_points if model_cfg.hand_points else 0
 
 
 def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from animatable.data.batches import sample_pool
 from animatable.data.synthetic import SampleConfig
 from animatable.eval.real import real_inputs
 from animatable.predict import NETWORK_JOINTS, WEIGHTS, Predictor
@@ -25,12 +26,12 @@ from tables import DEV_SET, synthetic_samples, write_results
 
 def errors(predictor: Predictor, cases) -> np.ndarray:
     """(2, C, K) head errors in % of height, the network's joints then those read off its weights, for cases of
-    (points, normals, queries, true heads, bone mask, height); NaN where a bone is missing."""
+    (points, normals, queries, true heads, bone mask, height, pool of more samples or None); NaN where a bone is missing."""
     shipped, out = predictor.read_off.copy(), []
     predictor.read_off[:] = True
     try:
-        for points, normals, queries, truth, mask, height in cases:
-            p = predictor(points, normals, queries)
+        for points, normals, queries, truth, mask, height, pool in cases:
+            p = predictor(points, normals, queries, pool=pool)
             e = np.stack([np.linalg.norm(p.regressed - truth, axis=1), np.linalg.norm(p.heads - truth, axis=1)])
             e[:, ~mask] = np.nan
             out.append(100 * e / height)
@@ -49,14 +50,14 @@ def main():
     torch.set_num_threads(2)
     predictor = Predictor.load(args.weights)
     s = predictor.skeleton
-    cfg = SampleConfig(n_points=predictor.n_points, n_queries=4096)
+    cfg = SampleConfig(n_points=predictor.n_points, n_queries=4096, pool=predictor.n_pool)
     sets = {f"synthetic {args.seed}": [(x["points"], x["normals"], x["query_points"].astype(np.float64), x["heads"],
-                                        x["bone_mask"], float(x["posed_height"]))
+                                        x["bone_mask"], float(x["posed_height"]), sample_pool(x))
                                        for x in synthetic_samples(args.seed, args.synthetic, cfg)]}
     if args.data.is_dir():
-        for body, mask, kind, x, vertices, _ in real_inputs(args.data, predictor.n_points):
+        for body, mask, kind, x, vertices, _ in real_inputs(args.data, predictor.n_points, pool=predictor.n_pool):
             sets.setdefault(f"real {kind}", []).append((x["points"], x["normals"], vertices, x["heads"], mask,
-                                                        float(np.ptp(body.vertices[:, 1]))))
+                                                        float(np.ptp(body.vertices[:, 1])), sample_pool(x)))
     E = {name: errors(predictor, cases) for name, cases in sets.items()}     # (2, C, K) each
     used = ~predictor.read_off                                                # (K,) bones that keep the network's joint
     body = ~s.fingers

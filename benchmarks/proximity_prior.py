@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 import animatable.predict as predict
+from animatable.data.batches import sample_pool
 from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
 from animatable.skinning import proximity
@@ -29,19 +30,19 @@ def dev_cases(predictor, data: Path) -> list[dict]:
     """Raw network weights, predicted bones and true weights of every dev-set input (as `eval.real.evaluate_real`)."""
     from animatable.eval.real import real_inputs
 
-    return [{"set": kind, "points": points, "pred": predictor(s["points"], s["normals"], points), "truth": truth,
-             "mask": mask} for _, mask, kind, s, points, truth in real_inputs(data, predictor.n_points)]
+    return [{"set": kind, "points": points, "pred": predictor(s["points"], s["normals"], points, pool=sample_pool(s)),
+             "truth": truth, "mask": mask} for _, mask, kind, s, points, truth in real_inputs(data, predictor.n_points, pool=predictor.n_pool)]
 
 
 def synthetic_cases(predictor, n: int) -> list[dict]:
     from animatable.data.shards import AnnySource, sample_at
     from animatable.data.synthetic import SampleConfig
 
-    source, config, cases = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=2048), []
+    source, config, cases = AnnySource(), SampleConfig(n_points=predictor.n_points, n_queries=2048, pool=predictor.n_pool), []
     for i in range(n):
         smp = sample_at(source, 10_000, i, config)
         points = smp["query_points"].astype(np.float64)
-        p = predictor(smp["points"].astype(np.float64), smp["normals"].astype(np.float64), points)
+        p = predictor(smp["points"].astype(np.float64), smp["normals"].astype(np.float64), points, pool=sample_pool(smp))
         cases.append({"set": "synthetic", "points": points, "pred": p, "truth": smp["query_weights"], "mask": smp["bone_mask"]})
     return cases
 

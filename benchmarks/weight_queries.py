@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 import animatable.predict as predict
+from animatable.data.batches import sample_pool
 from animatable.model.precision import has_fast_bf16
 from tables import DEV_SET, write_results
 
@@ -29,7 +30,8 @@ def synthetic_error(predictor, samples) -> tuple[float, float]:
 
     errors, start = [], time.perf_counter()
     for smp in samples:
-        p = predictor(smp["points"].astype(np.float64), smp["normals"].astype(np.float64), smp["query_points"].astype(np.float64))
+        p = predictor(smp["points"].astype(np.float64), smp["normals"].astype(np.float64), smp["query_points"].astype(np.float64),
+                      pool=sample_pool(smp))
         errors.append(weight_error(p.weights, smp["query_weights"]))
     return float(np.mean(errors)), (time.perf_counter() - start) / len(samples)
 
@@ -51,7 +53,7 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor = predict.Predictor.load()
-    config = SampleConfig(n_points=predictor.n_points, n_queries=N_QUERIES)
+    config = SampleConfig(n_points=predictor.n_points, n_queries=N_QUERIES, pool=predictor.n_pool)
     source = AnnySource()
     samples = [sample_at(source, 10_000, i, config) for i in range(args.synthetic)]
     lines = ["# Weight queries decoded", "",

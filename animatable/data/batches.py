@@ -68,6 +68,11 @@ HAND_PAD = 0.03
 POOL = 8                            # a model with hand samples draws them from this many times its N surface samples
 
 
+def pool_size(cfg: "ModelConfig") -> int:
+    """How many surface samples beyond N a model's hand samples are drawn from (with the N): none without them."""
+    return (POOL - 1) * cfg.n_points if cfg.hand_points else 0
+
+
 def hand_balls(heads: np.ndarray, tails: np.ndarray, hands: tuple[np.ndarray, ...]) -> tuple[np.ndarray, np.ndarray]:
     """Centres (2, 3) and radii (2,) of the balls the hand samples are drawn from, for bones (K, 3) in the unit
     frame and the skeleton's hand bones (`Skeleton.hands`)."""
