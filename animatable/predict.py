@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from .data.batches import hand_balls, hierarchical_latents, latent_indices, pool_size, unit_frame, with_hands
+from .data.batches import hand_balls, hand_latent_indices, latent_indices, pool_size, unit_frame, with_hands
 from .geometry.dual_quaternions import dq_to_matrix
 from .geometry.joints import joints_from_weights
 from .geometry.sampling import nearest_blend, spacing, spread_subset
@@ -105,11 +105,10 @@ class Predictor:
         first = None
         if m.cfg.hand_points:                                                       # hierarchical sampling
             first = self._bones(self._latents(unit, normals, idx))                  # the first reading
-            extra = (np.zeros((0, 3)), np.zeros((0, 3))) if pool is None else ((pool[0] - centre) / scale, pool[1])
+            pool = None if pool is None else ((pool[0] - centre) / scale, pool[1])
             balls = hand_balls(first[0][:, 0], first[0][:, 1], self.skeleton.hands)
-            unit, normals = with_hands(unit, normals, np.concatenate([unit, extra[0]]), np.concatenate([normals, extra[1]]),
-                                       *balls, m.cfg.hand_points, np.random.default_rng(0))
-            idx = hierarchical_latents(unit, len(points), m.cfg.n_latents, m.cfg.hand_points, m.cfg.hand_latents)
+            unit, normals = with_hands(unit, normals, pool, *balls, m.cfg.hand_points, np.random.default_rng(0))
+            idx = np.concatenate([idx, hand_latent_indices(unit, len(points), m.cfg.hand_points, m.cfg.hand_latents)])
         latents = self._latents(unit, normals, idx)                                 # (2, M, C)
         bones, R, R_back, spread = self._bones(latents) if first is None else self._hands_from(first, self._bones(latents))
         with autocast():

@@ -92,21 +92,21 @@ def ball_rows(points: np.ndarray, centre: np.ndarray, radius: float, n: int, rng
     return np.argsort(d)[:n] if len(points) >= n else rng.choice(len(points), n)
 
 
-def with_hands(points: np.ndarray, normals: np.ndarray, pool: np.ndarray, pool_normals: np.ndarray, centres: np.ndarray,
+def with_hands(points: np.ndarray, normals: np.ndarray, pool: tuple[np.ndarray, np.ndarray] | None, centres: np.ndarray,
                radii: np.ndarray, n_hand: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """The uniform samples (N, 3) and normals followed by ``n_hand`` samples of the pool (P, 3) in each hand's ball
-    (`hand_balls`): (N + 2 n_hand, 3) each."""
-    rows = np.concatenate([ball_rows(pool, c, r, n_hand, rng) for c, r in zip(centres, radii)])
-    return np.concatenate([points, pool[rows]]), np.concatenate([normals, pool_normals[rows]])
+    """The uniform samples (N, 3) and normals followed by ``n_hand`` samples in each hand's ball (`hand_balls`),
+    drawn from them and the ``pool`` (more samples (P, 3) and their normals, same frame): (N + 2 n_hand, 3) each."""
+    every = points if pool is None else np.concatenate([points, pool[0]])
+    every_normals = normals if pool is None else np.concatenate([normals, pool[1]])
+    rows = np.concatenate([ball_rows(every, c, r, n_hand, rng) for c, r in zip(centres, radii)])
+    return np.concatenate([points, every[rows]]), np.concatenate([normals, every_normals[rows]])
 
 
-def hierarchical_latents(points: np.ndarray, n_points: int, n_latents: int, n_hand: int, hand_latents: int) -> np.ndarray:
-    """(M + 2 L,) latent indices into points (N + 2 n_hand, 3) laid out as `with_hands` makes them: FPS apart over
-    the uniform samples and over each hand's (FPS over them all would thin the hands back out)."""
-    parts = [latent_indices(points[:n_points], n_latents)]
-    for start in (n_points, n_points + n_hand):
-        parts.append(start + latent_indices(points[start: start + n_hand], hand_latents))
-    return np.concatenate(parts)
+def hand_latent_indices(points: np.ndarray, n_points: int, n_hand: int, hand_latents: int) -> np.ndarray:
+    """(2 L,) latent indices into points (N + 2 n_hand, 3) laid out as `with_hands` makes them, FPS'd apart among
+    each hand's samples (FPS over them all would thin the hands back out); they follow the uniform samples' M."""
+    return np.concatenate([start + latent_indices(points[start: start + n_hand], hand_latents)
+                           for start in (n_points, n_points + n_hand)])
 
 
 def sample_pool(sample: dict) -> tuple[np.ndarray, np.ndarray] | None:
@@ -126,20 +126,19 @@ def collate(samples: list[dict], cfg: "ModelConfig", rng: np.random.Generator, t
     rows = []
     for i, s in enumerate(samples):
         pick = rng.choice(len(s["points"]), cfg.n_points, replace=len(s["points"]) < cfg.n_points)
-        pool = np.concatenate([s["points"], s.get("pool_points", np.zeros((0, 3), np.float32))])
-        pool_normals = np.concatenate([s["normals"], s.get("pool_normals", np.zeros((0, 3), np.float32))])
         s = {**s, "points": s["points"][pick], "normals": s["normals"][pick]}
         centre, scale = unit_frame(s["points"], cfg.frame + (rng.uniform(-frame_jitter, frame_jitter) if train and frame_jitter else 0.0))
         s = {**to_unit(s, centre, scale), "centre": centre.astype(np.float32), "scale": np.float32(scale)}
+        s["latent_idx"] = latent_indices(s["points"], cfg.n_latents)
         if hands is not None and cfg.hand_points:
             bones = (s["heads"], s["tails"]) if hand_joints is None else (hand_joints[i][:, :3], hand_joints[i][:, 3:])
             centres, radii = hand_balls(*bones, hands)
             centres = centres + rng.normal(scale=hand_noise, size=centres.shape) if hand_noise else centres
-            s["points"], s["normals"] = with_hands(s["points"], s["normals"], ((pool - centre) / scale).astype(np.float32),
-                                                   pool_normals, centres, radii, cfg.hand_points, rng)
-            s["latent_idx"] = hierarchical_latents(s["points"], cfg.n_points, cfg.n_latents, cfg.hand_points, cfg.hand_latents)
-        else:
-            s["latent_idx"] = latent_indices(s["points"], cfg.n_latents)
+            pool = sample_pool(s)
+            pool = None if pool is None else (((pool[0] - centre) / scale).astype(np.float32), pool[1])
+            s["points"], s["normals"] = with_hands(s["points"], s["normals"], pool, centres, radii, cfg.hand_points, rng)
+            s["latent_idx"] = np.concatenate([s["latent_idx"], hand_latent_indices(s["points"], cfg.n_points, cfg.hand_points,
+                                                                                   cfg.hand_latents)])
         if train:
             s["normals"] = corrupted_normals(s["normals"], rng)
         rows.append(s)
