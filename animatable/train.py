@@ -23,7 +23,7 @@ import numpy as np
 import torch
 
 from .data.batches import collate, pool_size
-from .data.poses import whole_body_turn
+from .data.poses import tilt, whole_body_turn
 from .data.real import real_bodies
 from .data.shards import AnnySource, OnTheFlyDataset, ShardDataset, sample_at
 from .data.synthetic import SampleConfig, rotated_sample
@@ -84,6 +84,8 @@ class TrainConfig:
     hand_noise: float = 0.03        # training centres each hand's samples on its true hand moved by a normal draw of
                                     # this (unit frame, per axis): the first reading's error at inference
     uniform_share: float = 0.25     # share of batches without hand samples, so the first reading stays trained
+    tilt: float = 0.0               # degrees: ``tilt_share`` of the training samples are tilted about a random axis by
+    tilt_share: float = 0.0         # up to this, so a character that does not stand quite upright reads as well
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
 
@@ -96,6 +98,8 @@ class TrainConfig:
         if not 0 <= self.frame_jitter < self.frame:
             raise ValueError(f"frame_jitter={self.frame_jitter} must lie in [0, frame={self.frame}) (each sample's shrink "
                              "is drawn from frame ± frame_jitter)")
+        if not 0 <= self.tilt_share <= 1 or not 0 <= self.tilt <= 180:
+            raise ValueError(f"tilt_share={self.tilt_share} must lie in [0, 1] and tilt={self.tilt} in [0, 180] degrees")
         if not 0 <= self.uniform_share <= 1 or self.hand_noise < 0:
             raise ValueError(f"uniform_share={self.uniform_share} must lie in [0, 1] and hand_noise={self.hand_noise} "
                              "be non-negative")
@@ -150,6 +154,8 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
     def collate_fn(samples):
         if cfg.global_rotation:
             samples = [rotated_sample(s, whole_body_turn(rng, cfg.rotations)) for s in samples for _ in range(cfg.views)]
+        if cfg.tilt_share:
+            samples = [rotated_sample(s, tilt(rng, cfg.tilt)) if rng.random() < cfg.tilt_share else s for s in samples]
         for s in samples:  # shards hold more queries than a step uses
             pick = rng.choice(len(s["query_points"]), cfg.n_queries, replace=False) if len(s["query_points"]) > cfg.n_queries else slice(None)
             s["query_points"], s["query_weights"] = s["query_points"][pick], s["query_weights"][pick]

@@ -152,6 +152,18 @@ def test_limits_are_mirrored_and_poses_stay_inside():
     assert np.allclose(rest, np.eye(3))
 
 
+def test_tilts_are_rotations_up_to_their_angle_about_every_axis():
+    from animatable.data.poses import tilt
+    from animatable.geometry.rotations import rotation_angle
+    rng = np.random.default_rng(0)
+    R = np.stack([tilt(rng, 25.0) for _ in range(400)])
+    assert np.allclose(R @ R.transpose(0, 2, 1), np.eye(3), atol=1e-9) and np.allclose(np.linalg.det(R), 1)
+    angles = rotation_angle(R)
+    assert angles.max() <= 25.0 + 1e-6 and angles.max() > 24.0 and 10 < np.median(angles) < 15  # uniform in [0, 25]
+    up = R[:, :, 1]                                                       # where +Y goes: tipped every way round
+    assert np.all(up[:, 1] >= np.cos(np.radians(25)) - 1e-9) and (up[:, 0] > 0).mean() > 0.4 and (up[:, 2] > 0).mean() > 0.4
+
+
 @pytest.mark.xdist_group("anny")  # one worker builds anny's cache on a fresh machine, not two at once
 def test_anny_bodies_are_t_posed_standard_skeletons(skeleton):
     pytest.importorskip("anny")

@@ -34,6 +34,10 @@ def test_configs_reject_unknown_keys_and_ship_valid(tmp_path):
     bad.write_text(json.dumps({"model": "tiny", "frame": 1.1, "frame_jitter": 1.1}))
     with pytest.raises(ValueError, match="frame_jitter"):                         # no shrink drawn at or below zero
         TrainConfig.load(bad)
+    for bad_tilt in ({"tilt": 20, "tilt_share": 1.5}, {"tilt": -5, "tilt_share": 0.5}):
+        bad.write_text(json.dumps({"model": "tiny", **bad_tilt}))
+        with pytest.raises(ValueError, match="tilt"):
+            TrainConfig.load(bad)
     from animatable.model.config import ModelConfig
     for points, latents in ((32, 0), (0, 8), (8, 16)):                             # hand samples need both, latents among them
         with pytest.raises(ValueError, match="hand_latents"):
@@ -136,7 +140,7 @@ def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
     from animatable.train import CONFIG_DIR
     config = json.loads((CONFIG_DIR / "tiny.json").read_text())
     config.update(out=str(tmp_path / "run"), steps=2, val_every=2, val_samples=2, ckpt_every=2, batch_size=2,
-                  frame=1.2, frame_jitter=0.1, hand_points=32, hand_latents=8, uniform_share=0.5)
+                  frame=1.2, frame_jitter=0.1, hand_points=32, hand_latents=8, uniform_share=0.5, tilt=20, tilt_share=0.5)
     (tmp_path / "tiny.json").write_text(json.dumps(config))
     run = subprocess.run([sys.executable, "-m", "torch.distributed.run", "--standalone", "--nproc_per_node", "2",
                           "-m", "animatable", "train", "--config", str(tmp_path / "tiny.json")],

@@ -66,9 +66,14 @@ def whole_body_turn(rng: np.random.Generator, rotations: str = "cube") -> np.nda
         return random_rotation(rng)
     if rotations != "cube":
         raise ValueError(f"rotations must be 'any' or 'cube', not {rotations!r}")
-    axis = rng.normal(size=3)
-    jitter = axis_angle_to_matrix(axis / np.linalg.norm(axis) * np.radians(rng.uniform(0, 20)))
+    jitter = tilt(rng, 20.0)                                                # drawn first, as always
     return QUARTER_TURNS[rng.integers(len(QUARTER_TURNS))] @ jitter
+
+
+def tilt(rng: np.random.Generator, degrees: float) -> np.ndarray:
+    """(3, 3) a rotation about a uniformly random axis by an angle uniform in [0, degrees]."""
+    axis = rng.normal(size=3)
+    return axis_angle_to_matrix(axis / np.linalg.norm(axis) * np.radians(rng.uniform(0, degrees)))
 
 
 def mirrored_pose(skeleton: Skeleton, R: np.ndarray) -> np.ndarray:
