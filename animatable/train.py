@@ -190,7 +190,7 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
     rng = np.random.default_rng(0)
     out = {"joint_err_pct": [], "weight_err": [], "pose_err_pct": [], "joint_err_teacher_pct": [], "body_joint_err_pct": []}
     body = torch.as_tensor(~model.skeleton.fingers, device=device)                 # (K,) the bones that are not fingers
-    inputs = lambda b: {k: v for k, v in b.items() if k in ("points", "normals", "latent_idx", "queries")}
+    inputs = lambda b, *drop: {k: v for k, v in b.items() if k in {"points", "normals", "latent_idx", "queries"} - set(drop)}
     for start in range(0, len(samples), cfg.batch_size):
         chunk = samples[start: start + cfg.batch_size]
         read = lambda r, **kw: {k: v.to(device) for k, v in collate(chunk, model.cfg, r, train=False, **kw).items()}
@@ -198,7 +198,7 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
         batch = read(rng)
         if model.cfg.hand_points:                      # as at inference: hand samples where a first reading put the hands
             with autocast(device, cfg.bf16):
-                first = model(inputs(batch))[0]["joints"].float().cpu().numpy()
+                first = model(inputs(batch, "queries"))[0]["joints"].float().cpu().numpy()  # bones alone
             batch = read(again, hands=model.skeleton.hands, hand_joints=first)
         scale = batch["scale"][:, None]
         height = torch.tensor([float(s["posed_height"]) for s in chunk], device=device)[:, None]

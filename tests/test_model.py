@@ -28,6 +28,12 @@ def test_output_shapes():
     out, losses = model(fake_batch())
     assert losses is None
     assert out["weight_logits"].shape == (2, 64, 52) and out["joints"].shape == (2, 52, 6) and out["pose"].shape == (2, 52, 8)
+    batch = fake_batch()
+    model.eval()
+    with torch.no_grad():
+        full, _ = model(batch)
+        bones, _ = model({k: v for k, v in batch.items() if k != "queries"})  # no queries: the same bones, no weights
+    assert "weight_logits" not in bones and torch.equal(bones["joints"], full["joints"]) and torch.equal(bones["pose"], full["pose"])
 
 
 def test_coarse_model_decodes_bones_only():

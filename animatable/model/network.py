@@ -38,14 +38,16 @@ class Rigger(nn.Module):
 
     def forward(self, batch: dict, parent_noise: float = 0.0, self_feed: bool = False,
                 loss_weights: dict = LOSS_WEIGHTS) -> tuple[dict, dict | None]:
-        """batch: points, normals (B, N, 3), latent_idx (B, M), queries (B, Q, 3); with targets also query_weights
-        (B, Q, K), heads, tails, rest_heads, rest_tails (B, K, 3), pose_to_rest (B, K, 8), bone_mask (B, K).
+        """batch: points, normals (B, N, 3), latent_idx (B, M), queries (B, Q, 3) (without them, no weights); with
+        targets also query_weights (B, Q, K), heads, tails, rest_heads, rest_tails (B, K, 3), pose_to_rest (B, K, 8),
+        bone_mask (B, K).
 
         Training feeds ground-truth parent attributes, jittered by ``parent_noise``; with ``self_feed`` the parents
         are the model's own level-by-level predictions (scheduled sampling), so training sees what inference sees.
         ``loss_weights``: each loss term's weight in the total. Without targets the bones are decoded level by level."""
         latents = self.encoder(batch["points"], batch["normals"], batch["latent_idx"])  # (B, M, C), once per shape
-        out = {} if self.weights is None else {"weight_logits": self.weights(batch["queries"], latents)}  # (B, Q, K)
+        decode = self.weights is not None and "queries" in batch                    # no queries: bones alone
+        out = {"weight_logits": self.weights(batch["queries"], latents)} if decode else {}  # (B, Q, K)
         tokens = self.bones(latents)                                                # (B, K, C)
         if "heads" not in batch:
             out["joints"], out["pose"] = self.structure.decode(tokens)
