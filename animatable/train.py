@@ -85,7 +85,8 @@ class TrainConfig:
                                     # this (unit frame, per axis): the first reading's error at inference
     uniform_share: float = 0.25     # share of batches without hand samples, so the first reading stays trained
     tilt: float = 0.0               # degrees: ``tilt_share`` of the training samples are tilted about a random axis by
-    tilt_share: float = 0.0         # up to this, so a character that does not stand quite upright reads as well
+    tilt_share: float = 0.0         # up to this, so a character that does not stand quite upright reads as well (it
+                                    # did not, in 900 steps: MODEL_CARD.md, thirteenth candidate)
     views: int = 1                  # with global_rotation: each generated character enters a batch this many times,
                                     # each under its own rotation (rotating is ~100x cheaper than generating)
 
