@@ -1,6 +1,7 @@
 """The "does not look like a humanoid biped" warning (`confidence.stance_warnings`) on the dev set: every character
-in its humanoid and other (animal) folders rigged as `animatable rig` rigs it, with the warning's verdict, the
-rig's body confidence and the depth of the samples against their height as read.
+in its humanoid and other (animal) folders read as `animatable rig` reads it (`rigging.character_reading`: turned
+where the turn search turns it), with the check's verdict, the body confidence and the depth of the samples against
+their height, as the rig's report computes them.
 
     .venv/bin/python benchmarks/biped_check.py [--data ../shared/data/characters]
 """
@@ -12,12 +13,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from animatable.confidence import stance_warnings
 from animatable.io import read_character
 from animatable.predict import Predictors
-from animatable.rigging import character_reading, rig_reading
+from animatable.rigging import character_reading
 from tables import DEV_SET, write_results
-
-NOT_A_BIPED = "does not look like a humanoid biped"
 
 
 def main():
@@ -32,13 +32,10 @@ def main():
              "any turn).\n", "| folder | character | flagged not a biped | body confidence | depth / height |", "|---|---|---|---|---|"]
     for folder in ("humanoid", "other"):
         for path in sorted((args.data / folder).glob("*.glb")):
-            character = read_character(path)
-            reading = character_reading(character, predictor)
-            report = rig_reading(character, reading, predictor).report
-            extent = np.ptp(reading.samples, axis=0)
-            flagged = any(NOT_A_BIPED in w for w in report["warnings"])
-            lines.append(f"| {folder} | {path.stem} | {'yes' if flagged else 'no'} | {report['confidence']:.2f} | "
-                         f"{extent[2] / extent[1]:.2f} |")
+            r = character_reading(read_character(path), predictor)
+            _, body, biped = stance_warnings(r.character, predictor.skeleton, r.pred.heads, r.pred.spread, r.samples)
+            extent = np.ptp(r.samples, axis=0)
+            lines.append(f"| {folder} | {path.stem} | {'no' if biped else 'yes'} | {body:.2f} | {extent[2] / extent[1]:.2f} |")
     write_results("biped_check", lines)
 
 

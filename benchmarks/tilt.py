@@ -16,10 +16,11 @@ import numpy as np
 import torch
 
 from animatable.data.batches import sample_pool
+from animatable.data.poses import tilt
 from animatable.data.real import real_bodies
 from animatable.data.synthetic import rotated_sample
 from animatable.eval.real import real_inputs
-from animatable.geometry.rotations import axis_angle_to_matrix, rotation_angle
+from animatable.geometry.rotations import rotation_angle
 from animatable.predict import Predictor
 from tables import DEV_SET, TRAINED_NOTE, mean_groups, write_results
 
@@ -34,12 +35,6 @@ def pelvis_frame(heads: np.ndarray, skeleton) -> np.ndarray:
     y = up - (up @ x) * x
     y = y / np.linalg.norm(y)
     return np.stack([x, y, np.cross(x, y)])
-
-
-def tilted(angle: float, rng: np.random.Generator) -> np.ndarray:
-    """(3, 3) a rotation by exactly ``angle`` degrees about a random axis."""
-    axis = rng.normal(size=3)
-    return axis_angle_to_matrix(axis / np.linalg.norm(axis) * np.radians(angle))
 
 
 def read(predictor: Predictor, s: dict, vertices: np.ndarray, canonical: bool) -> np.ndarray:
@@ -75,7 +70,7 @@ def main():
         rng = np.random.default_rng(5)
         for body, mask, kind, s, vertices, _ in real_inputs(bodies, predictors[args.weights.name].n_points, 0,
                                                             predictors[args.weights.name].n_pool):
-            R = tilted(angle, rng)
+            R = tilt(rng, angle, exactly=True)
             s, vertices = rotated_sample(s, R), vertices @ R.T
             name, keep = Path(body.info["source"]).stem, mask & ~body.skeleton.fingers
             height = np.ptp(body.vertices[:, 1])

@@ -162,6 +162,7 @@ def test_tilts_are_rotations_up_to_their_angle_about_every_axis():
     assert angles.max() <= 25.0 + 1e-6 and angles.max() > 24.0 and 10 < np.median(angles) < 15  # uniform in [0, 25]
     up = R[:, :, 1]                                                       # where +Y goes: tipped every way round
     assert np.all(up[:, 1] >= np.cos(np.radians(25)) - 1e-9) and (up[:, 0] > 0).mean() > 0.4 and (up[:, 2] > 0).mean() > 0.4
+    assert np.allclose(rotation_angle(np.stack([tilt(rng, 20.0, exactly=True) for _ in range(20)])), 20.0)
 
 
 @pytest.mark.xdist_group("anny")  # one worker builds anny's cache on a fresh machine, not two at once

@@ -70,10 +70,11 @@ def whole_body_turn(rng: np.random.Generator, rotations: str = "cube") -> np.nda
     return QUARTER_TURNS[rng.integers(len(QUARTER_TURNS))] @ jitter
 
 
-def tilt(rng: np.random.Generator, degrees: float) -> np.ndarray:
-    """(3, 3) a rotation about a uniformly random axis by an angle uniform in [0, degrees]."""
+def tilt(rng: np.random.Generator, degrees: float, exactly: bool = False) -> np.ndarray:
+    """(3, 3) a rotation about a uniformly random axis by an angle uniform in [0, degrees] (``exactly``: by degrees)."""
     axis = rng.normal(size=3)
-    return axis_angle_to_matrix(axis / np.linalg.norm(axis) * np.radians(rng.uniform(0, degrees)))
+    angle = degrees if exactly else rng.uniform(0, degrees)
+    return axis_angle_to_matrix(axis / np.linalg.norm(axis) * np.radians(angle))
 
 
 def mirrored_pose(skeleton: Skeleton, R: np.ndarray) -> np.ndarray:
