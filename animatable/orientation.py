@@ -11,7 +11,7 @@ import numpy as np
 from .confidence import BODY_UNSURE, REGION_UNSURE, legs_apart, stance_warnings, weakest_region
 from .data.batches import unit_frame
 from .geometry import transforms
-from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle
+from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle, rotation_between
 from .geometry.sampling import spread_subset
 from .io import Mesh, Splats
 from .predict import Prediction, Predictor, decoded_rows, mean_entropy
@@ -48,6 +48,15 @@ QUICK_UNSURE = 1.0      # the quick look's entropy (nats) at or above which a ch
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
                         # was rightly turned round by the full reading (docs/evaluation.md's turned row)
+LEVEL_FROM = 8.0        # degrees: a body axis (`body_axis`) leaning less than this is left as it stands. Levelling is
+                        # taken only where the weights read surer levelled (`levelled`). The dev set's rest and posed
+                        # inputs tilted 0 / 10 / 20 / 30°, body joints (% of height): 3.10 / 3.73, 3.41 / 3.73,
+                        # 5.40 / 4.99, 7.75 / 7.51 read once; 3.10 / 3.73, 3.38 / 3.67, 4.90 / 4.72, 5.71 / 6.90
+                        # levelled; 32 held-out synthetic samples 2.36, 2.78, 3.75, 6.02 once; 2.38, 2.57, 2.69, 2.96
+                        # levelled (benchmarks/results/tilt_fine_cpu.md, twelfth weights). The cost: the upright posed
+                        # chibi platformer is levelled by its huge head's tilt, 4.3 -> 5.6 % (a development script)
+HEAD_END = ("Head", "Neck")     # the body axis (`body_axis`) runs to these bones' weighted points from the legs' (FEET_END)
+FEET_END = tuple(f"{side}{b}" for side in ("Left", "Right") for b in ("UpLeg", "Leg", "Foot", "ToeBase"))
 
 @dataclass(frozen=True, eq=False)
 class Reading:
@@ -58,6 +67,7 @@ class Reading:
     pred: Prediction
     turn: np.ndarray = field(default_factory=lambda: np.eye(4))  # (4, 4) rigid turn: input frame -> this one
     angle: float = 0.0                  # degrees the turn search turned it by
+    level: float = 0.0                  # degrees `levelled` then turned it by
     sideways: bool = False              # that turn was about the up axis: it stood sideways
     around: bool = False                # turned half round: it faced away
     facing_doubt: bool = False          # read both ways round, the facing cues split (`turned_around`)
@@ -96,6 +106,40 @@ def settled(reading: Reading, predictor: Predictor) -> Reading:
         return replace(done, pred=predictor(done.samples, done.normals, done.character.points, pool=done.pool))
     reading = stood_up(reading, predictor) or reading
     return reading if reading.around else turned_around(reading, predictor) or reading
+
+
+def levelled(reading: Reading, predictor: Predictor) -> Reading | None:
+    """The reading turned so that its body axis (`body_axis`) stands on +Y, and read again, for a character that
+    leans (a file tilted, a character modelled leaning), else None.
+
+    The network reads every input as if it stood upright, so a tilted one is read badly (benchmarks/tilt.py): its
+    pelvis stays upright whatever the tilt. The weights do follow a tilt: the axis from the legs' weighted points to
+    the head's lies within a few degrees of the true up axis. But a pose leans that axis too (a step, a bow), and
+    levelling a pose's own lean costs; what tells them apart is the weights' entropy, as in the turn search: the
+    levelled reading is taken where the weights at half the samples read surer levelled than as they stand. Only an
+    axis leaning LEVEL_FROM or more is looked at, and the look costs an encoding of the shape turned (~0.05 s)."""
+    s, pred = predictor.skeleton, reading.pred
+    if pred.weights is None or not set(HEAD_END + FEET_END) <= {n.split(":")[-1] for n in s.names}:
+        return None
+    rows = decoded_rows(len(pred.weights))
+    axis = body_axis(reading.character.points[rows], pred.weights[rows], s)
+    angle = float(np.degrees(np.arccos(np.clip(axis[1], -1.0, 1.0))))
+    if angle < LEVEL_FROM:
+        return None
+    R = rotation_between(axis, np.array([0.0, 1.0, 0.0]))
+    as_is, level = predictor.entropy(reading.samples[::2], reading.normals[::2], np.stack([np.eye(3), R]))
+    if level >= as_is:
+        return None
+    return reading.read_turned(transforms.about(R, unit_frame(reading.samples)[0]), predictor, level=angle)
+
+
+def body_axis(points: np.ndarray, weights: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    """(3,) unit direction from the centroid of the points (Q, 3) weighted by the legs' and feet's weights (Q, K)
+    to that weighted by the head's and neck's: the way the body stands, whatever the pose does to the arms."""
+    centroid = lambda names: (lambda w: w @ points / max(float(w.sum()), 1e-9))(
+        weights[:, [skeleton.index(f"mixamorig:{n}") for n in names]].sum(1))
+    axis = centroid(HEAD_END) - centroid(FEET_END)
+    return axis / max(float(np.linalg.norm(axis)), 1e-12)
 
 
 def in_question(reading: Reading, predictor: Predictor) -> bool:

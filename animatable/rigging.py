@@ -21,7 +21,7 @@ from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, surface_edges, tidy_bones, unposed_points
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
 from .io import Mesh, Splats
-from .orientation import Reading, facing_turn, settled, turned
+from .orientation import Reading, facing_turn, levelled, settled, turned
 from .predict import Prediction, Predictor
 from .rigs import Rig, rig_from_bones
 from .skeleton import Skeleton
@@ -192,6 +192,7 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
                       pool=pool)
     clock.lap("network")
     reading = settled(reading, predictor)
+    reading = levelled(reading, predictor) or reading
     clock.lap("stand")
     return reading
 
@@ -240,6 +241,7 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
     if reading.facing_doubt:
         report["warnings"].append(FACING_DOUBT)
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(reading.angle, 1),
+                  levelled_deg=round(reading.level, 1),
                   turned_sideways=reading.sideways, turned_around=reading.around, timings=clock.timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
 

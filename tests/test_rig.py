@@ -306,6 +306,84 @@ def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_
     assert stance_note({"turned_deg": 180.0, "turned_sideways": False}) == "; stood up (180°)"
 
 
+def test_a_tilted_character_is_levelled_and_opens_as_it_leans(tmp_path):
+    """The shipped networks read a character tilted 20° as if it stood upright; the rig levels it by the weights'
+    body axis (`orientation.levelled`): the report says by how much, the bind pose stands up straight, the posed
+    bones lean with the mesh and the file opens exactly as the input leans. An upright input is not levelled."""
+    from animatable.predict import Predictors
+    from animatable.rigging import rig_character
+    src = replace(read_character(SAMPLE), normals=None, rig=None)
+    predictor = Predictors()("standard")
+    height = np.ptp(src.vertices[:, 1])
+    upright = rig_character(src, predictor)
+    assert upright.report["levelled_deg"] == 0
+    axis = np.array([1.0, 0.0, 1.0]) / np.sqrt(2)
+    R = axis_angle_to_matrix(axis * np.radians(20))
+    rigged = rig_character(replace(src, vertices=src.vertices @ R.T), predictor)
+    assert rigged.report["levelled_deg"] == pytest.approx(20, abs=3) and rigged.report["turned_deg"] == 0
+    rest = dict(zip(rigged.rig.names, rigged.heads))
+    spine = rest["mixamorig:Head"] - rest["mixamorig:Hips"]
+    assert np.degrees(np.arccos(spine[1] / np.linalg.norm(spine))) < 6            # the bind pose stands up
+    posed = dict(zip(rigged.rig.names, rigged.posed_heads()))
+    lean = posed["mixamorig:Head"] - posed["mixamorig:Hips"]
+    assert np.degrees(np.arccos(lean @ R[:, 1] / np.linalg.norm(lean))) < 6       # the posed bones lean as the mesh
+    assert np.abs(rigged.posed_points() - src.vertices @ R.T).max() < 1e-5 * height
+    assert_valid_gltf(rigged.save(tmp_path / "leaning.glb"))
+    from animatable.cli import stance_note
+    assert stance_note(rigged.report) == f"; levelled ({rigged.report['levelled_deg']:.0f}°)"
+
+
+def test_levelling_is_taken_only_where_the_weights_read_surer_levelled():
+    """`levelled` reads a leaning character again only where its weights' entropy is lower levelled than as it
+    stands; a character whose body axis leans less than LEVEL_FROM is not even looked at."""
+    from animatable.orientation import LEVEL_FROM, Reading, body_axis, levelled
+    from animatable.predict import Predictor, decoded_rows
+    from animatable.rigging import surface_samples
+    src = replace(read_character(SAMPLE), normals=None, rig=None)
+
+    def stand_in(surer_levelled: bool):
+        class Table(Predictor):
+            reads = looks = 0
+
+            def __call__(self, *args, **kwargs):
+                Table.reads += 1
+                return super().__call__(*args, **kwargs)
+
+            def entropy(self, points, normals, rotations, n_queries=None, n_latents=None):
+                Table.looks += 1
+                return np.array([0.6, 0.5 if surer_levelled else 0.7])
+        return Table(Predictor.load().model)
+
+    def reading_of(character, predictor):
+        samples, normals = surface_samples(character, predictor.n_points, np.random.default_rng(0))
+        return Reading(character, samples, normals, predictor(samples, normals, character.points))
+
+    R = axis_angle_to_matrix(np.array([np.radians(2 * LEVEL_FROM), 0.0, 0.0]))
+    tilted = replace(src, vertices=src.vertices @ R.T)
+    for surer in (True, False):
+        predictor = stand_in(surer)
+        reading = reading_of(tilted, predictor)
+        rows = decoded_rows(len(reading.pred.weights))
+        lean = np.degrees(np.arccos(body_axis(tilted.points[rows], reading.pred.weights[rows], predictor.skeleton)[1]))
+        assert lean > LEVEL_FROM                                              # the weights follow the tilt
+        done = levelled(reading, predictor)
+        assert predictor.looks == 1 and predictor.reads == 1 + surer          # read again only where surer
+        assert (done is not None) == surer and (not surer or done.level == pytest.approx(lean))
+    calm = stand_in(True)
+    assert levelled(reading_of(src, calm), calm) is None and calm.looks == 0  # upright: not looked at
+
+
+def test_body_axis_runs_from_the_legs_weighted_points_to_the_heads():
+    from animatable.orientation import FEET_END, HEAD_END, body_axis
+    skeleton = load_skeleton("standard")
+    points = np.array([[0.0, 0, 0], [0.2, 0, 0], [0.1, 1, 0.3], [5.0, 5, 5]])
+    W = np.zeros((4, skeleton.n_bones))
+    W[0, skeleton.index(f"mixamorig:{FEET_END[0]}")] = W[1, skeleton.index(f"mixamorig:{FEET_END[-1]}")] = 1.0
+    W[2, skeleton.index(f"mixamorig:{HEAD_END[0]}")] = 1.0
+    W[3, skeleton.index("mixamorig:LeftHand")] = 1.0                          # the arms say nothing
+    np.testing.assert_allclose(body_axis(points, W, skeleton), np.array([0.0, 1, 0.3]) / np.hypot(1, 0.3))
+
+
 def test_the_orientation_network_stands_the_character_and_the_rigging_network_rigs_it():
     """`animatable rig` settles which way up and round with the shipped orientation network (its readings are what
     the turn search's thresholds were chosen on), only where orientation is in question, and the rigging network
