@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"animatable: open http://{args.host}:{args.port}/ (Ctrl-C to stop)")
         uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
     elif args.command == "eval":
-        command = "animatable " + " ".join(sys.argv[1:]) if sys.argv[0].endswith("animatable") else "animatable eval"
+        command = "animatable " + " ".join(args.argv)                     # as typed, however it was started
         result = pipeline.evaluate(args.data, args.output, args.synthetic, args.blender, args.weights, command)
         print(f"wrote {result['page']} ({len(result['rows'])} rows)")
     elif args.command == "motions":
@@ -231,6 +231,7 @@ def _rig(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    args.argv = sys.argv[1:] if argv is None else list(argv)
     try:
         return run(args)
     except (InputError, SpecError) as err:

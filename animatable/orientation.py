@@ -51,8 +51,8 @@ QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turne
 LEVEL_FROM = 8.0        # degrees: a body axis (`body_axis`) leaning less than this is left as it stands. Levelling is
                         # taken only where the weights read surer levelled (`levelled`). The dev set's rest and posed
                         # inputs tilted 0 / 10 / 20 / 30°, body joints (% of height): 3.10 / 3.73, 3.41 / 3.73,
-                        # 5.40 / 4.99, 7.75 / 7.51 read once; 3.10 / 3.73, 3.38 / 3.67, 4.90 / 4.72, 5.71 / 6.90
-                        # levelled; 32 held-out synthetic samples 2.36, 2.78, 3.75, 6.02 once; 2.38, 2.57, 2.69, 2.96
+                        # 5.40 / 4.99, 7.75 / 7.51 read once; 3.10 / 3.73, 3.38 / 3.67, 5.02 / 4.67, 6.04 / 7.01
+                        # levelled; 32 held-out synthetic samples 2.36, 2.78, 3.75, 6.02 once; 2.38, 2.57, 2.69, 3.05
                         # levelled (benchmarks/results/tilt_fine_cpu.md, twelfth weights). The cost: the upright posed
                         # chibi platformer is levelled by its huge head's tilt, 4.3 -> 5.6 % (a development script)
 HEAD_END = ("Head", "Neck")     # the body axis (`body_axis`) runs to these bones' weighted points from the legs' (FEET_END)
@@ -117,9 +117,14 @@ def levelled(reading: Reading, predictor: Predictor) -> Reading | None:
     the head's lies within a few degrees of the true up axis. But a pose leans that axis too (a step, a bow), and
     levelling a pose's own lean costs; what tells them apart is the weights' entropy, as in the turn search: the
     levelled reading is taken where the weights at half the samples read surer levelled than as they stand. Only an
-    axis leaning LEVEL_FROM or more is looked at, and the look costs an encoding of the shape turned (~0.05 s)."""
+    axis leaning LEVEL_FROM or more is looked at, and the look costs an encoding of the shape turned (~0.05 s).
+    A reading that raises a stance warning is left as it is: it is not a biped standing up, and a quadruped's
+    legs-to-head axis leans 35-45° (the dev set's dog, horse, shark, spider and t-rex), levelled onto its hind legs
+    the horse and t-rex read as bipeds."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not set(HEAD_END + FEET_END) <= {n.split(":")[-1] for n in s.names}:
+        return None
+    if stance_warnings(reading.character, s, pred.heads, pred.spread, reading.samples)[0]:
         return None
     rows = decoded_rows(len(pred.weights))
     axis = body_axis(reading.character.points[rows], pred.weights[rows], s)

@@ -83,6 +83,7 @@ def test_eval_command_writes_page_json_and_figures(tmp_path):
     assert main(["eval", "--data", str(data), "-o", str(out)]) == 0
     page = out.read_text()
     assert "| animatable | rest |" in page and "paper" in page and "mannequin" in page
+    assert f"Command: `animatable eval --data {data} -o {out}`" in page        # the command as it was given
     rows = json.loads(out.with_suffix(".json").read_text())["rows"]
     rest = next(r for r in rows if r["input"] == "rest")
     assert 0 <= rest["ours_f1"] <= 1 and rest["ours_joint_err_pct"] > 0
