@@ -51,10 +51,13 @@ QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turne
 LEVEL_FROM = 8.0        # degrees: a body axis (`body_axis`) leaning less than this is left as it stands. Levelling is
                         # taken only where the weights read surer levelled (`levelled`). The dev set's rest and posed
                         # inputs tilted 0 / 10 / 20 / 30°, body joints (% of height): 3.10 / 3.73, 3.41 / 3.73,
-                        # 5.40 / 4.99, 7.75 / 7.51 read once; 3.10 / 3.73, 3.38 / 3.67, 5.02 / 4.67, 6.04 / 7.01
-                        # levelled; 32 held-out synthetic samples 2.36, 2.78, 3.75, 6.02 once; 2.38, 2.57, 2.69, 3.05
+                        # 5.40 / 4.99, 7.75 / 7.51 read once; 3.10 / 3.73, 3.38 / 3.67, 5.02 / 4.70, 6.04 / 7.01
+                        # levelled; 32 held-out synthetic samples 2.36, 2.78, 3.75, 6.02 once; 2.38, 2.57, 2.69, 3.08
                         # levelled (benchmarks/results/tilt_fine_cpu.md, twelfth weights). The cost: the upright posed
                         # chibi platformer is levelled by its huge head's tilt, 4.3 -> 5.6 % (a development script)
+LEVEL_UP_TO = 35.0      # degrees: a body axis leaning further is not levelled: beyond a file's tilt or a quarter turn's
+                        # rest, it is a quadruped's (the dev set's read at 35-45°) or a misreading (the eagle, stood on
+                        # its side by the turn search, 71°)
 HEAD_END = ("Head", "Neck")     # the body axis (`body_axis`) runs to these bones' weighted points from the legs' (FEET_END)
 FEET_END = tuple(f"{side}{b}" for side in ("Left", "Right") for b in ("UpLeg", "Leg", "Foot", "ToeBase"))
 
@@ -108,7 +111,7 @@ def settled(reading: Reading, predictor: Predictor) -> Reading:
     return reading if reading.around else turned_around(reading, predictor) or reading
 
 
-def levelled(reading: Reading, predictor: Predictor) -> Reading | None:
+def levelled(reading: Reading, predictor: Predictor, warned: bool = False) -> Reading | None:
     """The reading turned so that its body axis (`body_axis`) stands on +Y, and read again, for a character that
     leans (a file tilted, a character modelled leaning), else None.
 
@@ -124,12 +127,12 @@ def levelled(reading: Reading, predictor: Predictor) -> Reading | None:
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not set(HEAD_END + FEET_END) <= {n.split(":")[-1] for n in s.names}:
         return None
-    if stance_warnings(reading.character, s, pred.heads, pred.spread, reading.samples)[0]:
+    if not warned and stance_warnings(reading.character, s, pred.heads, pred.spread, reading.samples)[0]:
         return None
     rows = decoded_rows(len(pred.weights))
     axis = body_axis(reading.character.points[rows], pred.weights[rows], s)
     angle = float(np.degrees(np.arccos(np.clip(axis[1], -1.0, 1.0))))
-    if angle < LEVEL_FROM:
+    if not LEVEL_FROM <= angle <= LEVEL_UP_TO:
         return None
     R = rotation_between(axis, np.array([0.0, 1.0, 0.0]))
     as_is, level = predictor.entropy(reading.samples[::2], reading.normals[::2], np.stack([np.eye(3), R]))
@@ -235,11 +238,15 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
         up = reading.read_turned(transforms.about(R, centre), predictor, around=around,
                                  angle=0.0 if around else float(rotation_angle(R)),
                                  sideways=bool(about_up[k]) and not around)
-        warned, body, _ = stance_warnings(up.character, predictor.skeleton, up.pred.heads, up.pred.spread, up.samples)
         floor = min(BODY_UNSURE, as_is) if about_up[k] else max(BODY_UNSURE, as_is)  # no hind legs about the up axis
-        limbs = about_up[k] or weakest_region(up.pred.spread, up.samples, predictor.skeleton) >= REGION_UNSURE
-        if not warned and body >= floor and limbs and legs_apart(up.pred.heads, predictor.skeleton):
-            return up
+        for stood in (up, None if around else levelled(up, predictor, warned=True)):  # then the rest of its tilt undone
+            if stood is None:
+                continue
+            warned, body, _ = stance_warnings(stood.character, predictor.skeleton, stood.pred.heads, stood.pred.spread,
+                                              stood.samples)
+            limbs = about_up[k] or weakest_region(stood.pred.spread, stood.samples, predictor.skeleton) >= REGION_UNSURE
+            if not warned and body >= floor and limbs and legs_apart(stood.pred.heads, predictor.skeleton):
+                return stood
     return None
 
 

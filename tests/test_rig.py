@@ -333,6 +333,21 @@ def test_a_tilted_character_is_levelled_and_opens_as_it_leans(tmp_path):
     assert stance_note(rigged.report) == f"; levelled ({rigged.report['levelled_deg']:.0f}°)"
 
 
+def test_a_lying_character_tilted_off_a_quarter_turn_is_stood_up_and_levelled():
+    """The turn search's quarter turns leave the rest of a tilt, which levelling (`orientation.levelled`) undoes:
+    the sample on its back with its head raised 15° stands up by a quarter turn and 15° more."""
+    from animatable.predict import Predictors
+    from animatable.rigging import rig_character
+    src = replace(read_character(SAMPLE), normals=None, rig=None)
+    lie = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back, head towards +Z
+    R = axis_angle_to_matrix(np.array([np.radians(15), 0.0, 0.0])) @ lie       # and its head 15° off the floor
+    height = np.ptp(src.vertices[:, 1])
+    rigged = rig_character(replace(src, vertices=src.vertices @ R.T), Predictors()("standard"))
+    assert rigged.report["turned_deg"] == pytest.approx(90) and not rigged.report["warnings"]
+    assert rigged.report["levelled_deg"] == pytest.approx(15, abs=3)
+    assert np.abs(rigged.posed_points() - src.vertices @ R.T).max() < 1e-5 * height  # opens as the input lies
+
+
 def test_levelling_is_taken_only_where_the_weights_read_surer_levelled():
     """`levelled` reads a leaning character again only where its weights' entropy is lower levelled than as it
     stands; a character whose body axis leans less than LEVEL_FROM is not even looked at."""
