@@ -348,6 +348,36 @@ def test_a_lying_character_tilted_off_a_quarter_turn_is_stood_up_and_levelled():
     assert np.abs(rigged.posed_points() - src.vertices @ R.T).max() < 1e-5 * height  # opens as the input lies
 
 
+def test_a_turned_reading_that_fails_its_checks_is_levelled_and_checked_again(monkeypatch):
+    """`stood_up` keeps a quarter turn whose own reading fails its checks if that reading levelled passes them."""
+    from animatable import orientation
+    from animatable.orientation import Reading, stood_up
+    from animatable.rigging import surface_samples
+    src = replace(read_character(SAMPLE), normals=None, rig=None)
+    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))
+    lying = replace(src, vertices=src.vertices @ lay.T)
+    level = {}                                                              # characters `levelled` made: they pass
+
+    def levelled(reading, predictor, warned=False):
+        assert warned                                                       # a turned reading warns: level it anyway
+        out = replace(reading, character=replace(reading.character), level=12.0)
+        level[id(out.character)] = out
+        return out
+
+    monkeypatch.setattr(orientation, "levelled", levelled)
+    monkeypatch.setattr(orientation, "stance_warnings",
+                        lambda character, *a: ([] if id(character) in level else ["warned"], 0.9, True))
+    monkeypatch.setattr(orientation, "weakest_region", lambda *a: 1.0)
+    monkeypatch.setattr(orientation, "legs_apart", lambda *a: True)
+    predictor = knows_up(lay.T)
+    samples, normals = surface_samples(lying, predictor.n_points, np.random.default_rng(0))
+    found = stood_up(Reading(lying, samples, normals, predictor(samples, normals, lying.points)), predictor)
+    assert found is not None and found.level == 12.0 and found.angle == pytest.approx(90)
+    assert np.allclose(found.turn[:3, :3], lay.T, atol=1e-6)                # the quarter turn that stands it up
+    monkeypatch.setattr(orientation, "levelled", lambda reading, predictor, warned=False: None)
+    assert stood_up(Reading(lying, samples, normals, predictor(samples, normals, lying.points)), predictor) is None
+
+
 def test_levelling_is_taken_only_where_the_weights_read_surer_levelled():
     """`levelled` reads a leaning character again only where its weights' entropy is lower levelled than as it
     stands; a character whose body axis leans less than LEVEL_FROM is not even looked at."""
