@@ -120,10 +120,11 @@ def levelled(reading: Reading, predictor: Predictor, warned: bool = False) -> Re
     the head's lies within a few degrees of the true up axis. But a pose leans that axis too (a step, a bow), and
     levelling a pose's own lean costs; what tells them apart is the weights' entropy, as in the turn search: the
     levelled reading is taken where the weights at half the samples read surer levelled than as they stand. Only an
-    axis leaning LEVEL_FROM or more is looked at, and the look costs an encoding of the shape turned (~0.05 s).
-    A reading that raises a stance warning is left as it is: it is not a biped standing up, and a quadruped's
-    legs-to-head axis leans 35-45° (the dev set's dog, horse, shark, spider and t-rex), levelled onto its hind legs
-    the horse and t-rex read as bipeds."""
+    axis leaning LEVEL_FROM to LEVEL_UP_TO is looked at, and the look costs an encoding of the shape turned (~0.05 s).
+    A reading that raises a stance warning is left as it is (unless ``warned``: the turn search levels a turned
+    reading and checks it itself, `stood_up`): it is not a biped standing up, and a quadruped's legs-to-head axis
+    leans 35-45° (the dev set's dog, horse, shark, spider and t-rex); levelled onto its hind legs, the horse and
+    t-rex read as bipeds."""
     s, pred = predictor.skeleton, reading.pred
     if pred.weights is None or not set(HEAD_END + FEET_END) <= {n.split(":")[-1] for n in s.names}:
         return None
@@ -144,8 +145,10 @@ def levelled(reading: Reading, predictor: Predictor, warned: bool = False) -> Re
 def body_axis(points: np.ndarray, weights: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     """(3,) unit direction from the centroid of the points (Q, 3) weighted by the legs' and feet's weights (Q, K)
     to that weighted by the head's and neck's: the way the body stands, whatever the pose does to the arms."""
-    centroid = lambda names: (lambda w: w @ points / max(float(w.sum()), 1e-9))(
-        weights[:, [skeleton.index(f"mixamorig:{n}") for n in names]].sum(1))
+    def centroid(names) -> np.ndarray:
+        w = weights[:, [skeleton.index(f"mixamorig:{n}") for n in names]].sum(1)    # (Q,)
+        return w @ points / max(float(w.sum()), 1e-9)
+
     axis = centroid(HEAD_END) - centroid(FEET_END)
     return axis / max(float(np.linalg.norm(axis)), 1e-12)
 

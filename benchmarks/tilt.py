@@ -62,6 +62,15 @@ def read(predictor: Predictor, s: dict, vertices: np.ndarray, mode: str) -> np.n
     return predictor(turned["points"], turned["normals"], vertices @ C.T, pool=sample_pool(turned)).heads @ C
 
 
+def inputs(bodies: list, synthetic: list[dict], predictor: Predictor):
+    """(character, kind, bone mask, sample, vertices (V, 3), height) of the dev set's rest and posed inputs
+    (`eval.real.real_inputs`, pose seed 0), then of the held-out synthetic samples (their query points as vertices)."""
+    for body, mask, kind, s, vertices, _ in real_inputs(bodies, predictor.n_points, 0, predictor.n_pool):
+        yield Path(body.info["source"]).stem, kind, mask, s, vertices, np.ptp(body.vertices[:, 1])
+    for s in synthetic:
+        yield SYNTHETIC, "synthetic", s["bone_mask"], s, s["query_points"].astype(np.float64), float(s["posed_height"])
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--weights", type=Path, required=True)
@@ -85,14 +94,10 @@ def main():
     skeleton = first.skeleton
     synthetic = list(synthetic_samples(30_000, args.synthetic, SampleConfig(n_points=first.n_points, n_queries=2048,
                                                                             pool=first.n_pool)))
-    inputs = lambda: [(Path(body.info["source"]).stem, kind, mask, s, vertices, np.ptp(body.vertices[:, 1]))
-                      for body, mask, kind, s, vertices, _ in real_inputs(bodies, first.n_points, 0, first.n_pool)] + \
-                     [(SYNTHETIC, "synthetic", s["bone_mask"], s, s["query_points"].astype(np.float64),
-                       float(s["posed_height"])) for s in synthetic]
     rows = []                                       # (character, kind, angle, column, body error %, pelvis frame error deg)
     for angle in angles:
         rng = np.random.default_rng(5)
-        for name, kind, mask, s, vertices, height in inputs():
+        for name, kind, mask, s, vertices, height in inputs(bodies, synthetic, first):
             R = tilt(rng, angle, exactly=True)
             s, vertices = rotated_sample(s, R), vertices @ R.T
             keep = mask & ~skeleton.fingers
