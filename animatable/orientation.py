@@ -126,7 +126,7 @@ def levelled(reading: Reading, predictor: Predictor, warned: bool = False) -> Re
     leans 35-45° (the dev set's dog, horse, shark, spider and t-rex); levelled onto its hind legs, the horse and
     t-rex read as bipeds."""
     s, pred = predictor.skeleton, reading.pred
-    if pred.weights is None or not set(HEAD_END + FEET_END) <= {n.split(":")[-1] for n in s.names}:
+    if pred.weights is None or not {f"mixamorig:{n}" for n in HEAD_END + FEET_END} <= set(s.names):
         return None
     if not warned and stance_warnings(reading.character, s, pred.heads, pred.spread, reading.samples)[0]:
         return None

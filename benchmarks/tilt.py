@@ -20,9 +20,8 @@ import torch
 from animatable.data.batches import sample_pool
 from animatable.data.poses import tilt
 from animatable.data.real import real_bodies
-from animatable.data.synthetic import rotated_sample
+from animatable.data.synthetic import SampleConfig, rotated_sample
 from animatable.eval.real import real_inputs
-from animatable.data.synthetic import SampleConfig
 from animatable.geometry import transforms
 from animatable.geometry.rotations import rotation_angle
 from animatable.io import Frame, Splats
@@ -46,10 +45,10 @@ def pelvis_frame(heads: np.ndarray, skeleton) -> np.ndarray:
     return np.stack([x, y, np.cross(x, y)])
 
 
-def read(predictor: Predictor, s: dict, vertices: np.ndarray, mode: str) -> np.ndarray:
-    """(K, 3) bone heads of one sample, read once; "canonical": read again with the input turned so that the first
-    reading's pelvis frame is the template's, and turned back; "level": levelled as the rig levels it."""
-    p = predictor(s["points"], s["normals"], vertices, pool=sample_pool(s))
+def read(predictor: Predictor, s: dict, vertices: np.ndarray, mode: str, p) -> np.ndarray:
+    """(K, 3) bone heads of one sample from its first reading ``p`` (`Prediction`) by ``predictor``: as read once;
+    "canonical": read again with the input turned so that the first reading's pelvis frame is the template's, and
+    turned back; "level": levelled as the rig levels it."""
     if mode == "once":
         return p.heads
     if mode == "level":
@@ -102,8 +101,10 @@ def main():
             s, vertices = rotated_sample(s, R), vertices @ R.T
             keep = mask & ~skeleton.fingers
             truth = pelvis_frame(s["heads"].astype(np.float64), skeleton)
+            first_reading = {label: predictor(s["points"], s["normals"], vertices, pool=sample_pool(s))
+                             for label, predictor in predictors.items()}                 # shared by every mode
             for label, mode in columns:
-                heads = read(predictors[label], s, vertices, mode)
+                heads = read(predictors[label], s, vertices, mode, first_reading[label])
                 err = 100 * np.linalg.norm(heads - s["heads"], axis=1) / height
                 frame_err = rotation_angle(pelvis_frame(heads, skeleton) @ truth.T)
                 rows.append((name, kind, angle, (label, mode), float(err[keep].mean()), float(frame_err)))

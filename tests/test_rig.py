@@ -378,9 +378,11 @@ def test_a_turned_reading_that_fails_its_checks_is_levelled_and_checked_again(mo
     assert stood_up(Reading(lying, samples, normals, predictor(samples, normals, lying.points)), predictor) is None
 
 
-def test_levelling_is_taken_only_where_the_weights_read_surer_levelled():
+def test_levelling_is_taken_only_where_the_weights_read_surer_levelled(monkeypatch):
     """`levelled` reads a leaning character again only where its weights' entropy is lower levelled than as it
-    stands; a character whose body axis leans less than LEVEL_FROM is not even looked at."""
+    stands; a character whose body axis leans less than LEVEL_FROM is not even looked at, nor one whose reading
+    raises a stance warning unless the caller checks it itself (``warned``)."""
+    from animatable import orientation
     from animatable.orientation import LEVEL_FROM, Reading, body_axis, levelled
     from animatable.predict import Predictor, decoded_rows
     from animatable.rigging import surface_samples
@@ -416,6 +418,11 @@ def test_levelling_is_taken_only_where_the_weights_read_surer_levelled():
         assert (done is not None) == surer and (not surer or done.level == pytest.approx(lean))
     calm = stand_in(True)
     assert levelled(reading_of(src, calm), calm) is None and calm.looks == 0  # upright: not looked at
+    monkeypatch.setattr(orientation, "stance_warnings", lambda *a: (["not a biped"], 0.1, False))
+    warned = stand_in(True)
+    reading = reading_of(tilted, warned)
+    assert levelled(reading, warned) is None and warned.looks == 0           # a warned reading is left alone ...
+    assert levelled(reading, warned, warned=True) is not None and warned.looks == 1  # ... unless the caller checks
 
 
 def test_body_axis_runs_from_the_legs_weighted_points_to_the_heads():
