@@ -87,6 +87,22 @@ def test_real_characters_join_the_training_stream_but_the_held_out_ones_never(tm
     assert all(s["phenotype"][0] == -1 for s in samples)                         # every one a real character
     heights = [float(np.ptp(s["heads"][:, 1])) for s in samples]                   # posed: about the rest height
     assert max(heights) < 1.5 * np.ptp(rig.bind[:, 1, 3])                         # the kept one only, never 3x
+    assert all((s["bone_scales"] == 1).all() for s in samples)                    # as it is made
+
+
+def test_real_characters_can_be_given_cartoon_proportions(tmp_path, capsule):
+    from animatable.data.shards import OnTheFlyDataset
+    from animatable.data.synthetic import SampleConfig
+    from animatable.io.gltf_export import write_glb
+    mesh, rig = capsule
+    write_glb(tmp_path / "kept.glb", mesh, rig)
+    stream = iter(OnTheFlyDataset(0, SampleConfig(n_points=256, n_queries=64), real=str(tmp_path), real_share=1.0,
+                                  real_stylise=0.5))
+    samples = [next(stream) for _ in range(6)]
+    scales = np.stack([s["bone_scales"] for s in samples])                       # (6, K, 2)
+    assert (scales != 1).any(axis=(1, 2)).sum() >= 4                             # most restyled (strength 0.5 × √U)
+    lo, hi = 0.55 * 0.7, 3.0 * 1.3                                               # full strength's extremes (length × width)
+    assert lo ** 0.5 < scales.min() and scales.max() < hi ** 0.5                 # half strength: their square roots
 
 
 def test_extra_bone_fine_tune_trains_only_the_extra_queries_and_the_weight_layer(tmp_path):

@@ -148,20 +148,20 @@ class ShardDataset:
 class OnTheFlyDataset(torch.utils.data.IterableDataset):
     """An endless stream of fresh samples for torch's DataLoader; each worker of each rank (DDP) draws its own
     indices. With a ``real`` folder of rigged characters, ``real_share`` of the samples pose one of them (but those
-    in ``skip``) instead of the anny body."""
+    in ``skip``) instead of the anny body, restyled by ``real_stylise`` (`real_config`)."""
 
     def __init__(self, seed: int = 0, config: SampleConfig = SampleConfig(), rank: int = 0, world: int = 1,
-                 real: str = "", real_share: float = 0.0, skip: tuple[str, ...] = ()):
+                 real: str = "", real_share: float = 0.0, skip: tuple[str, ...] = (), real_stylise: float = 0.0):
         super().__init__()
         self.seed, self.config, self.rank, self.world = seed, config, rank, world
-        self.real, self.real_share, self.skip = real, real_share, skip
+        self.real, self.real_share, self.skip, self.real_stylise = real, real_share, skip, real_stylise
 
     def __iter__(self):
         info = torch.utils.data.get_worker_info()
         worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
         source = AnnySource()
         rigged = RealSource(self.real, self.skip) if self.real and self.real_share > 0 else None
-        rigged_config = real_config(self.config)
+        rigged_config = real_config(self.config, self.real_stylise)
         index, stride = self.rank * workers + worker, self.world * workers
         while True:
             if rigged is not None and np.random.default_rng([self.seed, index, 2]).random() < self.real_share:
@@ -171,8 +171,10 @@ class OnTheFlyDataset(torch.utils.data.IterableDataset):
             index += stride
 
 
-def real_config(config: SampleConfig) -> SampleConfig:
-    """The sample config for a real rigged character: posed as drawn, but as it is made — its own proportions and
-    clothes (real rigs place joints their own way, which cartoon scaling and rigid cutting assume are well placed;
-    the accessories are sized for anny's body in metres)."""
-    return replace(config, stylise=0.0, chibi=0.0, short_legged=0.0, segmented=0.0, animal_parts=0.0, accessories=0.0)
+def real_config(config: SampleConfig, stylise: float = 0.0) -> SampleConfig:
+    """The sample config for a real rigged character: posed as drawn, but as it is made — its own clothes, and its
+    own proportions unless ``stylise`` > 0 gives it the plain build's cartoon proportions at that strength (chibi
+    and short-legged builds, rigid cutting and animal parts assume anny's joint placement; the accessories are sized
+    for anny's body in metres)."""
+    return replace(config, stylise=stylise, chibi=0.0, short_legged=0.0, segmented=0.0, animal_parts=0.0,
+                   accessories=0.0)
