@@ -169,3 +169,31 @@ def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
     exported = torch.load(tmp_path / "run" / "step2_fp16.pt", weights_only=False)
     assert exported["model_config"]["frame"] == 1.2                              # inference shrinks as trained
     assert (exported["model_config"]["hand_points"], exported["model_config"]["hand_latents"]) == (32, 8)
+
+
+def test_soup_tool_writes_the_weighted_average_and_refuses_other_models(tmp_path):
+    import subprocess
+    import sys
+    from dataclasses import replace
+    from animatable.model.config import PRESETS
+    from animatable.model.network import Rigger, load_rigger
+    from animatable.skeleton import load_skeleton
+    from animatable.train import export_weights
+    cfg, skeleton = replace(PRESETS["tiny"], n_points=128, n_latents=16), load_skeleton("standard")
+    paths = []
+    for seed, trained in ((0, ["a_char"]), (1, ["b_char"])):
+        torch.manual_seed(seed)
+        paths.append(export_weights(Rigger(cfg, skeleton), tmp_path / f"{seed}.pt", {"real_trained_on": trained}))
+    tool = Path(__file__).resolve().parents[1] / "tools" / "soup.py"
+    out = tmp_path / "soup.pt"
+    subprocess.run([sys.executable, str(tool), *map(str, paths), "--mix", "0.25", "-o", str(out)], check=True)
+    a, b = (load_rigger(p, skeleton).state_dict() for p in paths)
+    souped = load_rigger(out, skeleton)
+    for key, value in souped.state_dict().items():
+        if value.is_floating_point():
+            assert torch.allclose(value, 0.75 * a[key] + 0.25 * b[key], atol=2e-3), key
+    assert set(souped.trained_on) == {"a_char", "b_char"}             # held-out checks must leave out either's characters
+    export_weights(Rigger(replace(cfg, dim=cfg.dim * 2), skeleton), tmp_path / "big.pt", {})
+    bad = subprocess.run([sys.executable, str(tool), str(paths[0]), str(tmp_path / "big.pt"), "-o", str(out)],
+                         capture_output=True, text=True)
+    assert bad.returncode != 0 and "different models" in bad.stderr
