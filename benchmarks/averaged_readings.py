@@ -15,17 +15,13 @@ import torch
 
 from animatable.data.real import real_bodies
 from animatable.eval.real import evaluate_real
+from animatable.geometry import transforms
+from animatable.geometry.rotations import axis_angle_to_matrix
 from animatable.predict import Prediction, Predictor
 from tables import DEV_SET, TRAINED_NOTE, mean_groups, write_results
 
 VARIANTS = {"one reading (shipped)": ((0,), 0), "turned −6°, 0°, +6°": ((-6, 0, 6), 0),
             "turned −12°, 0°, +12°": ((-12, 0, 12), 0), "2 sample sets": ((0,), 1), "3 sample sets": ((0,), 2)}
-
-
-def yaw(degrees: float) -> np.ndarray:
-    """(3, 3) rotation about +Y."""
-    c, s = np.cos(np.radians(degrees)), np.sin(np.radians(degrees))
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
 
 
 class Averaged:
@@ -46,10 +42,12 @@ class Averaged:
             sets.append((every[a], every_n[a], (every[b], every_n[b])))
         centre, reads = points.mean(0), []
         for p, n, (pp, pn) in sets:
-            for R in map(yaw, self.turns):
-                turn = lambda x: (x - centre) @ R.T + centre
+            for degrees in self.turns:
+                R = axis_angle_to_matrix(np.array([0.0, np.radians(degrees), 0.0]))          # about +Y
+                M = transforms.about(R, centre)                                                 # (4, 4)
+                turn, back = lambda x: transforms.apply(M, x), lambda x: transforms.apply(transforms.rigid_inverse(M), x)
                 pred = self.predictor(turn(p), n @ R.T, turn(queries), pool=(turn(pp), pn @ R.T))
-                reads.append(((pred.heads - centre) @ R + centre, (pred.tails - centre) @ R + centre, pred))
+                reads.append((back(pred.heads), back(pred.tails), pred))
         first = reads[0][2]
         return Prediction(heads=np.mean([h for h, _, _ in reads], 0), tails=np.mean([t for _, t, _ in reads], 0),
                           to_rest=first.to_rest, spread=first.spread, weights=np.mean([r.weights for *_, r in reads], 0))

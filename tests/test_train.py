@@ -197,3 +197,8 @@ def test_soup_tool_writes_the_weighted_average_and_refuses_other_models(tmp_path
     bad = subprocess.run([sys.executable, str(tool), str(paths[0]), str(tmp_path / "big.pt"), "-o", str(out)],
                          capture_output=True, text=True)
     assert bad.returncode != 0 and "different models" in bad.stderr
+    original = paths[0].read_bytes()
+    for args in (["--mix", "1.5", "-o", str(out)], ["-o", str(paths[0])]):     # extrapolation; overwriting an input
+        bad = subprocess.run([sys.executable, str(tool), *map(str, paths), *args], capture_output=True, text=True)
+        assert bad.returncode != 0 and "Traceback" not in bad.stderr
+    assert paths[0].read_bytes() == original                                        # the input untouched
