@@ -227,6 +227,46 @@ def test_dev_set_characters_load_with_masks():
         check_ground_truth(body, random_pose(body.skeleton, np.random.default_rng(2)), np.random.default_rng(3))
 
 
+def test_a_shipped_joint_map_overrides_names(capsule, tmp_path):
+    import json
+    from animatable.data.real import joint_map, standard_body
+    from animatable.io.gltf_export import write_glb
+    from animatable.io import read_character
+    mesh, rig = capsule
+    (tmp_path / "characters" / "humanoid").mkdir(parents=True)
+    path = write_glb(tmp_path / "characters" / "humanoid" / "c.glb", mesh, rig)
+    assert joint_map(path) is None
+    named, _ = standard_body(read_character(path))
+    hips, spine, spine1 = (rig.names.index(f"mixamorig:{n}") for n in ("Hips", "Spine", "Spine1"))
+    (tmp_path / "meta").mkdir()                                             # the dev set's layout: data/meta/<name>.json
+    (tmp_path / "meta" / "c.json").write_text(json.dumps({"mixamo_map": {"Hips": rig.names[hips], "Spine1": rig.names[spine]}}))
+    assert joint_map(path) == {"Hips": rig.names[hips], "Spine1": rig.names[spine]}
+    body, mask = standard_body(read_character(path))
+    s = body.skeleton
+    assert mask.sum() == 2 and mask[s.index("mixamorig:Hips")] and mask[s.index("mixamorig:Spine1")]
+    assert np.allclose(body.heads[s.index("mixamorig:Spine1")], named.heads[s.index("mixamorig:Spine")])  # the map's joint
+    assert np.allclose(body.weights.sum(1), 1, atol=1e-4) and (body.weights[:, ~mask] == 0).all()
+    assert not np.isclose(body.heads[s.index("mixamorig:Spine1")], rig.heads[spine1]).all()
+
+
+def test_dev_set_rigs_are_read_by_their_own_joint_maps():
+    from conftest import shared_file
+    from animatable.data.real import standard_body
+    from animatable.io import read_character
+    def joint_head(mesh, name):
+        return mesh.rig.heads[mesh.rig.names.index(name)]
+    cases = {"quaternius_knight": {"LeftHandThumb1": "Thumb.R"},             # the rig's swapped names
+             "quaternius_modular_king": {"LeftHandIndex1": "Index2.L", "Spine2": "Chest"},  # numbered from 2
+             "quaternius_space_alien": {"LeftHandIndex1": "Index2.L", "LeftHand": "Middle1.L"},  # Index1 a metacarpal
+             "quaternius_mech_george": {"Hips": "Body", "LeftFoot": "FootBack.L"}}  # no name says hips
+    for stem, bones in cases.items():
+        mesh = read_character(shared_file("characters", "humanoid", f"{stem}.glb"))
+        body, mask = standard_body(mesh)
+        for bone, joint in bones.items():
+            k = body.skeleton.index(f"mixamorig:{bone}")
+            assert mask[k] and np.allclose(body.heads[k], joint_head(mesh, joint)), (stem, bone)
+
+
 def test_accessories_keep_ground_truth_exact(body):
     from animatable.data.accessories import chain_tubes, clothing_shell, decimated, dressed, hat, prop, with_holes
     from animatable.skeleton import load_skeleton

@@ -1,13 +1,18 @@
 """Real rigged characters (GLB/VRM/FBX with skins) as `Body` values on the standard skeleton, so they train and
 validate like synthetic ones.
 
-Joints are matched to standard bones by name (`Rig.standard_names`: VRM metadata, Mixamo, Unreal and common names).
+Joints are matched to standard bones by the character's own joint map where its data ships one (`joint_map`: the dev
+set's `meta/<name>.json` -> `mixamo_map`, ../shared/data/README.md), else by name (`Rig.standard_names`: VRM metadata,
+Mixamo, Unreal and common names). Names alone misread rigs whose numbering differs from Mixamo's: a metacarpal called
+`Index1.L` read as the first phalanx, `Index2.L` of a rig that numbers from 2 read as the second, a chest bone called
+`Chest` or a pelvis called `Body` not read at all (the dev set's frog, alien, king, cyberpunk character and mech).
 Weights of unmatched joints roll up to their nearest matched ancestor (helpers above the hips go to the hips).
 Standard bones the rig lacks are masked (paper S3.1) and placed on their parent so the tree stays whole.
 """
 
 from __future__ import annotations
 
+import json
 import logging
 from pathlib import Path
 
@@ -18,13 +23,38 @@ from ..skeleton import Skeleton, chain_child_name, load_skeleton
 from .bodies import Body
 
 
+MAP_DEPTH = 3   # folders at and above a character's file searched for `meta/<name>.json` (the dev set: data/meta and
+                # data/characters/humanoid/<name>.glb)
+
+
+def joint_map(path: str | Path) -> dict[str, str] | None:
+    """The joint map its data ships for a character file — `mixamo_map` (Mixamo bone name, no prefix -> joint name)
+    of `meta/<stem>.json` in a folder at or up to MAP_DEPTH above the file's — else None."""
+    path = Path(path).resolve()
+    for folder in path.parents[:MAP_DEPTH]:
+        meta = folder / "meta" / f"{path.stem}.json"
+        if meta.is_file():
+            return json.loads(meta.read_text()).get("mixamo_map")
+    return None
+
+
+def joint_roles(rig, mixamo_map: dict[str, str] | None) -> list[str | None]:
+    """(J,) the standard bone each joint of ``rig`` plays: from the map where one is given (joints it leaves out play
+    none), else guessed from the names (`Rig.standard_names`)."""
+    if mixamo_map is None:
+        return rig.standard_names()
+    role = {joint: f"mixamorig:{bone}" for bone, joint in mixamo_map.items()}
+    return [role.get(name) for name in rig.names]
+
+
 def standard_body(mesh: Mesh, skeleton: Skeleton | None = None) -> tuple[Body, np.ndarray]:
-    """A Body on the standard skeleton from a rigged mesh, and the (K,) mask of bones the rig really has."""
+    """A Body on the standard skeleton from a rigged mesh, and the (K,) mask of bones the rig really has; its joints
+    matched by the map its data ships (`joint_map` of the file it was read from), else by name."""
     skeleton = skeleton or load_skeleton("standard")
     rig = mesh.rig
     if rig is None:
         raise ValueError(f"{mesh.frame.path}: has no skin")
-    roles = rig.standard_names()
+    roles = joint_roles(rig, joint_map(mesh.frame.path) if mesh.frame.path else None)
     K = skeleton.n_bones
     column = {}
     for j, role in enumerate(roles):
