@@ -12,7 +12,7 @@ import numpy as np
 
 from .geometry import kinematics, skinning, transforms
 from .geometry.rotations import matrix_to_quat, quat_to_matrix
-from .skeleton import Skeleton, sides_from_ancestors, standard_name
+from .skeleton import Skeleton, chains_in_order, sides_from_ancestors, standard_name
 
 
 @dataclass(frozen=True, eq=False)
@@ -97,8 +97,10 @@ class Rig:
 
     def standard_names(self) -> list[str | None]:
         """(K,) the standard (Mixamo) bone each joint plays: declared by the file, else guessed from its name; its
-        side that of its nearest sided ancestor (`skeleton.sides_from_ancestors`)."""
-        return sides_from_ancestors([self.humanoid.get(n) or standard_name(n) for n in self.names], self.parents)
+        side that of its nearest sided ancestor (`skeleton.sides_from_ancestors`); the spine and fingers numbered by
+        their order in the chain (`skeleton.chains_in_order`)."""
+        return chains_in_order(sides_from_ancestors([self.humanoid.get(n) or standard_name(n) for n in self.names],
+                                                    self.parents), self.parents, self.heads)
 
 
 def rig_from_bones(skeleton: Skeleton, heads: np.ndarray, tails: np.ndarray, weights: np.ndarray,

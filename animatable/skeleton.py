@@ -281,15 +281,64 @@ def sides_from_ancestors(roles: list[str | None], parents: np.ndarray) -> list[s
     return out
 
 
+METACARPAL = 0.2   # a finger's first joint whose head lies nearer its hand's than this share of its own length is
+                   # a metacarpal from the wrist (the dev set's frog and alien: `Index1.L`), not the first phalanx
+
+
+def chains_in_order(roles: list[str | None], parents: np.ndarray, heads: np.ndarray) -> list[str | None]:
+    """Standard names (J,) of a rig's joints with the spine and the fingers numbered by their order in the chain,
+    not by their names: rigs count differently (Quaternius: ``Abdomen``, ``Torso``, ``Chest``; fingers numbered from
+    2, or from a metacarpal at the wrist; thumbs keep their names' numbers). Where names found no hips, the joint both thighs hang from plays them; where
+    they found no hand, the forearm's child most fingers hang from. heads: (J, 3) joint positions."""
+    out = list(roles)
+    where = lambda role: out.index(role) if role in out else -1
+    chain = lambda j: [j] + chain(parents[j]) if j >= 0 else []                 # the joint and its ancestors, upward
+    legs = [where(f"mixamorig:{side}UpLeg") for side in ("Left", "Right")]
+    if where("mixamorig:Hips") < 0 and min(legs) >= 0:
+        common = [a for a in chain(legs[0]) if a in chain(legs[1])]
+        if common and out[common[0]] is None:
+            out[common[0]] = "mixamorig:Hips"
+    hips, neck = where("mixamorig:Hips"), where("mixamorig:Neck")
+    if hips >= 0 and neck >= 0 and hips in chain(neck):
+        between = chain(neck)[1: chain(neck).index(hips)][::-1]                  # hips to neck, exclusive
+        if 1 <= len(between) <= 3 and all(out[j] is None or out[j].startswith("mixamorig:Spine") for j in between):
+            for j, name in zip(between, ("Spine", "Spine1", "Spine2")):
+                out[j] = f"mixamorig:{name}"
+    finger_of = lambda j, side: next((f for f in FINGERS if (out[j] or "").startswith(f"mixamorig:{side}Hand{f}")), None)
+    for side in ("Left", "Right"):
+        hand, forearm = where(f"mixamorig:{side}Hand"), where(f"mixamorig:{side}ForeArm")
+        if hand < 0 and forearm >= 0:
+            holds = {c: (sum(c in chain(j) for j in range(len(out)) if finger_of(j, side)), finger_of(c, side) == "Middle")
+                     for c in np.flatnonzero(parents == forearm)}             # ties (metacarpals): the middle finger's
+            if holds and max(holds.values())[0] > 0:
+                hand = max(holds, key=holds.get)
+                out[hand] = f"mixamorig:{side}Hand"
+        if hand < 0:
+            continue
+        root = forearm if forearm >= 0 else hand                               # metacarpals may hang from the forearm
+        for finger in FINGERS[1:]:                      # the thumb keeps its names' numbers: Mixamo's Thumb1 is its
+            joints = sorted((j for j in range(len(out)) if finger_of(j, side) == finger and root in chain(j)),
+                            key=lambda j: len(chain(j)))                         # metacarpal; from the hand outwards
+            if len(joints) >= 2 and (np.linalg.norm(heads[joints[0]] - heads[hand])
+                                     < METACARPAL * np.linalg.norm(heads[joints[1]] - heads[joints[0]])):
+                out[joints[0]], joints = None, joints[1:]
+            for i, j in enumerate(joints):
+                out[j] = f"mixamorig:{side}Hand{finger}{i + 1}" if i < 3 else None
+    return out
+
+
 _GENERIC_BODY = {"hips": "Hips", "hip": "Hips", "pelvis": "Hips", "abdomen": "Spine", "spine": "Spine", "torso": "Spine1",
                  "chest": "Spine2", "upperchest": "Spine2", "neck": "Neck", "head": "Head"}
 _GENERIC_LIMB = {"shoulder": "Shoulder", "clavicle": "Shoulder", "collar": "Shoulder", "upperarm": "Arm", "arm": "Arm",
-                 "lowerarm": "ForeArm", "forearm": "ForeArm", "hand": "Hand", "wrist": "Hand", "palm": "Hand", "upperleg": "UpLeg",
-                 "upleg": "UpLeg", "thigh": "UpLeg", "lowerleg": "Leg", "leg": "Leg", "calf": "Leg", "shin": "Leg",
-                 "foot": "Foot", "ankle": "Foot", "toe": "ToeBase", "toes": "ToeBase", "toebase": "ToeBase", "ball": "ToeBase",
-                 **{f"{f.lower()}{i}": f"Hand{f}{i}" for f in FINGERS for i in (1, 2, 3)}}
+                 "lowerarm": "ForeArm", "forearm": "ForeArm", "hand": "Hand", "wrist": "Hand", "palm": "Hand", "fist": "Hand",
+                 "upperleg": "UpLeg", "upleg": "UpLeg", "thigh": "UpLeg", "lowerleg": "Leg", "leg": "Leg", "calf": "Leg",
+                 "shin": "Leg", "foot": "Foot", "ankle": "Foot", "toe": "ToeBase", "toes": "ToeBase", "toebase": "ToeBase",
+                 "ball": "ToeBase"}                  # fingers: `_FINGER`
 _SIDE = re.compile(r"^(?:(?P<pre>left|right)[._\- ]?|(?P<p1>[lr])[._\- ])?(?P<body>.+?)"
                    r"(?:[._\- ](?P<s1>[lr])|(?<=[a-z0-9])(?P<s2>[LR])|[._\- ]?(?P<post>left|right))?$", re.IGNORECASE)
+
+
+_FINGER = re.compile(r"^(?P<finger>thumb|index|middle|ring|pinky)(?P<n>\d?)$")
 
 
 def _generic_name(short: str) -> str | None:
@@ -300,7 +349,12 @@ def _generic_name(short: str) -> str | None:
     body = re.sub(r"[._\- ]|_\d+$", "", re.sub(r"_\d+$", "", m["body"])).lower()
     if not side:
         return f"mixamorig:{_GENERIC_BODY[body]}" if body in _GENERIC_BODY else None
-    return f"mixamorig:{'Left' if side == 'l' else 'Right'}{_GENERIC_LIMB[body]}" if body in _GENERIC_LIMB else None
+    side = "Left" if side == "l" else "Right"
+    if body in _GENERIC_LIMB:
+        return f"mixamorig:{side}{_GENERIC_LIMB[body]}"
+    if finger := _FINGER.match(body):       # any number or none (``Index4.L``, ``ThumbL``): `chains_in_order` renumbers
+        return f"mixamorig:{side}Hand{finger['finger'].title()}{min(max(int(finger['n'] or 1), 1), 3)}"
+    return f"mixamorig:{side}Hand" if re.fullmatch(r"palm\d+", body) else None
 
 
 def _aliases() -> dict[str, str]:

@@ -127,3 +127,57 @@ def test_a_finger_named_for_the_other_side_takes_its_hand_s_side():
     roles = sides_from_ancestors([standard_name(n) for n in names], parents)
     assert roles[0] == "mixamorig:LeftHandThumb2" and roles[7] == "mixamorig:RightHandThumb2"
     assert roles[1:7] == [standard_name(n) for n in names[1:7]] and roles[8] == "mixamorig:Head"
+
+
+def test_spine_and_fingers_are_numbered_by_their_order_in_the_chain():
+    """A rig with no joint named for the hips (its pelvis is "Body"), three spine joints named Abdomen, Torso, Chest,
+    a left hand of metacarpals at the wrist and no hand joint (the dev set's frog), and a right hand whose fingers
+    are numbered from 2 (the king)."""
+    from animatable.skeleton import chains_in_order
+    joints = {  # name: (parent, head)
+        "Root": (None, (0, 0, 0)), "Body": ("Root", (0, 1, 0)), "UpperLeg.L": ("Body", (0.1, 0.95, 0)),
+        "UpperLeg.R": ("Body", (-0.1, 0.95, 0)), "Abdomen": ("Body", (0, 1.1, 0)), "Torso": ("Abdomen", (0, 1.2, 0)),
+        "Chest": ("Torso", (0, 1.3, 0)), "Neck": ("Chest", (0, 1.45, 0)), "Head": ("Neck", (0, 1.55, 0)),
+        "UpperArm.L": ("Chest", (0.2, 1.4, 0)), "LowerArm.L": ("UpperArm.L", (0.45, 1.4, 0)),
+        "Middle1.L": ("LowerArm.L", (0.7, 1.4, 0)), "Middle2.L": ("Middle1.L", (0.8, 1.4, 0)),
+        "Middle3.L": ("Middle2.L", (0.84, 1.4, 0)), "Index1.L": ("LowerArm.L", (0.7, 1.4, 0)),
+        "Index2.L": ("Index1.L", (0.8, 1.4, 0.03)), "Index3.L": ("Index2.L", (0.84, 1.4, 0.03)),
+        "Thumb1.L": ("LowerArm.L", (0.7, 1.4, 0)), "Thumb2.L": ("Thumb1.L", (0.74, 1.4, 0.05)),
+        "UpperArm.R": ("Chest", (-0.2, 1.4, 0)), "LowerArm.R": ("UpperArm.R", (-0.45, 1.4, 0)),
+        "Hand.R": ("LowerArm.R", (-0.7, 1.4, 0)), "Index2.R": ("Hand.R", (-0.8, 1.4, 0)),
+        "Index3.R": ("Index2.R", (-0.84, 1.4, 0)), "Index4.R": ("Index3.R", (-0.87, 1.4, 0)),
+        "Thumb2.R": ("Hand.R", (-0.73, 1.4, 0.04)), "Thumb3.R": ("Thumb2.R", (-0.76, 1.4, 0.06))}
+    names = list(joints)
+    parents = np.array([-1 if p is None else names.index(p) for p, _ in joints.values()])
+    heads = np.array([h for _, h in joints.values()], float)
+    roles = dict(zip(names, chains_in_order(sides_from_ancestors([standard_name(n) for n in names], parents),
+                                            parents, heads)))
+    expect = {"Root": None, "Body": "Hips", "Abdomen": "Spine", "Torso": "Spine1", "Chest": "Spine2",
+              "Middle1.L": "LeftHand", "Middle2.L": "LeftHandMiddle1", "Middle3.L": "LeftHandMiddle2",
+              "Index1.L": None, "Index2.L": "LeftHandIndex1", "Index3.L": "LeftHandIndex2",   # Index1.L: a metacarpal
+              "Thumb1.L": "LeftHandThumb1", "Thumb2.L": "LeftHandThumb2",
+              "Index2.R": "RightHandIndex1", "Index3.R": "RightHandIndex2", "Index4.R": "RightHandIndex3",
+              "Thumb2.R": "RightHandThumb2", "Thumb3.R": "RightHandThumb3"}                  # thumbs keep numbers
+    for name, role in expect.items():
+        assert roles[name] == (role and f"mixamorig:{role}"), name
+
+
+def test_names_alone_read_the_dev_set_as_its_own_joint_maps_do():
+    """The dev set ships each rig's Mixamo map (meta/<name>.json); names alone (`Rig.standard_names`, what users'
+    own rigs get) agree with it on every standard bone of ten of its twelve humanoids. Left apart: the knight's
+    `MiddleHand` / `Fingers` and the mech's digitigrade legs and palm joints, which no naming rule reads."""
+    import json
+    from conftest import shared_glob
+    from animatable.io import read_character
+    standard = set(load_skeleton("standard").names)
+    for path in shared_glob("characters/humanoid/*.glb"):
+        if path.stem in ("quaternius_knight", "quaternius_mech_george"):
+            continue
+        truth = {f"mixamorig:{k}": v for k, v in json.loads((path.parents[2] / "meta" / f"{path.stem}.json").read_text())
+                 ["mixamo_map"].items() if f"mixamorig:{k}" in standard}
+        rig = read_character(path).rig
+        read = {}                                                           # the first joint to play a bone, as
+        for name, role in zip(rig.names, rig.standard_names()):             # `data.real.standard_body` takes it
+            if role in standard:
+                read.setdefault(role, name)
+        assert read == truth, path.stem
