@@ -247,6 +247,9 @@ def test_a_shipped_joint_map_overrides_names(capsule, tmp_path):
     assert np.allclose(body.heads[s.index("mixamorig:Spine1")], named.heads[s.index("mixamorig:Spine")])  # the map's joint
     assert np.allclose(body.weights.sum(1), 1, atol=1e-4) and (body.weights[:, ~mask] == 0).all()
     assert not np.isclose(body.heads[s.index("mixamorig:Spine1")], rig.heads[spine1]).all()
+    (tmp_path / "meta" / "c.json").write_text("{not json")                    # a broken map: one clear error
+    with pytest.raises(ValueError, match="c.json: not a joint map"):
+        standard_body(read_character(path))
 
 
 def test_dev_set_rigs_are_read_by_their_own_joint_maps():

@@ -34,7 +34,13 @@ def joint_map(path: str | Path) -> dict[str, str] | None:
     for folder in path.parents[:MAP_DEPTH]:
         meta = folder / "meta" / f"{path.stem}.json"
         if meta.is_file():
-            return json.loads(meta.read_text()).get("mixamo_map")
+            try:
+                found = json.loads(meta.read_text()).get("mixamo_map")
+            except (ValueError, AttributeError) as err:                      # not JSON, or not an object
+                raise ValueError(f"{meta}: not a joint map ({err})") from None
+            if found is not None and not (isinstance(found, dict) and all(isinstance(v, str) for v in found.values())):
+                raise ValueError(f"{meta}: mixamo_map must map Mixamo bone names to joint names")
+            return found
     return None
 
 
