@@ -287,44 +287,74 @@ METACARPAL = 0.2   # a finger's first joint whose head lies nearer its hand's th
 
 def chains_in_order(roles: list[str | None], parents: np.ndarray, heads: np.ndarray) -> list[str | None]:
     """Standard names (J,) of a rig's joints with the spine and the fingers numbered by their order in the chain,
-    not by their names: rigs count differently (Quaternius: ``Abdomen``, ``Torso``, ``Chest``; fingers numbered from
-    2, or from a metacarpal at the wrist; thumbs keep their names' numbers). Where names found no hips, the joint both thighs hang from plays them; where
-    they found no hand, the forearm's child most fingers hang from. heads: (J, 3) joint positions."""
+    not by their names: rigs count differently (Quaternius: ``Abdomen``, ``Torso``, ``Chest``; fingers numbered
+    from 2, or from a metacarpal at the wrist). Where names found no hips, the joint both thighs hang from plays
+    them; where they found no hand, the forearm's child most fingers hang from. heads: (J, 3) joint positions."""
     out = list(roles)
-    where = lambda role: out.index(role) if role in out else -1
-    chain = lambda j: [j] + chain(parents[j]) if j >= 0 else []                 # the joint and its ancestors, upward
-    legs = [where(f"mixamorig:{side}UpLeg") for side in ("Left", "Right")]
-    if where("mixamorig:Hips") < 0 and min(legs) >= 0:
-        common = [a for a in chain(legs[0]) if a in chain(legs[1])]
+    _hips_where_the_thighs_meet(out, parents)
+    _spine_in_order(out, parents)
+    for side in ("Left", "Right"):
+        _fingers_in_order(out, parents, heads, side)
+    return out
+
+
+def ancestry(j: int, parents: np.ndarray) -> list[int]:
+    """Joint j and its ancestors, upward."""
+    up = []
+    while j >= 0:
+        up.append(j)
+        j = parents[j]
+    return up
+
+
+def _role_index(out: list[str | None], bone: str) -> int:
+    return out.index(f"mixamorig:{bone}") if f"mixamorig:{bone}" in out else -1
+
+
+def _hips_where_the_thighs_meet(out: list[str | None], parents: np.ndarray) -> None:
+    """No joint named for the hips: the nearest joint both thighs hang from plays them (in ``out``, in place)."""
+    legs = [_role_index(out, f"{side}UpLeg") for side in ("Left", "Right")]
+    if _role_index(out, "Hips") < 0 and min(legs) >= 0:
+        common = [a for a in ancestry(legs[0], parents) if a in ancestry(legs[1], parents)]
         if common and out[common[0]] is None:
             out[common[0]] = "mixamorig:Hips"
-    hips, neck = where("mixamorig:Hips"), where("mixamorig:Neck")
-    if hips >= 0 and neck >= 0 and hips in chain(neck):
-        between = chain(neck)[1: chain(neck).index(hips)][::-1]                  # hips to neck, exclusive
+
+
+def _spine_in_order(out: list[str | None], parents: np.ndarray) -> None:
+    """The 1-3 joints between the hips and the neck are Spine, Spine1, Spine2 in that order (in ``out``, in place)."""
+    hips, neck = _role_index(out, "Hips"), _role_index(out, "Neck")
+    up = ancestry(neck, parents) if neck >= 0 else []
+    if hips in up:
+        between = up[1: up.index(hips)][::-1]                                   # hips to neck, exclusive
         if 1 <= len(between) <= 3 and all(out[j] is None or out[j].startswith("mixamorig:Spine") for j in between):
             for j, name in zip(between, ("Spine", "Spine1", "Spine2")):
                 out[j] = f"mixamorig:{name}"
-    finger_of = lambda j, side: next((f for f in FINGERS if (out[j] or "").startswith(f"mixamorig:{side}Hand{f}")), None)
-    for side in ("Left", "Right"):
-        hand, forearm = where(f"mixamorig:{side}Hand"), where(f"mixamorig:{side}ForeArm")
-        if hand < 0 and forearm >= 0:
-            holds = {c: (sum(c in chain(j) for j in range(len(out)) if finger_of(j, side)), finger_of(c, side) == "Middle")
-                     for c in np.flatnonzero(parents == forearm)}             # ties (metacarpals): the middle finger's
-            if holds and max(holds.values())[0] > 0:
-                hand = max(holds, key=holds.get)
-                out[hand] = f"mixamorig:{side}Hand"
-        if hand < 0:
-            continue
-        root = forearm if forearm >= 0 else hand                               # metacarpals may hang from the forearm
-        for finger in FINGERS[1:]:                      # the thumb keeps its names' numbers: Mixamo's Thumb1 is its
-            joints = sorted((j for j in range(len(out)) if finger_of(j, side) == finger and root in chain(j)),
-                            key=lambda j: len(chain(j)))                         # metacarpal; from the hand outwards
-            if len(joints) >= 2 and (np.linalg.norm(heads[joints[0]] - heads[hand])
-                                     < METACARPAL * np.linalg.norm(heads[joints[1]] - heads[joints[0]])):
-                out[joints[0]], joints = None, joints[1:]
-            for i, j in enumerate(joints):
-                out[j] = f"mixamorig:{side}Hand{finger}{i + 1}" if i < 3 else None
-    return out
+
+
+def _fingers_in_order(out: list[str | None], parents: np.ndarray, heads: np.ndarray, side: str) -> None:
+    """One side's hand found (by name, else as the forearm's child most finger joints hang from; ties: the middle
+    finger's metacarpal) and each finger but the thumb numbered 1-3 from the hand outwards, a first joint at the
+    wrist (METACARPAL) dropped; the thumb keeps its names' numbers, as Mixamo's Thumb1 is its metacarpal. In place."""
+    finger_of = lambda j: next((f for f in FINGERS if (out[j] or "").startswith(f"mixamorig:{side}Hand{f}")), None)
+    fingers = [j for j in range(len(out)) if finger_of(j)]
+    hand, forearm = _role_index(out, f"{side}Hand"), _role_index(out, f"{side}ForeArm")
+    if hand < 0 and forearm >= 0:
+        holds = {c: (sum(c in ancestry(j, parents) for j in fingers), finger_of(c) == "Middle")
+                 for c in np.flatnonzero(parents == forearm)}
+        if holds and max(holds.values())[0] > 0:
+            hand = max(holds, key=holds.get)
+            out[hand] = f"mixamorig:{side}Hand"
+    if hand < 0:
+        return
+    root = forearm if forearm >= 0 else hand                                   # metacarpals may hang from the forearm
+    for finger in FINGERS[1:]:
+        joints = sorted((j for j in fingers if finger_of(j) == finger and root in ancestry(j, parents)),
+                        key=lambda j: len(ancestry(j, parents)))                # from the hand outwards
+        if len(joints) >= 2 and (np.linalg.norm(heads[joints[0]] - heads[hand])
+                                 < METACARPAL * np.linalg.norm(heads[joints[1]] - heads[joints[0]])):
+            out[joints[0]], joints = None, joints[1:]
+        for i, j in enumerate(joints):
+            out[j] = f"mixamorig:{side}Hand{finger}{i + 1}" if i < 3 else None
 
 
 _GENERIC_BODY = {"hips": "Hips", "hip": "Hips", "pelvis": "Hips", "abdomen": "Spine", "spine": "Spine", "torso": "Spine1",
