@@ -6,41 +6,31 @@ own rigs get in `animatable eval`, `--real` training and `animate`), against the
 """
 
 import argparse
-import json
 import platform
 from pathlib import Path
 
+from animatable.data.real import joint_map, joints_by_bone
 from animatable.io import read_character
 from animatable.skeleton import load_skeleton
 from tables import DEV_SET, write_results
-
-
-def first_roles(rig, standard: set[str]) -> dict[str, str]:
-    """Standard bone -> the first joint that names say plays it (as `data.real.standard_body` takes it)."""
-    read = {}
-    for name, role in zip(rig.names, rig.standard_names()):
-        if role in standard:
-            read.setdefault(role, name)
-    return read
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
-    standard = set(load_skeleton("standard").names)
+    skeleton = load_skeleton("standard")
     lines = [f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/joint_names.py`. "
              "Standard bones whose joint the names pick as the data's own map does (right), and bones the names give "
              "a joint the map does not (wrong or extra).", "",
              "| character | bones in the map | right | wrong or extra |", "|---|---|---|---|"]
     total = right = wrong = 0
     for path in sorted(args.data.glob("*.glb")):
-        meta = path.parents[2] / "meta" / f"{path.stem}.json"
-        if not meta.is_file():
+        if (shipped := joint_map(path)) is None:
             continue
-        truth = {f"mixamorig:{k}": v for k, v in json.loads(meta.read_text())["mixamo_map"].items()
-                 if f"mixamorig:{k}" in standard}
-        read = first_roles(read_character(path).rig, standard)
+        rig = read_character(path).rig
+        truth = {skeleton.index(f"mixamorig:{k}"): v for k, v in shipped.items() if f"mixamorig:{k}" in skeleton.names}
+        read = {k: rig.names[j] for k, j in joints_by_bone(rig.standard_names(), skeleton).items()}  # by names alone
         good = sum(read.get(k) == v for k, v in truth.items())
         bad = sum(truth.get(k) != v for k, v in read.items())
         total, right, wrong = total + len(truth), right + good, wrong + bad

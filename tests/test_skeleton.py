@@ -166,18 +166,15 @@ def test_names_alone_read_the_dev_set_as_its_own_joint_maps_do():
     """The dev set ships each rig's Mixamo map (meta/<name>.json); names alone (`Rig.standard_names`, what users'
     own rigs get) agree with it on every standard bone of ten of its twelve humanoids. Left apart: the knight's
     `MiddleHand` / `Fingers` and the mech's digitigrade legs and palm joints, which no naming rule reads."""
-    import json
     from conftest import shared_glob
+    from animatable.data.real import joint_map, joints_by_bone
     from animatable.io import read_character
-    standard = set(load_skeleton("standard").names)
+    skeleton = load_skeleton("standard")
     for path in shared_glob("characters/humanoid/*.glb"):
         if path.stem in ("quaternius_knight", "quaternius_mech_george"):
             continue
-        truth = {f"mixamorig:{k}": v for k, v in json.loads((path.parents[2] / "meta" / f"{path.stem}.json").read_text())
-                 ["mixamo_map"].items() if f"mixamorig:{k}" in standard}
+        truth = {skeleton.index(f"mixamorig:{k}"): v for k, v in joint_map(path).items()
+                 if f"mixamorig:{k}" in skeleton.names}
         rig = read_character(path).rig
-        read = {}                                                           # the first joint to play a bone, as
-        for name, role in zip(rig.names, rig.standard_names()):             # `data.real.standard_body` takes it
-            if role in standard:
-                read.setdefault(role, name)
+        read = {k: rig.names[j] for k, j in joints_by_bone(rig.standard_names(), skeleton).items()}
         assert read == truth, path.stem

@@ -53,6 +53,15 @@ def joint_roles(rig, mixamo_map: dict[str, str] | None) -> list[str | None]:
     return [role.get(name) for name in rig.names]
 
 
+def joints_by_bone(roles: list[str | None], skeleton: Skeleton) -> dict[int, int]:
+    """Standard bone index -> the first joint (index into ``roles``, (J,) standard names) that plays it."""
+    first: dict[int, int] = {}
+    for j, role in enumerate(roles):
+        if role in skeleton.names:
+            first.setdefault(skeleton.index(role), j)
+    return first
+
+
 def standard_body(mesh: Mesh, skeleton: Skeleton | None = None) -> tuple[Body, np.ndarray]:
     """A Body on the standard skeleton from a rigged mesh, and the (K,) mask of bones the rig really has; its joints
     matched by the map its data ships (`joint_map` of the file it was read from), else by name."""
@@ -62,11 +71,9 @@ def standard_body(mesh: Mesh, skeleton: Skeleton | None = None) -> tuple[Body, n
         raise ValueError(f"{mesh.frame.path}: has no skin")
     roles = joint_roles(rig, joint_map(mesh.frame.path) if mesh.frame.path else None)
     K = skeleton.n_bones
-    column = {}
-    for j, role in enumerate(roles):
-        if role in skeleton.names and role not in column.values():
-            column[j] = skeleton.index(role)
-    if skeleton.index("mixamorig:Hips") not in column.values():
+    column = {j: skeleton.index(role) for j, role in enumerate(roles) if role in skeleton.names}  # every joint that
+    joint_of = joints_by_bone(roles, skeleton)                              # plays a bone gives it its weight; the
+    if skeleton.index("mixamorig:Hips") not in joint_of:                    # first of them places it
         raise ValueError(f"{mesh.frame.path}: no joint plays the hips")
     hips = skeleton.index("mixamorig:Hips")
     owner = np.full(rig.n_joints, hips)                                     # standard bone that takes each joint's weight
@@ -80,9 +87,8 @@ def standard_body(mesh: Mesh, skeleton: Skeleton | None = None) -> tuple[Body, n
     np.add.at(W.T, owner, rig.weights.T)
     mask = np.zeros(K, bool)
     mapped_heads = np.zeros((K, 3))
-    joint_of = {}
-    for j, k in column.items():
-        mask[k], mapped_heads[k], joint_of[k] = True, rig.heads[j], j
+    for k, j in joint_of.items():
+        mask[k], mapped_heads[k] = True, rig.heads[j]
     scale = _scale(mapped_heads, skeleton, mask)
     heads, tails = np.zeros((K, 3)), np.zeros((K, 3))
     for k in range(K):                                                      # parents come first
