@@ -157,6 +157,29 @@ def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: f
     return out
 
 
+# the joints inside a limb and along the spine moved along it: anny puts every elbow at 53 % of the shoulder-to-wrist
+# reach and every knee at 55 % of the hip-to-ankle one, where the dev set's rigs have elbows at 32-61 % and knees at
+# 40-54 % (benchmarks/results/proportions.md, "upper arm"); a pair's upper bone grows by r and its lower one by 1/r,
+# so the reach barely changes
+JOINT_SHIFTS = {("Arm", "ForeArm"): (0.62, 1.25), ("UpLeg", "Leg"): (0.72, 1.08)}
+SPINE_SHIFT = (0.75, 1.33)  # each spine bone's own length factor (Hips, Spine, Spine1, Spine2), geometric mean 1
+
+
+def shifted_joints(skeleton: Skeleton, scales: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """(K, 2) ``scales`` with the elbows, knees and spine joints moved along their chains (`JOINT_SHIFTS`,
+    `SPINE_SHIFT`), alike on both sides; the scales across the bones are kept."""
+    out = scales.copy()
+    bare = [n.split(":")[-1].replace("Left", "").replace("Right", "") for n in skeleton.names]
+    for (upper, lower), (lo, hi) in JOINT_SHIFTS.items():
+        r = np.exp(rng.uniform(np.log(lo), np.log(hi)))
+        for k, b in enumerate(bare):
+            out[k, 0] *= r if b == upper else 1 / r if b == lower else 1.0
+    spine = [k for k, b in enumerate(bare) if b in ("Hips", "Spine", "Spine1", "Spine2")]
+    f = rng.uniform(np.log(SPINE_SHIFT[0]), np.log(SPINE_SHIFT[1]), len(spine))
+    out[spine, 0] *= np.exp(f - f.mean())
+    return out
+
+
 class AnnyBodies:
     """The MPFB2 body from `anny` with its 52-bone `mixamo` rig, in our standard bone order and axes.
 
