@@ -495,3 +495,30 @@ def test_turning_a_sample_equals_generating_it_turned(body):
     assert np.abs(M_turned[:, :3, :3] - M_gen[:, :3, :3]).max() < 1e-5
     back = transforms.apply(M_turned, turned["heads"][:, None].astype(np.float64))[:, 0]
     assert np.abs(back - body.heads).max() < 1e-5 * height
+
+
+def test_shifted_joints_move_elbows_and_knees_along_a_kept_reach(body):
+    """`shifted_joints` spreads the elbow over the shoulder-to-wrist reach (anny's rig: always 53 %) about as widely
+    as the dev set's rigs place it (32-61 %), alike on both sides, while the reach and every scale across stay."""
+    from animatable.data.bodies import shifted_joints
+
+    rng = np.random.default_rng(9)
+    s = body.skeleton
+    arm = {side: [s.index(f"mixamorig:{side}{b}") for b in ("Arm", "ForeArm", "Hand")] for side in ("Left", "Right")}
+    spine = [s.index(f"mixamorig:{b}") for b in ("Hips", "Spine", "Spine1", "Spine2")]
+    def upper_share(b, side):
+        upper, fore = np.linalg.norm(np.diff(b.heads[arm[side]], axis=0), axis=1)
+        return upper / (upper + fore), upper + fore
+    base_share, base_reach = upper_share(body, "Left")
+    got = []
+    for _ in range(40):
+        plain = random_bone_scales(s, rng)
+        shifted = shifted_joints(s, plain, rng)
+        assert np.array_equal(shifted[:, 1], plain[:, 1])                       # across: untouched
+        assert np.isclose(np.prod(shifted[spine, 0] / plain[spine, 0]), 1)      # the spine's length kept
+        b = stylised(body, shifted)
+        (left, reach), (right, _) = upper_share(b, "Left"), upper_share(b, "Right")
+        _, plain_reach = upper_share(stylised(body, plain), "Left")
+        assert np.isclose(left, right) and abs(reach / plain_reach - 1) < 0.25
+        got.append(left)
+    assert np.ptp(got) > 0.5 * base_share and min(got) < base_share - 0.1 < base_share + 0.05 < max(got)
