@@ -180,6 +180,23 @@ def shifted_joints(skeleton: Skeleton, scales: np.ndarray, rng: np.random.Genera
     return out
 
 
+# long arms with big hands: the dev set's robot spans 1.45 times its height hand to hand, its fists a fifth of its
+# height long, where anny's plain draws rarely pass 1.2; read at the wrong width, its torso came out 9 % of its
+# height too low, and 0.4 % off once its hands were cut away (a development script)
+LONG_ARMS = (1.15, 1.6)     # the upper arm's and forearm's length factor
+BIG_HANDS = (1.4, 2.6)      # the hand's and fingers' size factor, along and across
+
+
+def long_armed(skeleton: Skeleton, scales: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """(K, 2) ``scales`` with the arms grown longer (`LONG_ARMS`, along) and the hands with their fingers bigger
+    (`BIG_HANDS`, both ways), alike on both sides."""
+    out = scales.copy()
+    arms = [skeleton.index(f"mixamorig:{side}{b}") for side in ("Left", "Right") for b in ("Arm", "ForeArm")]
+    out[arms, 0] *= np.exp(rng.uniform(*np.log(LONG_ARMS)))
+    out[np.concatenate(skeleton.hands)] *= np.exp(rng.uniform(*np.log(BIG_HANDS)))
+    return out
+
+
 class AnnyBodies:
     """The MPFB2 body from `anny` with its 52-bone `mixamo` rig, in our standard bone order and axes.
 

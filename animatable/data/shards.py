@@ -177,4 +177,4 @@ def real_config(config: SampleConfig, stylise: float = 0.0) -> SampleConfig:
     and short-legged builds, rigid cutting and animal parts assume anny's joint placement; the accessories are sized
     for anny's body in metres)."""
     return replace(config, stylise=stylise, chibi=0.0, short_legged=0.0, segmented=0.0, animal_parts=0.0,
-                   joint_shift=0.0, accessories=0.0)
+                   joint_shift=0.0, long_arms=0.0, accessories=0.0)

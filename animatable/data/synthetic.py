@@ -13,7 +13,7 @@ from ..geometry.sampling import face_normals, interpolate, sample_surface
 from ..geometry.skinning import linear_blend
 from ..skeleton import load_skeleton
 from .accessories import animal_parts, chain_tubes, dressed, mittens, segmented
-from .bodies import Body, on_the_floor, random_bone_scales, rest_local, shifted_joints, stylised
+from .bodies import Body, long_armed, on_the_floor, random_bone_scales, rest_local, shifted_joints, stylised
 from .poses import PoseLibrary, random_pose
 
 
@@ -30,6 +30,7 @@ class SampleConfig:
     animal_parts: float = 0.0       # share of samples grown ears and a tail weighted to the head and hips
     segmented: float = 0.0          # share of samples cut into rigid pieces, one per bone (data.accessories.segmented)
     joint_shift: float = 0.0        # share of samples whose elbows, knees and spine joints move along their chains
+    long_arms: float = 0.0          # share of samples with long arms and big hands (data.bodies.long_armed)
     extra_bones: bool = False       # grow ears and a tail (the ears-tail skeleton, for the extra-bone fine-tune)
     motion_fraction: float = 0.5    # share of posed samples taking a frame of a motion clip (when a library is given)
     pool: int = 0                   # more surface samples, for hierarchical sampling near the hands (drawn from a
@@ -87,6 +88,8 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
         scales = random_bone_scales(skeleton, rng, strength=config.stylise * np.sqrt(rng.random()))  # skewed to strong
     if config.joint_shift and rng.random() < config.joint_shift:
         scales = shifted_joints(skeleton, scales, rng)
+    if config.long_arms and rng.random() < config.long_arms:
+        scales = long_armed(skeleton, scales, rng)
     body = stylised(body, scales)
     if config.segmented and rng.random() < config.segmented:
         body = segmented(body, rng)
