@@ -522,3 +522,24 @@ def test_shifted_joints_move_elbows_and_knees_along_a_kept_reach(body):
         assert np.isclose(left, right) and abs(reach / plain_reach - 1) < 0.25
         got.append(left)
     assert np.ptp(got) > 0.5 * base_share and min(got) < base_share - 0.1 < base_share + 0.05 < max(got)
+
+
+def test_long_armed_grows_the_arms_and_the_whole_hand(body):
+    """`long_armed` lengthens both arms alike and grows each hand with its fingers both ways; other bones keep
+    their scales."""
+    from animatable.data.bodies import BIG_HANDS, LONG_ARMS, long_armed
+
+    rng = np.random.default_rng(10)
+    s = body.skeleton
+    plain = random_bone_scales(s, rng)
+    grown = long_armed(s, plain, rng)
+    ratio = grown / plain
+    arms = [s.index(f"mixamorig:{side}{b}") for side in ("Left", "Right") for b in ("Arm", "ForeArm")]
+    hands = np.concatenate(s.hands)
+    assert np.allclose(ratio[arms, 0], ratio[arms[0], 0]) and LONG_ARMS[0] <= ratio[arms[0], 0] <= LONG_ARMS[1]
+    assert np.allclose(ratio[arms, 1], 1)
+    assert np.allclose(ratio[hands], ratio[hands[0], 0]) and BIG_HANDS[0] <= ratio[hands[0], 0] <= BIG_HANDS[1]
+    rest = np.setdiff1d(np.arange(s.n_bones), np.concatenate([arms, hands]))
+    assert np.allclose(ratio[rest], 1)
+    wide = stylised(body, grown)
+    assert np.ptp(wide.vertices[:, 0]) > np.ptp(stylised(body, plain).vertices[:, 0]) * 1.1
