@@ -169,13 +169,13 @@ def shifted_joints(skeleton: Skeleton, scales: np.ndarray, rng: np.random.Genera
     """(K, 2) ``scales`` with the elbows, knees and spine joints moved along their chains (`JOINT_SHIFTS`,
     `SPINE_SHIFT`), alike on both sides; the scales across the bones are kept."""
     out = scales.copy()
-    bare = [n.split(":")[-1].replace("Left", "").replace("Right", "") for n in skeleton.names]
+    bare = np.array([n.split(":")[-1].replace("Left", "").replace("Right", "") for n in skeleton.names])
     for (upper, lower), (lo, hi) in JOINT_SHIFTS.items():
         r = np.exp(rng.uniform(np.log(lo), np.log(hi)))
-        for k, b in enumerate(bare):
-            out[k, 0] *= r if b == upper else 1 / r if b == lower else 1.0
-    spine = [k for k, b in enumerate(bare) if b in ("Hips", "Spine", "Spine1", "Spine2")]
-    f = rng.uniform(np.log(SPINE_SHIFT[0]), np.log(SPINE_SHIFT[1]), len(spine))
+        out[bare == upper, 0] *= r
+        out[bare == lower, 0] /= r
+    spine = np.isin(bare, ("Hips", "Spine", "Spine1", "Spine2"))
+    f = rng.uniform(np.log(SPINE_SHIFT[0]), np.log(SPINE_SHIFT[1]), spine.sum())
     out[spine, 0] *= np.exp(f - f.mean())
     return out
 
