@@ -134,6 +134,11 @@ BUILDS = {"plain": (LENGTHS, {}), "chibi": (CHIBI_LENGTHS, CHIBI_LIMB_WIDTHS),
           "short-legged": (SHORT_LEGGED_LENGTHS, SHORT_LEGGED_LIMB_WIDTHS)}
 
 
+def sideless_names(skeleton: Skeleton) -> np.ndarray:
+    """(K,) bone names without the rig prefix and side: "mixamorig:LeftForeArm" -> "ForeArm"."""
+    return np.array([n.split(":")[-1].replace("Left", "").replace("Right", "") for n in skeleton.names])
+
+
 def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: float = 1.0,
                        build: str = "plain") -> np.ndarray:
     """(K, 2) per-bone scales along and across each bone for a random cartoon character, symmetric left/right.
@@ -149,8 +154,7 @@ def random_bone_scales(skeleton: Skeleton, rng: np.random.Generator, strength: f
     width = {g: length[g] * (pick(*WIDTHS[g]) if g in WIDTHS else 1.0) for g in LENGTHS}
     width.update({g: pick(*r) for g, r in limb_widths.items()})             # absolute: not thinner for being short
     out = np.ones((skeleton.n_bones, 2))
-    for k, name in enumerate(skeleton.names):
-        bare = name.split(":")[-1].replace("Left", "").replace("Right", "")
+    for k, bare in enumerate(sideless_names(skeleton)):
         group = BONE_GROUPS.get(bare)
         if group is not None:
             out[k] = length[group], width[bare if bare in width else group]  # a bone of its own width (Hips)
@@ -169,7 +173,7 @@ def shifted_joints(skeleton: Skeleton, scales: np.ndarray, rng: np.random.Genera
     """(K, 2) ``scales`` with the elbows, knees and spine joints moved along their chains (`JOINT_SHIFTS`,
     `SPINE_SHIFT`), alike on both sides; the scales across the bones are kept."""
     out = scales.copy()
-    bare = np.array([n.split(":")[-1].replace("Left", "").replace("Right", "") for n in skeleton.names])
+    bare = sideless_names(skeleton)
     for (upper, lower), (lo, hi) in JOINT_SHIFTS.items():
         r = np.exp(rng.uniform(np.log(lo), np.log(hi)))
         out[bare == upper, 0] *= r
@@ -180,8 +184,8 @@ def shifted_joints(skeleton: Skeleton, scales: np.ndarray, rng: np.random.Genera
     return out
 
 
-# long arms with big hands: the dev set's robot spans 1.45 times its height hand to hand, its fists a fifth of its
-# height long, where anny's plain draws rarely pass 1.2; read at the wrong width, its torso came out 9 % of its
+# long arms with big hands: the dev set's robot spans 1.46 times its height hand to hand, its fists a fifth of its
+# height long, where anny's plain draws pass 1.2 in 5 % (benchmarks/results/proportions.md, "width"); read at the wrong width, its torso came out 9 % of its
 # height too low, and 0.4 % off once its hands were cut away (a development script)
 LONG_ARMS = (1.15, 1.6)     # the upper arm's and forearm's length factor
 BIG_HANDS = (1.4, 2.6)      # the hand's and fingers' size factor, along and across
