@@ -185,8 +185,8 @@ def shifted_joints(skeleton: Skeleton, scales: np.ndarray, rng: np.random.Genera
 
 
 # long arms with big hands: the dev set's robot spans 1.46 times its height hand to hand, its fists a fifth of its
-# height long, where anny's plain draws pass 1.2 in 5 % (benchmarks/results/proportions.md, "width"); read at the wrong width, its torso came out 9 % of its
-# height too low, and 0.4 % off once its hands were cut away (a development script)
+# height long, where anny's plain draws pass 1.2 in 5 % (benchmarks/results/proportions.md, "width"); its torso
+# came out 9 % of its height too low, and 0.4 % off once its hands were cut away (a development script)
 LONG_ARMS = (1.15, 1.6)     # the upper arm's and forearm's length factor
 BIG_HANDS = (1.4, 2.6)      # the hand's and fingers' size factor, along and across
 

@@ -174,7 +174,7 @@ class OnTheFlyDataset(torch.utils.data.IterableDataset):
 def real_config(config: SampleConfig, stylise: float = 0.0) -> SampleConfig:
     """The sample config for a real rigged character: posed as drawn, but as it is made — its own clothes, and its
     own proportions unless ``stylise`` > 0 gives it the plain build's cartoon proportions at that strength (chibi
-    and short-legged builds, shifted joints, long arms, rigid cutting and animal parts assume anny's joint placement; the accessories are sized
-    for anny's body in metres)."""
+    and short-legged builds, shifted joints, long arms, rigid cutting and animal parts assume anny's joint
+    placement; the accessories are sized for anny's body in metres)."""
     return replace(config, stylise=stylise, chibi=0.0, short_legged=0.0, segmented=0.0, animal_parts=0.0,
                    joint_shift=0.0, long_arms=0.0, accessories=0.0)
