@@ -3,7 +3,8 @@ input's own frame. The shape is encoded once; its mirror image rides in the same
 averaged (left and right swapped back) — their disagreement per bone is the confidence the report gives. Where
 weights are asked for, they are decoded at up to DECODED_QUERIES of the query points; there each limb and finger
 joint (not the torso's, neck's and head's: NETWORK_JOINTS) moves to the centroid of its parent's and its own weight
-boundary (`geometry.joints`; MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on
+boundary (`geometry.joints`; the upper arms and legs, knees and toes only part of the way there: READ_OFF_SHARE;
+MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on
 the bones so placed (`skinning.proximity`), and every other query point blends its nearest decoded ones. Weights with
 hand samples (`ModelConfig.hand_points`, paper §3.3) read the shape twice: the second time with more samples about
 each hand the first reading found; that reading gives the weights and the hands' bones, the first the others."""
@@ -17,6 +18,7 @@ import numpy as np
 import torch
 
 from .data.batches import hand_balls, hand_latent_indices, latent_indices, pool_size, unit_frame, with_hands
+from .data.bodies import sideless_names
 from .geometry.dual_quaternions import dq_to_matrix
 from .geometry.joints import joints_from_weights
 from .geometry.sampling import nearest_blend, spacing, spread_subset
@@ -41,6 +43,12 @@ MIRROR = np.diag([-1.0, 1.0, 1.0])
 # them too (benchmarks/joint_readoff.py: with the ninth weights, neck 2.2 -> 2.0 and head 2.6 -> 2.1 % of height on
 # synthetic seed 30,000; the dev set's rest inputs 4.3 -> 4.0 and 4.4 -> 3.9).
 NETWORK_JOINTS = ("Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "LeftShoulder", "RightShoulder")
+# How far the other joints move from the network's joint to the one read off the weights, by bone without its side
+# (1 for the rest: forearms, hands, feet, fingers, extra bones). Where both readings err about alike and apart, a mix
+# beats either: chosen per bone on held-out synthetic seed 20,000 from 0, ¼, ½, ¾, 1 (body joints 2.73 -> 2.66 % of
+# height, twelfth weights), then checked on seed 30,000 (2.48 -> 2.39) and the dev set (3.45 -> 3.41 rest, 5.06 ->
+# 5.04 posed; benchmarks/joint_readoff.py).
+READ_OFF_SHARE = {"Arm": 0.5, "UpLeg": 0.5, "Leg": 0.75, "ToeBase": 0.75}
 REACH = 0.5                         # a boundary ring's radius may be at most this share of the longer of its two bones
 ENTROPY_QUERIES = 1024              # the turn search scores the weights' entropy at this many samples
 ENTROPY_BATCH = 8                   # turns encoded together
@@ -69,7 +77,7 @@ class Predictor:
     def __init__(self, model: Rigger, orienter: "Predictor | None" = None):
         self.model, self.skeleton = model, model.skeleton
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
-        self.read_off = np.array([n.split(":")[-1] not in NETWORK_JOINTS for n in self.skeleton.names])  # (K,)
+        self.read_off = read_off_shares(self.skeleton)                            # (K,) in [0, 1]
         self.orienter = orienter or self                                           # settles up and facing (ORIENTERS)
 
     @classmethod
@@ -183,8 +191,9 @@ class Predictor:
 
     def _read_off(self, points: np.ndarray, queries: np.ndarray, weights: np.ndarray, heads: np.ndarray,
                   tails: np.ndarray):
-        """Heads and tails (K, 3) with the joints read off the weights (Q, K) at the queries (Q, 3) that lie on the
-        sampled surface (points (N, 3)), so floaters do not pull them: a bone's tail is its connected child's new
+        """Heads and tails (K, 3) with the joints moved their `read_off` share of the way to those read off the
+        weights (Q, K) at the queries (Q, 3) that lie on the sampled surface (points (N, 3)), so floaters do not pull
+        them: a bone's tail is its connected child's new
         head, other tails move with their own head."""
         from scipy.spatial import cKDTree
 
@@ -193,7 +202,8 @@ class Predictor:
         pick = np.flatnonzero(tree.query(queries, distance_upper_bound=4 * spacing(tree, points))[0] < np.inf)
         length = np.linalg.norm(tails - heads, axis=1)                           # (K,) predicted bone lengths
         reach = np.maximum(length, np.where(s.parents >= 0, length[np.maximum(s.parents, 0)], 0.0))
-        new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, self.read_off, REACH * reach)
+        new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, self.read_off > 0, REACH * reach)
+        new = heads + self.read_off[:, None] * (new - heads)                    # each joint its share of the way
         tails = tails + (new - heads)
         child = np.flatnonzero(s.connected & (s.parents >= 0))                    # one connected child per bone at most
         tails[s.parents[child]] = new[child]
@@ -226,6 +236,14 @@ class Predictors:
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]
+
+
+def read_off_shares(skeleton: Skeleton) -> np.ndarray:
+    """(K,) how far each joint moves from the network's to the one read off the weights: 0 for NETWORK_JOINTS,
+    READ_OFF_SHARE by bone, else 1."""
+    plain = sideless_names(skeleton)
+    return np.array([0.0 if n.split(":")[-1] in NETWORK_JOINTS else READ_OFF_SHARE.get(b, 1.0)
+                     for n, b in zip(skeleton.names, plain)])
 
 
 def decoded_rows(n: int) -> np.ndarray:

@@ -1,8 +1,9 @@
-"""Joints read off the learned weights (`geometry.joints`) against the network's own joint regression, bone by bone,
-on held-out synthetic characters and the dev set's real humanoids (rest and posed inputs, as `eval.real` makes
-them): what `predict.NETWORK_JOINTS` is chosen from. Each input is read once with every joint read off where its
-weight boundary is clear; a bone without a clear boundary (the root, and rings too wide for the bone) keeps the
-network's joint in both columns.
+"""Joints read off the learned weights (`geometry.joints`) against the network's own joint regression, and mixes
+of the two, bone by bone, on held-out synthetic characters and the dev set's real humanoids (rest and posed inputs,
+as `eval.real` makes them): what `predict.NETWORK_JOINTS` and `predict.READ_OFF_SHARE` are chosen from. Each input
+is read once with every joint read off where its weight boundary is clear; a bone without a clear boundary (the
+root, and rings too wide for the bone) keeps the network's joint in every column. A share s puts the joint at
+network + s · (read off − network); the best of SHARES is found per bone, left and right pooled.
 
     .venv/bin/python benchmarks/joint_readoff.py [--weights animatable/weights/fine_cpu.pt] [--synthetic 40]
         [--seed 20000] [--data ../shared/data/characters/humanoid]   # writes results/joint_readoff[_SEED].md
@@ -23,21 +24,29 @@ from animatable.eval.real import real_inputs
 from animatable.predict import NETWORK_JOINTS, WEIGHTS, Predictor
 from tables import DEV_SET, synthetic_samples, write_results
 
+SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
-def errors(predictor: Predictor, cases) -> np.ndarray:
-    """(2, C, K) head errors in % of height, the network's joints then those read off its weights, for cases of
-    (points, normals, queries, true heads, bone mask, height, pool of more samples or None); NaN where a bone is missing."""
-    shipped, out = predictor.read_off.copy(), []
-    predictor.read_off[:] = True
+
+def readings(predictor: Predictor, cases) -> tuple[np.ndarray, np.ndarray]:
+    """For cases of (points, normals, queries, true heads, bone mask, height, pool of more samples or None): the
+    network's and the read-off heads' offsets from the truth in % of height, (2, C, K, 3), and the bone masks (C, K)."""
+    shipped, out, masks = predictor.read_off.copy(), [], []
+    predictor.read_off[:] = 1.0
     try:
         for points, normals, queries, truth, mask, height, pool in cases:
             p = predictor(points, normals, queries, pool=pool)
-            e = np.stack([np.linalg.norm(p.regressed - truth, axis=1), np.linalg.norm(p.heads - truth, axis=1)])
-            e[:, ~mask] = np.nan
-            out.append(100 * e / height)
+            out.append(100 * np.stack([p.regressed - truth, p.heads - truth]) / height)
+            masks.append(mask)
     finally:
         predictor.read_off[:] = shipped
-    return np.stack(out, 1)
+    return np.stack(out, 1), np.stack(masks)
+
+
+def errors(offsets: np.ndarray, masks: np.ndarray, share: np.ndarray) -> np.ndarray:
+    """(C, K) head errors with each bone's joint its ``share`` (K,) of the way from the network's to the read-off
+    one; NaN where a bone is missing."""
+    e = np.linalg.norm(offsets[0] + share[:, None] * (offsets[1] - offsets[0]), axis=-1)
+    return np.where(masks, e, np.nan)
 
 
 def main():
@@ -58,25 +67,29 @@ def main():
         for body, mask, kind, x, vertices, _ in real_inputs(args.data, predictor.n_points, pool=predictor.n_pool):
             sets.setdefault(f"real {kind}", []).append((x["points"], x["normals"], vertices, x["heads"], mask,
                                                         float(np.ptp(body.vertices[:, 1])), sample_pool(x)))
-    E = {name: errors(predictor, cases) for name, cases in sets.items()}     # (2, C, K) each
-    used = ~predictor.read_off                                                # (K,) bones that keep the network's joint
-    body = ~s.fingers
+    R = {name: readings(predictor, cases) for name, cases in sets.items()}
+    K, mirror, body = len(s.names), s.mirror_index(), ~s.fingers
+    E = {name: np.stack([np.nanmean(errors(*r, np.full(K, a)), 0) for a in SHARES]) for name, r in R.items()}  # (S, K)
+    shipped = predictor.read_off
     lines = ["# Joints read off the weights against the network's own", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/joint_readoff.py "
              f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}`. Mean bone-head error, % of "
-             f"height, the network's joint / the one read off its weights; **bold**: the one `animatable rig` uses "
-             f"(`predict.NETWORK_JOINTS` keep the network's). Inputs: " +
-             ", ".join(f"{name} {len(cases)}" for name, cases in sets.items()) + ".", "",
-             "| bone | " + " | ".join(E) + " |", "|---|" + "---|" * len(E)]
-    cell = lambda e, k: " / ".join(f"**{v:.2f}**" if j == (0 if used[k] else 1) else f"{v:.2f}"
-                                   for j, v in enumerate(np.nanmean(e[:, :, k], axis=1)))
+             f"height: the network's joint / the one read off its weights / the joint `animatable rig` places "
+             f"(`predict.READ_OFF_SHARE` of the way from the first to the second; `predict.NETWORK_JOINTS` keep the "
+             f"network's), then the share of {', '.join(map(str, SHARES))} that would be best (left and right pooled). "
+             f"Inputs: " + ", ".join(f"{name} {len(cases)}" for name, cases in sets.items()) + ".", "",
+             "| bone | shipped share | " + " | ".join(E) + " |", "|---|---|" + "---|" * len(E)]
+    at = {name: np.nanmean(errors(*r, shipped), 0) for name, r in R.items()}                        # (K,)
+    best = lambda e, k: SHARES[int(np.nanargmin(e[:, k] + e[:, mirror[k]]))]
     for k in np.flatnonzero(body):
-        lines.append(f"| {s.names[k].split(':')[-1]} | " + " | ".join(cell(e, k) for e in E.values()) + " |")
-    mean = lambda e, pick: f"{np.nanmean(np.where(pick[None], e[0], e[1])[:, body]):.2f}"
-    for label, pick in (("body, all the network's", np.ones_like(used)), ("body, all read off", np.zeros_like(used)),
-                        ("**body, as `animatable rig`**", used)):
-        lines.append(f"| {label} | " + " | ".join(mean(e, pick) for e in E.values()) + " |")
-    lines += ["", f"Body means pool every (input, bone) pair; fingers (read off) are left out. "
+        lines.append(f"| {s.names[k].split(':')[-1]} | {shipped[k]:g} | " + " | ".join(
+            f"{e[0, k]:.2f} / {e[-1, k]:.2f} / **{at[name][k]:.2f}**, {best(e, k):g}" for name, e in E.items()) + " |")
+    mean = lambda r, share: f"{np.nanmean(errors(*r, share)[:, body]):.2f}"
+    for label, share in (("body, all the network's", np.zeros(K)), ("body, all read off", np.ones(K)),
+                         ("body, read off but NETWORK_JOINTS", np.where(shipped > 0, 1.0, 0.0)),
+                         ("**body, as `animatable rig`**", shipped)):
+        lines.append(f"| {label} | | " + " | ".join(mean(r, share) for r in R.values()) + " |")
+    lines += ["", f"Body means pool every (input, bone) pair; fingers are left out. "
               f"NETWORK_JOINTS: {', '.join(NETWORK_JOINTS)}."]
     write_results("joint_readoff" + ("" if args.seed == 20_000 else f"_{args.seed}"), lines)
 

@@ -143,6 +143,31 @@ def test_one_reading_rigs_every_weight_source_as_rigging_anew_does():
         assert set(a.report["timings"]) == {"weights", "unpose"} and set(b.report["timings"]) >= {"sample", "network"}
 
 
+def test_joints_move_their_share_of_the_way_to_those_read_off_the_weights():
+    """Upper arms and legs, knees and toes sit part of the way from the network's joint to the weight boundary's
+    centre (READ_OFF_SHARE), the torso at the network's, the forearms, hands and fingers at the boundary."""
+    from animatable.predict import NETWORK_JOINTS, READ_OFF_SHARE, Predictor
+    from animatable.rigging import surface_samples
+
+    character = read_character(SAMPLE)
+    points, normals = surface_samples(character, 8192, np.random.default_rng(0))
+    full, mixed = Predictor.load(), Predictor.load()
+    full.read_off[:] = 1.0
+    a, b = (p(points, normals, character.points) for p in (full, mixed))
+    assert np.allclose(a.regressed, b.regressed)                                    # the same network reading
+    share = dict(zip(mixed.skeleton.names, mixed.read_off))
+    assert share["mixamorig:LeftArm"] == share["mixamorig:RightUpLeg"] == READ_OFF_SHARE["Arm"] == 0.5
+    assert share["mixamorig:LeftHand"] == share["mixamorig:RightHandIndex2"] == 1.0
+    name = np.array([n.split(":")[-1] for n in mixed.skeleton.names])
+    torso = np.isin(name, NETWORK_JOINTS)
+    assert np.allclose(b.heads[torso], b.regressed[torso]) and not share["mixamorig:Hips"]
+    limbs = np.isin(name, ["LeftArm", "RightArm", "LeftLeg", "RightLeg", "LeftForeArm", "RightHand"])
+    moved = limbs & (np.linalg.norm(a.heads - a.regressed, axis=1) > 1e-4)          # a clear boundary there
+    assert moved.sum() >= 4
+    expected = a.regressed + mixed.read_off[:, None] * (a.heads - a.regressed)
+    assert np.allclose(b.heads[moved], expected[moved], atol=1e-6)
+
+
 def test_motion_report_and_api(tmp_path, sample_rig):
     _, report = sample_rig
     assert len(report["bones"]) == 52
