@@ -3,8 +3,8 @@ input's own frame. The shape is encoded once; its mirror image rides in the same
 averaged (left and right swapped back) — their disagreement per bone is the confidence the report gives. Where
 weights are asked for, they are decoded at up to DECODED_QUERIES of the query points; there each limb and finger
 joint (not the torso's, neck's and head's: NETWORK_JOINTS) moves to the centroid of its parent's and its own weight
-boundary (`geometry.joints`; the upper arms and legs, knees and toes only part of the way there: READ_OFF_SHARE;
-MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on
+boundary (`geometry.joints`; the upper arms and legs, knees and toes only part of the way there where the two
+agree: READ_OFF_SHARE; MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on
 the bones so placed (`skinning.proximity`), and every other query point blends its nearest decoded ones. Weights with
 hand samples (`ModelConfig.hand_points`, paper §3.3) read the shape twice: the second time with more samples about
 each hand the first reading found; that reading gives the weights and the hands' bones, the first the others."""
@@ -46,9 +46,14 @@ NETWORK_JOINTS = ("Hips", "Spine", "Spine1", "Spine2", "Neck", "Head", "LeftShou
 # How far the other joints move from the network's joint to the one read off the weights, by bone without its side
 # (1 for the rest: forearms, hands, feet, fingers, extra bones). Where both readings err about alike and apart, a mix
 # beats either: chosen per bone on held-out synthetic seed 20,000 from 0, ¼, ½, ¾, 1 (body joints 2.73 -> 2.66 % of
-# height, twelfth weights), then checked on seed 30,000 (2.48 -> 2.39) and the dev set (3.45 -> 3.41 rest, 5.06 ->
-# 5.04 posed; benchmarks/joint_readoff.py).
+# height, twelfth weights), then checked on seed 30,000 (2.48 -> 2.39 with the gate below) and the dev set (3.45 ->
+# 3.39 rest, 5.06 -> 5.05 posed; benchmarks/joint_readoff.py).
 READ_OFF_SHARE = {"Arm": 0.5, "UpLeg": 0.5, "Leg": 0.75, "ToeBase": 0.75}
+# ... but only where the two readings agree within this share of the samples' longest side, as they do in 95-97 % of
+# held-out synthetic cases (95th percentile 0.056 and 0.049 on seeds 20,000 and 30,000): further apart, one of them
+# is badly wrong, more often the network's (the dev set's cyberpunk character: its thighs' heads 10 % of the height
+# off, 3 % read off, 6 % mixed), and the joint goes all the way.
+READ_OFF_AGREE = 0.06
 REACH = 0.5                         # a boundary ring's radius may be at most this share of the longer of its two bones
 ENTROPY_QUERIES = 1024              # the turn search scores the weights' entropy at this many samples
 ENTROPY_BATCH = 8                   # turns encoded together
@@ -191,10 +196,9 @@ class Predictor:
 
     def _read_off(self, points: np.ndarray, queries: np.ndarray, weights: np.ndarray, heads: np.ndarray,
                   tails: np.ndarray):
-        """Heads and tails (K, 3) with the joints moved their `read_off` share of the way to those read off the
-        weights (Q, K) at the queries (Q, 3) that lie on the sampled surface (points (N, 3)), so floaters do not pull
-        them: a bone's tail is its connected child's new
-        head, other tails move with their own head."""
+        """Heads and tails (K, 3) with the joints moved their share (`joint_shares`) of the way to those read off
+        the weights (Q, K) at the queries (Q, 3) that lie on the sampled surface (points (N, 3)), so floaters do not
+        pull them: a bone's tail is its connected child's new head, other tails move with their own head."""
         from scipy.spatial import cKDTree
 
         s = self.skeleton
@@ -203,7 +207,8 @@ class Predictor:
         length = np.linalg.norm(tails - heads, axis=1)                           # (K,) predicted bone lengths
         reach = np.maximum(length, np.where(s.parents >= 0, length[np.maximum(s.parents, 0)], 0.0))
         new = joints_from_weights(queries[pick], weights[pick], s.parents, heads, self.read_off > 0, REACH * reach)
-        new = heads + self.read_off[:, None] * (new - heads)                    # each joint its share of the way
+        share = joint_shares(self.read_off, heads, new, np.ptp(points, axis=0).max())
+        new = heads + share[:, None] * (new - heads)                            # each joint its share of the way
         tails = tails + (new - heads)
         child = np.flatnonzero(s.connected & (s.parents >= 0))                    # one connected child per bone at most
         tails[s.parents[child]] = new[child]
@@ -244,6 +249,13 @@ def read_off_shares(skeleton: Skeleton) -> np.ndarray:
     plain = sideless_names(skeleton)
     return np.array([0.0 if n.split(":")[-1] in NETWORK_JOINTS else READ_OFF_SHARE.get(b, 1.0)
                      for n, b in zip(skeleton.names, plain)])
+
+
+def joint_shares(shares: np.ndarray, network: np.ndarray, read: np.ndarray, size: float) -> np.ndarray:
+    """(K,) how far each joint goes from the ``network``'s (K, 3) to the one ``read`` off the weights (K, 3):
+    its ``shares`` (K,) where the two lie within READ_OFF_AGREE · ``size`` (the samples' longest side), else all
+    the way."""
+    return np.where(np.linalg.norm(read - network, axis=1) <= READ_OFF_AGREE * size, shares, np.sign(shares))
 
 
 def decoded_rows(n: int) -> np.ndarray:

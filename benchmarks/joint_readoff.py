@@ -21,32 +21,43 @@ import torch
 from animatable.data.batches import sample_pool
 from animatable.data.synthetic import SampleConfig
 from animatable.eval.real import real_inputs
-from animatable.predict import NETWORK_JOINTS, WEIGHTS, Predictor
+from animatable.predict import NETWORK_JOINTS, READ_OFF_AGREE, WEIGHTS, Predictor, joint_shares
 from tables import DEV_SET, synthetic_samples, write_results
 
 SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 
-def readings(predictor: Predictor, cases) -> tuple[np.ndarray, np.ndarray]:
+def readings(predictor: Predictor, cases) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For cases of (points, normals, queries, true heads, bone mask, height, pool of more samples or None): the
-    network's and the read-off heads' offsets from the truth in % of height, (2, C, K, 3), and the bone masks (C, K)."""
-    shipped, out, masks = predictor.read_off.copy(), [], []
+    network's and the read-off heads' offsets from the truth in % of height, (2, C, K, 3), the bone masks (C, K),
+    and the samples' longest side in % of height (C,)."""
+    shipped, out, masks, sizes = predictor.read_off.copy(), [], [], []
     predictor.read_off[:] = 1.0
     try:
         for points, normals, queries, truth, mask, height, pool in cases:
             p = predictor(points, normals, queries, pool=pool)
             out.append(100 * np.stack([p.regressed - truth, p.heads - truth]) / height)
             masks.append(mask)
+            sizes.append(100 * np.ptp(points, axis=0).max() / height)
     finally:
         predictor.read_off[:] = shipped
-    return np.stack(out, 1), np.stack(masks)
+    return np.stack(out, 1), np.stack(masks), np.array(sizes)
 
 
-def errors(offsets: np.ndarray, masks: np.ndarray, share: np.ndarray) -> np.ndarray:
+def errors(offsets: np.ndarray, masks: np.ndarray, sizes: np.ndarray, share: np.ndarray, gate: bool = True) -> np.ndarray:
     """(C, K) head errors with each bone's joint its ``share`` (K,) of the way from the network's to the read-off
-    one; NaN where a bone is missing."""
-    e = np.linalg.norm(offsets[0] + share[:, None] * (offsets[1] - offsets[0]), axis=-1)
+    one — with ``gate``, all the way where the two disagree by more than `predict.READ_OFF_AGREE` of the size, as
+    `animatable rig` does it (`predict.joint_shares`); NaN where a bone is missing."""
+    shares = np.stack([joint_shares(share, o[0], o[1], size) if gate else share
+                       for o, size in zip(offsets.transpose(1, 0, 2, 3), sizes)])             # (C, K)
+    e = np.linalg.norm(offsets[0] + shares[..., None] * (offsets[1] - offsets[0]), axis=-1)
     return np.where(masks, e, np.nan)
+
+
+def disagreement(offsets: np.ndarray, masks: np.ndarray, sizes: np.ndarray, bones: np.ndarray) -> np.ndarray:
+    """The two readings' distance in shares of the samples' longest side, over every case's ``bones`` (K,) it has."""
+    d = np.linalg.norm(offsets[1] - offsets[0], axis=-1) / sizes[:, None]                      # (C, K)
+    return d[masks & bones[None]]
 
 
 def main():
@@ -69,14 +80,17 @@ def main():
                                                         float(np.ptp(body.vertices[:, 1])), sample_pool(x)))
     R = {name: readings(predictor, cases) for name, cases in sets.items()}
     K, mirror, body = len(s.names), s.mirror_index(), ~s.fingers
-    E = {name: np.stack([np.nanmean(errors(*r, np.full(K, a)), 0) for a in SHARES]) for name, r in R.items()}  # (S, K)
+    E = {name: np.stack([np.nanmean(errors(*r, np.full(K, a), gate=False), 0) for a in SHARES])
+         for name, r in R.items()}                                                                 # (S, K) each
     shipped = predictor.read_off
     lines = ["# Joints read off the weights against the network's own", "",
              f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/joint_readoff.py "
              f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}`. Mean bone-head error, % of "
              f"height: the network's joint / the one read off its weights / the joint `animatable rig` places "
              f"(`predict.READ_OFF_SHARE` of the way from the first to the second; `predict.NETWORK_JOINTS` keep the "
-             f"network's), then the share of {', '.join(map(str, SHARES))} that would be best (left and right pooled). "
+             f"network's; all the way where the two disagree by more than `predict.READ_OFF_AGREE` = {READ_OFF_AGREE} "
+             f"of the samples' longest side), then the share of {', '.join(map(str, SHARES))} that would be best "
+             f"without that gate (left and right pooled). "
              f"Inputs: " + ", ".join(f"{name} {len(cases)}" for name, cases in sets.items()) + ".", "",
              "| bone | shipped share | " + " | ".join(E) + " |", "|---|---|" + "---|" * len(E)]
     at = {name: np.nanmean(errors(*r, shipped), 0) for name, r in R.items()}                        # (K,)
@@ -86,9 +100,15 @@ def main():
             f"{e[0, k]:.2f} / {e[-1, k]:.2f} / **{at[name][k]:.2f}**, {best(e, k):g}" for name, e in E.items()) + " |")
     mean = lambda r, share: f"{np.nanmean(errors(*r, share)[:, body]):.2f}"
     for label, share in (("body, all the network's", np.zeros(K)), ("body, all read off", np.ones(K)),
-                         ("body, read off but NETWORK_JOINTS", np.where(shipped > 0, 1.0, 0.0)),
-                         ("**body, as `animatable rig`**", shipped)):
+                         ("body, read off but NETWORK_JOINTS", np.where(shipped > 0, 1.0, 0.0))):
         lines.append(f"| {label} | | " + " | ".join(mean(r, share) for r in R.values()) + " |")
+    ungated = lambda r: f"{np.nanmean(errors(*r, shipped, gate=False)[:, body]):.2f}"
+    lines.append("| body, READ_OFF_SHARE everywhere | | " + " | ".join(ungated(r) for r in R.values()) + " |")
+    lines.append("| **body, as `animatable rig`** | | " + " | ".join(mean(r, shipped) for r in R.values()) + " |")
+    mixed = (shipped > 0) & (shipped < 1)
+    cut = lambda r: " / ".join(f"{v:.3f}" for v in np.percentile(disagreement(*r, mixed), (50, 90, 95, 99)))
+    lines.append("| the two readings apart on the mixed bones, share of the longest side: 50th / 90th / 95th / 99th "
+                 "percentile | | " + " | ".join(cut(r) for r in R.values()) + " |")
     lines += ["", f"Body means pool every (input, bone) pair; fingers are left out. "
               f"NETWORK_JOINTS: {', '.join(NETWORK_JOINTS)}."]
     write_results("joint_readoff" + ("" if args.seed == 20_000 else f"_{args.seed}"), lines)

@@ -145,8 +145,9 @@ def test_one_reading_rigs_every_weight_source_as_rigging_anew_does():
 
 def test_joints_move_their_share_of_the_way_to_those_read_off_the_weights():
     """Upper arms and legs, knees and toes sit part of the way from the network's joint to the weight boundary's
-    centre (READ_OFF_SHARE), the torso at the network's, the forearms, hands and fingers at the boundary."""
-    from animatable.predict import NETWORK_JOINTS, READ_OFF_SHARE, Predictor
+    centre (READ_OFF_SHARE) where the two agree, the torso at the network's, the forearms, hands and fingers at the
+    boundary; a joint read far from the network's goes all the way."""
+    from animatable.predict import NETWORK_JOINTS, READ_OFF_SHARE, Predictor, joint_shares
     from animatable.rigging import surface_samples
 
     character = read_character(SAMPLE)
@@ -164,8 +165,13 @@ def test_joints_move_their_share_of_the_way_to_those_read_off_the_weights():
     limbs = np.isin(name, ["LeftArm", "RightArm", "LeftLeg", "RightLeg", "LeftForeArm", "RightHand"])
     moved = limbs & (np.linalg.norm(a.heads - a.regressed, axis=1) > 1e-4)          # a clear boundary there
     assert moved.sum() >= 4
-    expected = a.regressed + mixed.read_off[:, None] * (a.heads - a.regressed)
+    share = joint_shares(mixed.read_off, a.regressed, a.heads, np.ptp(points, axis=0).max())
+    expected = a.regressed + share[:, None] * (a.heads - a.regressed)
     assert np.allclose(b.heads[moved], expected[moved], atol=1e-6)
+    far = a.regressed + [[0.0, 0.07, 0.0]]                                          # 7 % of a unit size away
+    gated = joint_shares(mixed.read_off, a.regressed, far, 1.0)
+    assert np.array_equal(gated, np.sign(mixed.read_off))                          # all the way, torso still kept
+    assert np.array_equal(joint_shares(mixed.read_off, a.regressed, far, 2.0), mixed.read_off)
 
 
 def test_motion_report_and_api(tmp_path, sample_rig):
