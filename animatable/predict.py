@@ -251,11 +251,12 @@ def read_off_shares(skeleton: Skeleton) -> np.ndarray:
                      for n, b in zip(skeleton.names, plain)])
 
 
-def joint_shares(shares: np.ndarray, network: np.ndarray, read: np.ndarray, size: float) -> np.ndarray:
-    """(K,) how far each joint goes from the ``network``'s (K, 3) to the one ``read`` off the weights (K, 3):
-    its ``shares`` (K,) where the two lie within READ_OFF_AGREE · ``size`` (the samples' longest side), else all
-    the way."""
-    return np.where(np.linalg.norm(read - network, axis=1) <= READ_OFF_AGREE * size, shares, np.sign(shares))
+def joint_shares(shares: np.ndarray, network: np.ndarray, read: np.ndarray, size) -> np.ndarray:
+    """(..., K) how far each joint goes from the ``network``'s (..., K, 3) to the one ``read`` off the weights
+    (..., K, 3): its ``shares`` (K,) where the two lie within READ_OFF_AGREE · ``size`` (the samples' longest side,
+    a float or (...,)), else all the way (a share of 0, the network's joint, stays 0)."""
+    near = np.linalg.norm(read - network, axis=-1) <= READ_OFF_AGREE * np.asarray(size)[..., None]
+    return np.where(near, shares, np.sign(shares))
 
 
 def decoded_rows(n: int) -> np.ndarray:

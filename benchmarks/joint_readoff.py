@@ -48,8 +48,7 @@ def errors(offsets: np.ndarray, masks: np.ndarray, sizes: np.ndarray, share: np.
     """(C, K) head errors with each bone's joint its ``share`` (K,) of the way from the network's to the read-off
     one — with ``gate``, all the way where the two disagree by more than `predict.READ_OFF_AGREE` of the size, as
     `animatable rig` does it (`predict.joint_shares`); NaN where a bone is missing."""
-    shares = np.stack([joint_shares(share, o[0], o[1], size) if gate else share
-                       for o, size in zip(offsets.transpose(1, 0, 2, 3), sizes)])             # (C, K)
+    shares = joint_shares(share, offsets[0], offsets[1], sizes) if gate else share             # (C, K) or (K,)
     e = np.linalg.norm(offsets[0] + shares[..., None] * (offsets[1] - offsets[0]), axis=-1)
     return np.where(masks, e, np.nan)
 

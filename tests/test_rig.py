@@ -152,16 +152,17 @@ def test_joints_move_their_share_of_the_way_to_those_read_off_the_weights():
 
     character = read_character(SAMPLE)
     points, normals = surface_samples(character, 8192, np.random.default_rng(0))
-    full, mixed = Predictor.load(), Predictor.load()
+    mixed = Predictor.load()
+    full = Predictor(mixed.model)                                                   # the same network, its own shares
     full.read_off[:] = 1.0
     a, b = (p(points, normals, character.points) for p in (full, mixed))
     assert np.allclose(a.regressed, b.regressed)                                    # the same network reading
-    share = dict(zip(mixed.skeleton.names, mixed.read_off))
-    assert share["mixamorig:LeftArm"] == share["mixamorig:RightUpLeg"] == READ_OFF_SHARE["Arm"] == 0.5
-    assert share["mixamorig:LeftHand"] == share["mixamorig:RightHandIndex2"] == 1.0
+    by_name = dict(zip(mixed.skeleton.names, mixed.read_off))
+    assert by_name["mixamorig:LeftArm"] == by_name["mixamorig:RightUpLeg"] == READ_OFF_SHARE["Arm"] == 0.5
+    assert by_name["mixamorig:LeftHand"] == by_name["mixamorig:RightHandIndex2"] == 1.0
     name = np.array([n.split(":")[-1] for n in mixed.skeleton.names])
     torso = np.isin(name, NETWORK_JOINTS)
-    assert np.allclose(b.heads[torso], b.regressed[torso]) and not share["mixamorig:Hips"]
+    assert np.allclose(b.heads[torso], b.regressed[torso]) and not by_name["mixamorig:Hips"]
     limbs = np.isin(name, ["LeftArm", "RightArm", "LeftLeg", "RightLeg", "LeftForeArm", "RightHand"])
     moved = limbs & (np.linalg.norm(a.heads - a.regressed, axis=1) > 1e-4)          # a clear boundary there
     assert moved.sum() >= 4
