@@ -6,7 +6,9 @@ root, and rings too wide for the bone) keeps the network's joint in every column
 network + s · (read off − network); the best of SHARES is found per bone, left and right pooled.
 
     .venv/bin/python benchmarks/joint_readoff.py [--weights animatable/weights/fine_cpu.pt] [--synthetic 40]
-        [--seed 20000] [--data ../shared/data/characters/humanoid]   # writes results/joint_readoff[_SEED].md
+        [--seed 20000] [--data ../shared/data/characters/humanoid]   # writes results/joint_readoff[_STEM][_SEED].md
+
+(_STEM: the weights file's name where it is not the shipped file.)
 
 Errors: mean bone-head distance in % of the character's height over the inputs that have the bone.
 """
@@ -110,7 +112,8 @@ def main():
                  "percentile | | " + " | ".join(cut(r) for r in R.values()) + " |")
     lines += ["", f"Body means pool every (input, bone) pair; fingers are left out. "
               f"NETWORK_JOINTS: {', '.join(NETWORK_JOINTS)}."]
-    write_results("joint_readoff" + ("" if args.seed == 20_000 else f"_{args.seed}"), lines)
+    other = "" if args.weights.resolve() == WEIGHTS.resolve() else f"_{args.weights.stem}"   # keeps the shipped tables
+    write_results("joint_readoff" + other + ("" if args.seed == 20_000 else f"_{args.seed}"), lines)
 
 
 if __name__ == "__main__":
