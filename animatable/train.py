@@ -187,34 +187,48 @@ def validation_set(cfg: TrainConfig, model_cfg: ModelConfig) -> list[dict]:
 
 
 @torch.no_grad()
+def validation_readings(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.device("cpu")):
+    """Per batch of held-out samples, as at inference (hand samples where a first reading put the hands): (batch,
+    free-running output decoded level by level, teacher-forced output fed the true parents, (B, 1) factor from the
+    unit frame to % of the character's height). The model is in eval mode meanwhile."""
+    model.eval()
+    rng = np.random.default_rng(0)
+    inputs = lambda b, *drop: {k: v for k, v in b.items() if k in {"points", "normals", "latent_idx", "queries"} - set(drop)}
+    try:
+        for start in range(0, len(samples), cfg.batch_size):
+            chunk = samples[start: start + cfg.batch_size]
+            read = lambda r, **kw: {k: v.to(device) for k, v in collate(chunk, model.cfg, r, train=False, **kw).items()}
+            again = copy.deepcopy(rng)                     # the same draws, for the second reading
+            batch = read(rng)
+            if model.cfg.hand_points:
+                with autocast(device, cfg.bf16):
+                    first = model(inputs(batch, "queries"))[0]["joints"].float().cpu().numpy()  # bones alone
+                batch = read(again, hands=model.skeleton.hands, hand_joints=first)
+            height = torch.tensor([float(s["posed_height"]) for s in chunk], device=device)[:, None]
+            with autocast(device, cfg.bf16):
+                free, _ = model(inputs(batch))
+                teacher, _ = model(batch)
+            yield batch, free, teacher, 100 * batch["scale"][:, None] / height
+    finally:
+        model.train()
+
+
+def head_distances(pred: dict, batch: dict) -> torch.Tensor:
+    """(B, K) distance of predicted to true bone heads, unit frame."""
+    return (pred["joints"].float()[..., :3] - batch["heads"]).norm(dim=-1)
+
+
+@torch.no_grad()
 def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.device("cpu")) -> dict:
     """Bone, weight and pose errors on held-out samples, decoding level by level as at inference; distances in %
     of the character's height (as the paper's Table 3)."""
     from .geometry.dual_quaternions import dq_apply
 
-    model.eval()
-    rng = np.random.default_rng(0)
     out = {"joint_err_pct": [], "weight_err": [], "pose_err_pct": [], "joint_err_teacher_pct": [], "body_joint_err_pct": []}
     body = torch.as_tensor(~model.skeleton.fingers, device=device)                 # (K,) the bones that are not fingers
-    inputs = lambda b, *drop: {k: v for k, v in b.items() if k in {"points", "normals", "latent_idx", "queries"} - set(drop)}
-    for start in range(0, len(samples), cfg.batch_size):
-        chunk = samples[start: start + cfg.batch_size]
-        read = lambda r, **kw: {k: v.to(device) for k, v in collate(chunk, model.cfg, r, train=False, **kw).items()}
-        again = copy.deepcopy(rng)                     # the same draws, for the second reading
-        batch = read(rng)
-        if model.cfg.hand_points:                      # as at inference: hand samples where a first reading put the hands
-            with autocast(device, cfg.bf16):
-                first = model(inputs(batch, "queries"))[0]["joints"].float().cpu().numpy()  # bones alone
-            batch = read(again, hands=model.skeleton.hands, hand_joints=first)
-        scale = batch["scale"][:, None]
-        height = torch.tensor([float(s["posed_height"]) for s in chunk], device=device)[:, None]
-        to_pct = 100 * scale / height
-        with autocast(device, cfg.bf16):
-            free, _ = model(inputs(batch))
-            teacher, _ = model(batch)
+    for batch, free, teacher, to_pct in validation_readings(model, samples, cfg, device):
         for name, pred in (("joint_err_pct", free), ("joint_err_teacher_pct", teacher)):
-            j = pred["joints"].float()
-            d = (j[..., :3] - batch["heads"]).norm(dim=-1)                          # (B, K) heads, unit frame
+            d = head_distances(pred, batch)                                         # (B, K)
             out[name] += (d.mean(1, keepdim=True) * to_pct).ravel().tolist()
             if pred is free:
                 out["body_joint_err_pct"] += (d[:, body].mean(1, keepdim=True) * to_pct).ravel().tolist()
@@ -223,7 +237,6 @@ def validate(model: Rigger, samples: list[dict], cfg: TrainConfig, device=torch.
             out["weight_err"] += (0.5 * (w - batch["query_weights"]).abs().sum(-1).mean(1)).tolist()
         rest = dq_apply(free["pose"], batch["heads"])
         out["pose_err_pct"] += ((rest - batch["rest_heads"]).norm(dim=-1).mean(1, keepdim=True) * to_pct).ravel().tolist()
-    model.train()
     return {k: float(np.mean(v)) for k, v in out.items() if v}
 
 

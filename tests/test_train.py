@@ -202,3 +202,35 @@ def test_soup_tool_writes_the_weighted_average_and_refuses_other_models(tmp_path
         bad = subprocess.run([sys.executable, str(tool), *map(str, paths), *args], capture_output=True, text=True)
         assert bad.returncode != 0 and "Traceback" not in bad.stderr
     assert paths[0].read_bytes() == original                                        # the input untouched
+
+
+def test_validation_reads_roots_alike_both_ways_and_leaves_the_model_training(capsule):
+    """Teacher forcing changes only what parents tell their children: the root, which has none, reads the same
+    free-running and teacher-forced; the others differ (an untrained model's parents are wrong); validation puts
+    the model back in training mode, and its distances are those of the heads to the truth."""
+    from dataclasses import replace
+    from animatable.data.bodies import Body
+    from animatable.data.poses import random_pose
+    from animatable.data.synthetic import SampleConfig, posed_sample
+    from animatable.model.config import PRESETS
+    from animatable.model.network import Rigger
+    from animatable.skeleton import load_skeleton
+    from animatable.train import head_distances, validation_readings
+    mesh, rig = capsule
+    skeleton = load_skeleton("standard")
+    body = Body(mesh.vertices, mesh.faces, rig.weights, rig.heads, rig.tails, skeleton, {})
+    rng = np.random.default_rng(0)
+    samples = [{**posed_sample(body, random_pose(skeleton, rng, intensity=0.5), rng,
+                               SampleConfig(n_points=256, n_queries=64)), "posed_height": 2.0} for _ in range(3)]
+    torch.manual_seed(0)
+    model = Rigger(replace(PRESETS["tiny"], n_points=256, n_latents=32), skeleton).train()
+    read = list(validation_readings(model, samples, TrainConfig(batch_size=2, bf16=False)))
+    assert model.training and len(read) == 2                                       # batches of 2 and 1
+    roots = torch.as_tensor(skeleton.parents < 0)
+    for batch, free, teacher, to_pct in read:
+        f, t = free["joints"], teacher["joints"]
+        assert torch.allclose(f[:, roots], t[:, roots], atol=1e-5)
+        assert not torch.allclose(f[:, ~roots], t[:, ~roots], atol=1e-3)
+        assert torch.allclose(to_pct, 100 * batch["scale"][:, None] / 2.0)
+        d = head_distances(free, batch)
+        assert torch.allclose(d, (f[..., :3] - batch["heads"]).norm(dim=-1))
