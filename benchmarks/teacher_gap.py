@@ -5,7 +5,7 @@ its own predictions can reach. The bones that are not connected (roots, shoulder
 fingers' first joints) get only a nearby point from the parent: their two errors say what error accumulation
 costs.
 
-    .venv/bin/python benchmarks/teacher_gap.py [--weights animatable/weights/fine_cpu.pt]   # writes results/teacher_gap.md
+    .venv/bin/python benchmarks/teacher_gap.py [--weights animatable/weights/fine_cpu.pt]   # writes results/teacher_gap[_STEM].md
 
 Held-out synthetic samples of the training runs' validation (`train.validation_set`, seed VAL_SEED, 32);
 bone-head error in % of height as `train.validate` reports it, and the mean distance of each connected bone's
@@ -59,7 +59,8 @@ def main():
     body = ~s.fingers
     lines.append(f"| body bones (no fingers) | {int(body.sum())} | {teacher[:, body].mean():.2f} | {free[:, body].mean():.2f} | | |")
     lines.append(f"| **all** | {len(s.names)} | {teacher.mean():.2f} | {free.mean():.2f} | | |")
-    write_results("teacher_gap", lines)
+    other = "" if args.weights.resolve() == WEIGHTS.resolve() else f"_{args.weights.stem}"   # keeps the shipped table
+    write_results("teacher_gap" + other, lines)
 
 
 if __name__ == "__main__":
