@@ -27,7 +27,7 @@ from animatable.predict import ORIENTERS, Predictor, mean_entropy
 from animatable.geometry.rotations import axis_angle_to_matrix, nearest_quarter_turn
 from animatable.orientation import HALF_TURN as HALF, Reading, settled, turned_around
 from animatable.rigging import FACING_DOUBT, rig_character
-from tables import character_parser, synthetic_samples, write_results
+from tables import character_parser, results_name, synthetic_samples, write_results
 
 
 
@@ -99,7 +99,7 @@ def main():
             lines.append(f"| **{kind}, {len(sel)}** | | " + " | ".join(f"**{sum(r[c] for r in sel)} of {len(sel)}**"
                                                                       for c in (2, 3, 4, 5, 6)) + " |")
     lines += ["", f"Mean weight entropy lower facing +Z than facing away: {surer} of {args.synthetic} synthetic characters."]
-    write_results("facing" if args.weights.resolve() == ORIENTERS["standard"].resolve() else f"facing_{args.weights.stem}", lines)
+    write_results(results_name("facing", args.weights, ORIENTERS["standard"]), lines)
 
 
 if __name__ == "__main__":

@@ -4,7 +4,7 @@ the error left once each character's offsets are corrected by the other characte
 An offset that every character shares is a convention of the training rig (anny's `mixamo` rig) that the dev set's
 rigs do not follow, not a misreading of the shape; the last column says how much of the error that is.
 
-    .venv/bin/python benchmarks/joint_bias.py --weights animatable/weights/fine_cpu.pt   # writes results/joint_bias.md
+    .venv/bin/python benchmarks/joint_bias.py --weights animatable/weights/fine_cpu.pt   # writes results/joint_bias[_STEM].md
 """
 
 import argparse
@@ -17,7 +17,7 @@ import torch
 
 from animatable.predict import ORIENTERS, WEIGHTS, Predictor
 from animatable.rigging import RigOptions, rig_character
-from tables import DEV_SET, dev_bodies, write_results
+from tables import DEV_SET, dev_bodies, results_name, write_results
 
 MISREAD = 2.0   # a character whose body-joint error is over this many times the median is misread as a whole:
                 # its offsets say nothing of conventions and are left out of the shared offset
@@ -70,8 +70,7 @@ def main():
     fixed = {n: left_out_error(d, n, misread) for n in d}
     lines += [f"| {n} | {raw[n]:.2f} | {fixed[n]:.2f} |" for n in d]
     lines.append(f"| **mean** | **{np.mean(list(raw.values())):.2f}** | **{np.mean(list(fixed.values())):.2f}** |")
-    write_results("joint_bias", lines)
-    print("\n".join(lines))
+    write_results(results_name("joint_bias", args.weights, WEIGHTS), lines)
 
 
 if __name__ == "__main__":

@@ -24,7 +24,7 @@ from animatable.data.batches import sample_pool
 from animatable.data.synthetic import SampleConfig
 from animatable.eval.real import real_inputs
 from animatable.predict import NETWORK_JOINTS, READ_OFF_AGREE, WEIGHTS, Predictor, joint_shares
-from tables import DEV_SET, synthetic_samples, write_results
+from tables import DEV_SET, results_name, synthetic_samples, write_results
 
 SHARES = (0.0, 0.25, 0.5, 0.75, 1.0)
 
@@ -112,8 +112,7 @@ def main():
                  "percentile | | " + " | ".join(cut(r) for r in R.values()) + " |")
     lines += ["", f"Body means pool every (input, bone) pair; fingers are left out. "
               f"NETWORK_JOINTS: {', '.join(NETWORK_JOINTS)}."]
-    other = "" if args.weights.resolve() == WEIGHTS.resolve() else f"_{args.weights.stem}"   # keeps the shipped tables
-    write_results("joint_readoff" + other + ("" if args.seed == 20_000 else f"_{args.seed}"), lines)
+    write_results(results_name("joint_readoff", args.weights, WEIGHTS) + ("" if args.seed == 20_000 else f"_{args.seed}"), lines)
 
 
 if __name__ == "__main__":

@@ -49,6 +49,12 @@ def dev_bodies(folder: Path, skeleton):
     return rigged_characters(folder, skeleton) if folder.exists() else iter(())
 
 
+def results_name(name: str, weights: str | Path, shipped: Path) -> str:
+    """``name`` for the ``shipped`` weights' table, else ``name_<stem of weights>``: measuring a candidate never
+    overwrites the table the docs cite."""
+    return name if Path(weights).resolve() == Path(shipped).resolve() else f"{name}_{Path(weights).stem}"
+
+
 def write_results(name: str, lines: list[str]) -> Path:
     """Write ``lines`` to results/``name``.md and print them; the path written."""
     out = RESULTS / f"{name}.md"

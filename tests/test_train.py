@@ -232,5 +232,6 @@ def test_validation_reads_roots_alike_both_ways_and_leaves_the_model_training(ca
         assert torch.allclose(f[:, roots], t[:, roots], atol=1e-5)
         assert not torch.allclose(f[:, ~roots], t[:, ~roots], atol=1e-3)
         assert torch.allclose(to_pct, 100 * batch["scale"][:, None] / 2.0)
-        d = head_distances(free, batch)
-        assert torch.allclose(d, (f[..., :3] - batch["heads"]).norm(dim=-1))
+        off = torch.tensor([0.3, 0.4, 0.0])                                        # 0.5 from every true head
+        shifted = {"joints": torch.cat([batch["heads"] + off, f[..., 3:]], -1)}
+        assert torch.allclose(head_distances(shifted, batch), torch.full(batch["heads"].shape[:2], 0.5), atol=1e-5)
