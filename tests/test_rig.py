@@ -1094,3 +1094,47 @@ def test_a_model_with_hand_samples_rigs_a_character_drawing_them_from_its_own_po
     assert np.allclose(reading.pool[0][:, 1].min(), mesh.vertices[:, 1].min(), atol=0.05)  # drawn over the whole surface
     rigged = rig_reading(mesh, reading, predictor, RigOptions(weights="learned"))
     assert rigged.rig.weights.shape == (mesh.n_verts, 52) and np.isfinite(rigged.heads).all()
+
+
+def _robot_hips(hips_y: float, thigh_y: float):
+    """A torso box (y 1.0-1.6) over two leg boxes (y 0-0.9): a body built apart, and standard heads with the neck in
+    the torso, the hips at ``hips_y`` and the thighs' heads at ``thigh_y``."""
+    import trimesh
+
+    parts = [trimesh.creation.box((0.4, 0.6, 0.25), transforms.compose(t=np.array([0, 1.3, 0.0])))]
+    parts += [trimesh.creation.box((0.15, 0.9, 0.15), transforms.compose(t=np.array([x, 0.45, 0.0]))) for x in (-0.1, 0.1)]
+    mesh = trimesh.util.concatenate(parts)
+    s = load_skeleton("standard")
+    heads = s.heads.copy()
+    heads[s.index("mixamorig:Hips")] = [0, hips_y, 0]
+    heads[s.index("mixamorig:Neck")] = [0, 1.5, 0]
+    for side, x in (("Left", 0.1), ("Right", -0.1)):
+        heads[s.index(f"mixamorig:{side}UpLeg")] = [x, thigh_y, 0]
+    return s, heads, np.asarray(mesh.vertices), np.asarray(mesh.faces)
+
+
+def test_a_pelvis_read_in_the_gap_between_torso_and_legs_rises_into_the_torso():
+    from animatable.pelvis import lifted_pelvis
+
+    s, heads, V, F = _robot_hips(0.95, 0.97)
+    out = lifted_pelvis(heads, s, V, F)
+    hips, legs = s.index("mixamorig:Hips"), [s.index("mixamorig:LeftUpLeg"), s.index("mixamorig:RightUpLeg")]
+    step = 0.15 * 1.6 / 60
+    assert 1.0 <= out[hips, 1] <= 1.0 + step and np.allclose(out[hips, [0, 2]], 0)     # to the torso's underside
+    assert np.all((out[legs, 1] >= 1.0) & (out[legs, 1] <= 1.0 + step))              # 0.03 up: within the hips' 0.05
+    others = np.setdiff1d(np.arange(s.n_bones), [hips, *legs])
+    assert np.array_equal(out[others], heads[others])
+    # faces pointing inwards read the same; thighs further below than the hips rose stay where they were
+    assert np.array_equal(lifted_pelvis(heads, s, V, F[:, ::-1]), out)
+    s, low, V, F = _robot_hips(0.95, 0.93)
+    lifted = lifted_pelvis(low, s, V, F)
+    assert lifted[hips, 1] >= 1.0 and np.array_equal(lifted[legs], low[legs])
+
+
+def test_a_pelvis_inside_the_body_or_with_nothing_above_it_stays():
+    from animatable.pelvis import lifted_pelvis
+
+    s, heads, V, F = _robot_hips(1.05, 1.02)                                           # inside the torso already
+    assert np.array_equal(lifted_pelvis(heads, s, V, F), heads)
+    s, heads, V, F = _robot_hips(0.5, 0.5)                                             # between the legs, 0.5 below
+    assert np.array_equal(lifted_pelvis(heads, s, V, F), heads)                        # the torso: too far to rise

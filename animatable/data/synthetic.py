@@ -35,6 +35,8 @@ class SampleConfig:
     motion_fraction: float = 0.5    # share of posed samples taking a frame of a motion clip (when a library is given)
     pool: int = 0                   # more surface samples, for hierarchical sampling near the hands (drawn from a
                                     # spawned generator, so every other field and later draw is as without them)
+    mesh: bool = False              # also the posed mesh, "vertices" (V, 3) and "faces" (F, 3), for checks that need
+                                    # its surface (benchmarks/pelvis.py); samples of differing sizes do not stack
 
 
 def pose_transforms(body: Body, R: np.ndarray) -> np.ndarray:
@@ -58,10 +60,10 @@ def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: Sa
     heads = transforms.apply(M, body.heads[:, None])[:, 0]
     tails = transforms.apply(M, body.tails[:, None])[:, 0]
     f32 = lambda a: np.asarray(a, np.float32)
-    extra = {}
+    extra = {"vertices": verts, "faces": body.faces} if config.mesh else {}
     if config.pool:
         pool, pool_face, _ = sample_surface(verts, body.faces, config.pool, rng.spawn(1)[0], areas)
-        extra = {"pool_points": f32(pool), "pool_normals": f32(unit[pool_face])}  # (P, 3) each
+        extra |= {"pool_points": f32(pool), "pool_normals": f32(unit[pool_face])}  # (P, 3) each
     return {
         **extra,
         "points": f32(points), "normals": f32(normals),                    # (N, 3) each

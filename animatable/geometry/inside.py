@@ -1,5 +1,6 @@
-"""Inside tests against a triangle mesh by ray parity, vectorised over probes and triangles (no spatial index:
-triangles out of a ray's way are culled by their extent across it)."""
+"""Inside tests against a triangle mesh: by ray parity, vectorised over probes and triangles (no spatial index:
+triangles out of a ray's way are culled by their extent across it), and by the generalised winding number
+(libigl), which also holds inside parts that overlap or are left open."""
 
 from __future__ import annotations
 
@@ -30,6 +31,15 @@ def ray_hits(origins: np.ndarray, direction: np.ndarray, tri: np.ndarray) -> np.
     t = np.einsum("nc,nc->n", q, e2) * inv
     hit = ok & (u >= 0) & (v >= 0) & (u + v <= 1) & (t > 0)
     return np.bincount(pi[hit], minlength=len(origins))
+
+
+def winding_numbers(points: np.ndarray, faces: np.ndarray, probes: np.ndarray) -> np.ndarray:
+    """(P,) generalised winding number of each probe (P, 3) about the mesh: ~1 inside (-1 where faces point in), ~0
+    outside, between near holes; libigl's fast (Barnes-Hut) approximation, ~0.1 s per 100k faces on 2 CPU cores."""
+    import igl
+
+    return igl.fast_winding_number(np.asarray(points, np.float64), np.asarray(faces, np.int64),
+                                   np.asarray(probes, np.float64))
 
 
 def inside_mesh(points: np.ndarray, faces: np.ndarray, probes: np.ndarray) -> np.ndarray:
