@@ -2,13 +2,15 @@
 (% of height) of the network's joints as read (`eval.real.evaluate_real`'s inputs, read by `predict.Predictor`) and
 with the hips and thighs lifted, on the dev set's rest and posed inputs over several pose seeds, and on held-out
 synthetic samples drawn like the shipped weights' training data, without and with bodies cut into rigid parts
-(`SampleConfig.segmented`, the dev set's robots are built so). Also how many inputs the lift moved.
+(`SampleConfig.segmented`, the dev set's robots are built so). Also how many inputs the lift moved, and what the
+lift costs on rig_speed.py's meshes (the bundled sample at 1k to 1M faces; median of 3).
 
     .venv/bin/python benchmarks/pelvis.py [--seeds 3] [--synthetic 80]   # writes results/pelvis.md
 """
 
 import argparse
 import platform
+import time
 from pathlib import Path
 
 import numpy as np
@@ -17,9 +19,11 @@ import torch
 from animatable.data.batches import sample_pool
 from animatable.data.real import real_bodies
 from animatable.data.synthetic import SampleConfig
+from animatable.eval.evaluate import template_bones
 from animatable.eval.real import real_inputs
 from animatable.pelvis import lifted_pelvis
 from animatable.predict import WEIGHTS, Predictor
+from rig_speed import SIZES, resized
 from tables import DEV_SET, TRAINED_NOTE, mean_groups, synthetic_samples, write_results
 
 FIVE = ("m2m_human_male", "quaternius_cyberpunk_character", "quaternius_modular_king",
@@ -83,6 +87,17 @@ def main():
         label = "as trained" if not segmented else f"as trained, {segmented:.0%} cut into rigid parts"
         lines.append(f"| {label} | {np.mean([r[0] for r in rows]):.3f} → {np.mean([r[1] for r in rows]):.3f} | "
                      f"{sum(r[2] for r in rows)} of {len(rows)} |")
+    lines += ["", "What the lift costs (the template skeleton scaled into each mesh, `eval.evaluate.template_bones`):", "",
+              "| mesh | faces | `lifted_pelvis` (s) |", "|---|---|---|"]
+    for label, target in SIZES:
+        mesh = resized(target)
+        heads = template_bones(predictor.skeleton, mesh.vertices)[0]
+        seconds = []
+        for _ in range(3):
+            start = time.perf_counter()
+            lifted_pelvis(heads, predictor.skeleton, mesh.vertices, mesh.faces)
+            seconds.append(time.perf_counter() - start)
+        lines.append(f"| {label} | {len(mesh.faces):,} | {np.median(seconds):.3f} |")
     write_results("pelvis", lines)
 
 

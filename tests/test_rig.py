@@ -1138,3 +1138,21 @@ def test_a_pelvis_inside_the_body_or_with_nothing_above_it_stays():
     assert np.array_equal(lifted_pelvis(heads, s, V, F), heads)
     s, heads, V, F = _robot_hips(0.5, 0.5)                                             # between the legs, 0.5 below
     assert np.array_equal(lifted_pelvis(heads, s, V, F), heads)                        # the torso: too far to rise
+
+
+def test_the_rig_reads_a_mesh_pelvis_inside_and_leaves_splats_as_read():
+    from animatable.io import Frame, Part, Splats
+    from animatable.io.mesh import Mesh
+    from animatable.orientation import Reading
+    from animatable.predict import Prediction
+    from animatable.rigging import with_pelvis_inside
+
+    s, heads, V, F = _robot_hips(0.95, 0.97)
+    pred = Prediction(heads=heads, tails=heads, to_rest=np.tile(np.eye(3), (s.n_bones, 1, 1)), weights=None,
+                      spread=np.zeros(s.n_bones))
+    predictor = type("P", (), {"skeleton": s})()
+    mesh = Mesh(vertices=V, faces=F, parts=(Part("body", 0, len(V), 0, len(F)),), frame=Frame("box", "glb", unit="m"))
+    lifted = with_pelvis_inside(Reading(mesh, V, V, pred), predictor).pred
+    assert lifted.heads[s.index("mixamorig:Hips"), 1] >= 1.0 and lifted.tails is pred.tails
+    splats = Reading(Splats(positions=V, frame=Frame("box", "ply", unit="m")), V, V, pred)
+    assert with_pelvis_inside(splats, predictor) is splats
