@@ -84,7 +84,7 @@ def body_confidence(spread: np.ndarray, samples: np.ndarray, skeleton: Skeleton)
 
 
 def inside_share(character, heads: np.ndarray, skeleton: Skeleton) -> float:
-    """Share of the body (non-finger) joints inside a mesh by ray parity; 1 for splats and point clouds."""
+    """Share of the body (non-finger) joints inside a mesh (winding number); 1 for splats and point clouds."""
     if not isinstance(character, Mesh) or not len(character.faces):
         return 1.0
     from .geometry.inside import inside_mesh

@@ -159,3 +159,7 @@ def test_inside_mesh_agrees_with_a_sphere():
     probes = rng.normal(size=(400, 3))
     probes *= (rng.uniform(0, 0.9, 400) + (rng.random(400) < 0.5) * 1.15)[:, None] / np.linalg.norm(probes, axis=1, keepdims=True)
     assert (inside_mesh(sphere.vertices, sphere.faces, probes) == (np.linalg.norm(probes, axis=1) < 1)).all()
+    # overlapping parts (ray parity reads their shared volume as outside) and faces pointing inwards
+    both = trimesh.util.concatenate([sphere, sphere.copy().apply_translation([1.0, 0, 0])])
+    assert inside_mesh(both.vertices, both.faces, np.array([[0.5, 0, 0], [-0.5, 0, 0], [2.5, 0, 0]])).tolist() == [True, True, False]
+    assert (inside_mesh(sphere.vertices, sphere.faces[:, ::-1], probes) == (np.linalg.norm(probes, axis=1) < 1)).all()

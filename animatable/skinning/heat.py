@@ -283,7 +283,7 @@ def _skeleton_warnings(heads, tails, active) -> list[str]:
 
 
 def _outside_fraction(points: np.ndarray, faces: np.ndarray, probes: np.ndarray) -> float:
-    """Fraction of probe points (P, 3) outside the mesh (ray parity; approximate on open meshes); 16 probes at most,
-    spread evenly, since this only decides a warning."""
+    """Fraction of probe points (P, 3) outside the mesh (winding number); 16 probes at most, spread evenly, since
+    this only decides a warning."""
     probes = probes[np.linspace(0, len(probes) - 1, min(16, len(probes))).round().astype(int)]
     return float(1.0 - inside_mesh(points, faces, probes).mean())
