@@ -22,7 +22,7 @@ from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, surfac
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
 from .io import Mesh, Splats
 from .orientation import Reading, facing_turn, levelled, settled, turned
-from .pelvis import lifted_pelvis
+from .joints_inside import joints_inside
 from .predict import Prediction, Predictor
 from .rigs import Rig, rig_from_bones
 from .skeleton import Skeleton
@@ -178,8 +178,8 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
 @one_blas_thread
 def character_reading(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
                       clock: Clock | None = None) -> Reading:
-    """The network's reading of a character, turned to face +Z and stood up where it came otherwise, its pelvis
-    inside the mesh (stages sample, network, stand). One reading serves every weight source (`rig_reading`)."""
+    """The network's reading of a character, turned to face +Z and stood up where it came otherwise, its pelvis and
+    fingers inside the mesh (stages sample, network, stand). One reading serves every weight source (`rig_reading`)."""
     clock = clock or Clock()
     rng = np.random.default_rng(options.seed)
     turn = facing_turn(character)
@@ -193,18 +193,18 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
                       pool=pool)
     clock.lap("network")
     reading = settled(reading, predictor)
-    reading = with_pelvis_inside(levelled(reading, predictor) or reading, predictor)
+    reading = with_joints_inside(levelled(reading, predictor) or reading, predictor)
     clock.lap("stand")
     return reading
 
 
-def with_pelvis_inside(reading: Reading, predictor: Predictor) -> Reading:
-    """The reading with its hips and thighs raised into the mesh where the network read them outside it, in the gap
-    between a torso and legs built apart (`pelvis`); splats and point clouds have no inside, so stay as read."""
+def with_joints_inside(reading: Reading, predictor: Predictor) -> Reading:
+    """The reading with its pelvis and finger joints put back inside the mesh where the network read them outside it
+    (`joints_inside`); splats and point clouds have no inside, so stay as read."""
     character = reading.character
     if not isinstance(character, Mesh) or not len(character.faces):
         return reading
-    heads = lifted_pelvis(reading.pred.heads, predictor.skeleton, character.vertices, character.faces)
+    heads = joints_inside(reading.pred.heads, predictor.skeleton, character.vertices, character.faces)
     return replace(reading, pred=replace(reading.pred, heads=heads))
 
 

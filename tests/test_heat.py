@@ -151,6 +151,17 @@ def test_facing_distances_lengthen_bones_the_surface_turns_from():
     assert np.allclose(got[0, :2], [1 / (0.5 * 2.001), 1 / (0.5 * 1.001)]) and np.isinf(got[0, 2])
 
 
+def test_a_point_outside_a_finger_moves_to_its_middle():
+    from animatable.geometry.inside import centred_inside
+
+    finger = trimesh.creation.box((1.0, 0.1, 0.1))                        # along x, 0.1 thick
+    probes = np.array([[0.2, 0.08, 0.0], [-0.3, 0.0, -0.2], [0.1, 0.01, 0.02]])
+    moved, out = centred_inside(finger.vertices, finger.faces, probes, depth=0.3, steps=300)
+    assert out.tolist() == [True, True, False]
+    assert np.allclose(moved[0], [0.2, 0.0, 0.0], atol=1e-3) and np.allclose(moved[1], [-0.3, 0.0, 0.0], atol=1e-3)
+    assert np.array_equal(moved[2], probes[2])                             # inside already: left alone
+
+
 def test_inside_mesh_agrees_with_a_sphere():
     from animatable.geometry.inside import inside_mesh
 
@@ -163,3 +174,12 @@ def test_inside_mesh_agrees_with_a_sphere():
     both = trimesh.util.concatenate([sphere, sphere.copy().apply_translation([1.0, 0, 0])])
     assert inside_mesh(both.vertices, both.faces, np.array([[0.5, 0, 0], [-0.5, 0, 0], [2.5, 0, 0]])).tolist() == [True, True, False]
     assert (inside_mesh(sphere.vertices, sphere.faces[:, ::-1], probes) == (np.linalg.norm(probes, axis=1) < 1)).all()
+
+
+def test_inside_tests_take_a_mesh_without_faces():
+    from animatable.geometry.inside import centred_inside, inside_mesh
+
+    probes = np.zeros((2, 3))
+    assert not inside_mesh(np.zeros((0, 3)), np.zeros((0, 3), int), probes).any()
+    moved, out = centred_inside(np.zeros((0, 3)), np.zeros((0, 3), int), probes, depth=0.1)
+    assert np.array_equal(moved, probes) and not out.any()

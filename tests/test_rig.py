@@ -1114,7 +1114,7 @@ def _robot_hips(hips_y: float, thigh_y: float):
 
 
 def test_a_pelvis_read_in_the_gap_between_torso_and_legs_rises_into_the_torso():
-    from animatable.pelvis import lifted_pelvis
+    from animatable.joints_inside import lifted_pelvis
 
     s, heads, V, F = _robot_hips(0.95, 0.97)
     out = lifted_pelvis(heads, s, V, F)
@@ -1132,7 +1132,7 @@ def test_a_pelvis_read_in_the_gap_between_torso_and_legs_rises_into_the_torso():
 
 
 def test_a_pelvis_inside_the_body_or_with_nothing_above_it_stays():
-    from animatable.pelvis import lifted_pelvis
+    from animatable.joints_inside import lifted_pelvis
 
     s, heads, V, F = _robot_hips(1.05, 1.02)                                           # inside the torso already
     assert np.array_equal(lifted_pelvis(heads, s, V, F), heads)
@@ -1145,14 +1145,14 @@ def test_the_rig_reads_a_mesh_pelvis_inside_and_leaves_splats_as_read():
     from animatable.io.mesh import Mesh
     from animatable.orientation import Reading
     from animatable.predict import Prediction
-    from animatable.rigging import with_pelvis_inside
+    from animatable.rigging import with_joints_inside
 
     s, heads, V, F = _robot_hips(0.95, 0.97)
     pred = Prediction(heads=heads, tails=heads, to_rest=np.tile(np.eye(3), (s.n_bones, 1, 1)), weights=None,
                       spread=np.zeros(s.n_bones))
     predictor = type("P", (), {"skeleton": s})()
     mesh = Mesh(vertices=V, faces=F, parts=(Part("body", 0, len(V), 0, len(F)),), frame=Frame("box", "glb", unit="m"))
-    lifted = with_pelvis_inside(Reading(mesh, V, V, pred), predictor).pred
+    lifted = with_joints_inside(Reading(mesh, V, V, pred), predictor).pred
     assert lifted.heads[s.index("mixamorig:Hips"), 1] >= 1.0 and lifted.tails is pred.tails
     splats = Reading(Splats(positions=V, frame=Frame("box", "ply", unit="m")), V, V, pred)
-    assert with_pelvis_inside(splats, predictor) is splats
+    assert with_joints_inside(splats, predictor) is splats

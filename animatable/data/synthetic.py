@@ -36,7 +36,7 @@ class SampleConfig:
     pool: int = 0                   # more surface samples, for hierarchical sampling near the hands (drawn from a
                                     # spawned generator, so every other field and later draw is as without them)
     mesh: bool = False              # also the posed mesh, "vertices" (V, 3) and "faces" (F, 3), for checks that need
-                                    # its surface (benchmarks/pelvis.py); samples of differing sizes do not stack
+                                    # its surface (benchmarks/joints_inside.py); samples of differing sizes do not stack
 
 
 def pose_transforms(body: Body, R: np.ndarray) -> np.ndarray:
