@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .geometry.clusters import clustered
 from .geometry.inside import centred_inside, inside_mesh
 from .skeleton import Skeleton
 
@@ -25,7 +26,9 @@ MAX_LIFT = 0.15     # the farthest the hips rise, as a share of the body's lengt
 STEPS = 61          # probes along each joint's path up (a step of 0.25 % of the height)
 HIPS, NECK, THIGHS = "Hips", "Neck", ("LeftUpLeg", "RightUpLeg")
 FINGER_DEPTH = 0.03 # a finger's chord is at most this share of the height (0.015 and 0.05 read the same)
-PELVIS_REACH = 0.25 # the pelvis's tests take the faces within this share of the height of its probes' box
+PELVIS_REACH = 0.25 # the pelvis's tests take the faces within this share of the height of its probes' box ...
+PELVIS_FACES = 100_000  # ... clustered to at most this many faces (`geometry.clusters.clustered`): a torso's gaps
+                        # are far wider than the grid's cells, and a 1M-face mesh costs what a 100k-face one does
 HAND_REACH = 0.08   # each hand's tests take the faces within this share of the height of its finger joints' box
 
 
@@ -69,8 +72,9 @@ def lifted_pelvis(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray, f
     axis = axis / max(np.linalg.norm(axis), 1e-12)
     t = np.linspace(0.0, MAX_LIFT * np.ptp(vertices @ axis), STEPS)          # (S,) distances up the axis
     probes = heads[rows][:, None] + t[None, :, None] * axis                  # (3, S, 3)
-    near = faces_about(vertices, faces, probes.reshape(-1, 3), PELVIS_REACH * t[-1] / MAX_LIFT)
-    inside = inside_mesh(vertices, faces[near], probes.reshape(-1, 3)).reshape(len(rows), STEPS)
+    near = faces[faces_about(vertices, faces, probes.reshape(-1, 3), PELVIS_REACH * t[-1] / MAX_LIFT)]
+    part = clustered(vertices, near, PELVIS_FACES) if len(near) > PELVIS_FACES else (vertices, near)
+    inside = inside_mesh(*part, probes.reshape(-1, 3)).reshape(len(rows), STEPS)
     rise = np.where(~inside[:, 0] & inside.any(1), t[inside.argmax(1)], 0.0)  # (3,) to the first probe inside
     rise[1:] = np.where(rise[1:] <= rise[0], rise[1:], 0.0)                  # thighs no further than the hips
     out = heads.copy()

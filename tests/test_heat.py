@@ -183,3 +183,16 @@ def test_inside_tests_take_a_mesh_without_faces():
     assert not inside_mesh(np.zeros((0, 3)), np.zeros((0, 3), int), probes).any()
     moved, out = centred_inside(np.zeros((0, 3)), np.zeros((0, 3), int), probes, depth=0.1)
     assert np.array_equal(moved, probes) and not out.any()
+
+
+def test_a_clustered_stand_in_keeps_the_mesh_inside():
+    from animatable.geometry.clusters import clustered
+    from animatable.geometry.inside import inside_mesh
+
+    sphere = trimesh.creation.icosphere(5)                                 # 20,480 faces
+    points, faces = clustered(sphere.vertices, sphere.faces, 2_000)
+    assert 1_000 < len(faces) <= 2_000
+    rng = np.random.default_rng(1)
+    probes = rng.normal(size=(300, 3))
+    probes *= (rng.uniform(0, 0.85, 300) + (rng.random(300) < 0.5) * 1.3)[:, None] / np.linalg.norm(probes, axis=1, keepdims=True)
+    assert (inside_mesh(points, faces, probes) == (np.linalg.norm(probes, axis=1) < 1)).all()

@@ -23,3 +23,21 @@ def cluster_means(values: np.ndarray, cluster: np.ndarray, counts: np.ndarray) -
 def nondegenerate(faces: np.ndarray) -> np.ndarray:
     """The faces (F', 3) whose three corners are distinct."""
     return faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
+
+
+def clustered(points: np.ndarray, faces: np.ndarray, max_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """A stand-in for the mesh made of the vertices its faces (F, 3) use, clustered on a grid so that at most about
+    ``max_faces`` faces remain: (C, 3) cluster means and their faces, each with its corners in the order it had, so
+    that the stand-in's inside (its winding number) is the mesh's."""
+    used, faces = np.unique(faces, return_inverse=True)
+    points, faces = points[used], faces.reshape(-1, 3)
+    tri = points[faces]
+    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+    cell = np.sqrt(2 * area / max_faces)                                    # a closed surface has ~2 faces per vertex
+    for _ in range(8):                                                      # grow the cell until it fits
+        cluster, counts = grid_clusters(points, cell)
+        small = nondegenerate(cluster[faces])
+        if len(small) <= max_faces:
+            break
+        cell *= 1.25
+    return cluster_means(points, cluster, counts), small
