@@ -10,9 +10,10 @@ than the hips rose, so the pelvis moves as one and a thigh never climbs into the
 
 The fingers: the dev set's artists put 1,208 of its 1,212 finger joints inside the mesh; the network read 31 % of
 them outside (rest and posed inputs, three pose seeds), twice as far off the truth as the others (4.0 against 2.1 %
-of the height). Each one outside moves to the middle of the finger where it is nearest (`geometry.inside.centred_inside`,
-chords up to FINGER_DEPTH of the height). Body joints moved alike came out worse (3.19 -> 3.24 % at rest, a development script): a limb's
-or the torso's joint read outside is misread by more than its nearest skin can mend."""
+of the height). Each one outside moves to the middle of the finger where it is nearest
+(`geometry.inside.centred_inside`, chords up to FINGER_DEPTH of the height). Body joints moved alike came out worse
+(3.19 -> 3.24 % at rest, a development script): a limb's or the torso's joint read outside is misread by more than
+its nearest skin can mend."""
 
 from __future__ import annotations
 
@@ -38,6 +39,27 @@ def joints_inside(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray, f
     return centred_fingers(lifted_pelvis(heads, skeleton, vertices, faces), skeleton, vertices, faces)
 
 
+def lifted_pelvis(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """(K, 3) heads with the hips and thighs that lie outside the mesh (vertices (V, 3), faces (F, 3)) raised into
+    it; the other joints, and skeletons without these bones, unchanged."""
+    bare = {n.split(":")[-1]: k for k, n in enumerate(skeleton.names)}
+    if not {HIPS, NECK, *THIGHS} <= bare.keys():
+        return heads
+    rows = [bare[HIPS]] + [bare[t] for t in THIGHS]
+    axis = heads[bare[NECK]] - heads[bare[HIPS]]
+    axis = axis / max(np.linalg.norm(axis), 1e-12)
+    t = np.linspace(0.0, MAX_LIFT * np.ptp(vertices @ axis), STEPS)          # (S,) distances up the axis
+    probes = heads[rows][:, None] + t[None, :, None] * axis                  # (3, S, 3)
+    near = faces[faces_about(vertices, faces, probes.reshape(-1, 3), PELVIS_REACH * t[-1] / MAX_LIFT)]
+    part = clustered(vertices, near, PELVIS_FACES) if len(near) > PELVIS_FACES else (vertices, near)
+    inside = inside_mesh(*part, probes.reshape(-1, 3)).reshape(len(rows), STEPS)
+    rise = np.where(~inside[:, 0] & inside.any(1), t[inside.argmax(1)], 0.0)  # (3,) to the first probe inside
+    rise[1:] = np.where(rise[1:] <= rise[0], rise[1:], 0.0)                  # thighs no further than the hips
+    out = heads.copy()
+    out[rows] += rise[:, None] * axis
+    return out
+
+
 def centred_fingers(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(K, 3) heads with each finger joint outside the mesh moved to the middle of the finger nearest it. Each hand
     is tested on the faces in the box about its joints grown by HAND_REACH of the height: the mesh cut off beyond
@@ -59,24 +81,3 @@ def faces_about(vertices: np.ndarray, faces: np.ndarray, points: np.ndarray, rea
     share of the sphere), so a 1M-face mesh costs what that part does."""
     lo, hi = points.min(0) - reach, points.max(0) + reach
     return np.all((vertices >= lo) & (vertices <= hi), axis=1)[faces].any(1)
-
-
-def lifted_pelvis(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """(K, 3) heads with the hips and thighs that lie outside the mesh (vertices (V, 3), faces (F, 3)) raised into
-    it; the other joints, and skeletons without these bones, unchanged."""
-    bare = {n.split(":")[-1]: k for k, n in enumerate(skeleton.names)}
-    if not {HIPS, NECK, *THIGHS} <= bare.keys():
-        return heads
-    rows = [bare[HIPS]] + [bare[t] for t in THIGHS]
-    axis = heads[bare[NECK]] - heads[bare[HIPS]]
-    axis = axis / max(np.linalg.norm(axis), 1e-12)
-    t = np.linspace(0.0, MAX_LIFT * np.ptp(vertices @ axis), STEPS)          # (S,) distances up the axis
-    probes = heads[rows][:, None] + t[None, :, None] * axis                  # (3, S, 3)
-    near = faces[faces_about(vertices, faces, probes.reshape(-1, 3), PELVIS_REACH * t[-1] / MAX_LIFT)]
-    part = clustered(vertices, near, PELVIS_FACES) if len(near) > PELVIS_FACES else (vertices, near)
-    inside = inside_mesh(*part, probes.reshape(-1, 3)).reshape(len(rows), STEPS)
-    rise = np.where(~inside[:, 0] & inside.any(1), t[inside.argmax(1)], 0.0)  # (3,) to the first probe inside
-    rise[1:] = np.where(rise[1:] <= rise[0], rise[1:], 0.0)                  # thighs no further than the hips
-    out = heads.copy()
-    out[rows] += rise[:, None] * axis
-    return out
