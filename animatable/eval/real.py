@@ -1,6 +1,8 @@
 """Validation of trained weights on real rigged characters: rest and posed inputs made from each character's own
 rig, scored against it (bone error in % of height on the bones the rig has; weight error on its vertices, learned
-and by bone heat on the predicted skeleton). Predictions go through `predict.Predictor`, exactly as `animatable rig`."""
+and by bone heat on the predicted skeleton). Predictions go through `predict.Predictor` as in `animatable rig`; the
+rig's steps around the network (the turn search, joints put back inside the mesh: `rigging.character_reading`) are
+left out, so this scores the network (`animatable eval` scores the whole rig)."""
 
 from __future__ import annotations
 
