@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from .geometry.clusters import clustered
-from .geometry.inside import centred_inside, inside_mesh
+from .geometry.inside import centred_inside, faces_about, inside_mesh
 from .skeleton import Skeleton
 
 MAX_LIFT = 0.15     # the farthest the hips rise, as a share of the body's length along its axis
@@ -48,9 +48,10 @@ def lifted_pelvis(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray, f
     rows = [bare[HIPS]] + [bare[t] for t in THIGHS]
     axis = heads[bare[NECK]] - heads[bare[HIPS]]
     axis = axis / max(np.linalg.norm(axis), 1e-12)
-    t = np.linspace(0.0, MAX_LIFT * np.ptp(vertices @ axis), STEPS)          # (S,) distances up the axis
+    height = np.ptp(vertices @ axis)                                         # the body's length along its axis
+    t = np.linspace(0.0, MAX_LIFT * height, STEPS)                           # (S,) distances up the axis
     probes = heads[rows][:, None] + t[None, :, None] * axis                  # (3, S, 3)
-    near = faces[faces_about(vertices, faces, probes.reshape(-1, 3), PELVIS_REACH * t[-1] / MAX_LIFT)]
+    near = faces[faces_about(vertices, faces, probes.reshape(-1, 3), PELVIS_REACH * height)]
     part = clustered(vertices, near, PELVIS_FACES) if len(near) > PELVIS_FACES else (vertices, near)
     inside = inside_mesh(*part, probes.reshape(-1, 3)).reshape(len(rows), STEPS)
     rise = np.where(~inside[:, 0] & inside.any(1), t[inside.argmax(1)], 0.0)  # (3,) to the first probe inside
@@ -73,11 +74,3 @@ def centred_fingers(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray,
         near = faces_about(vertices, faces, heads[fingers], HAND_REACH * height)
         out[fingers] = centred_inside(vertices, faces[near], heads[fingers], FINGER_DEPTH * height)[0]
     return out
-
-
-def faces_about(vertices: np.ndarray, faces: np.ndarray, points: np.ndarray, reach: float) -> np.ndarray:
-    """(F,) bool, the faces with a corner in the box about ``points`` (P, 3) grown by ``reach``: the part of the mesh
-    whose inside a test there needs (what is cut off beyond subtends a small angle: a winding number moves by its
-    share of the sphere), so a 1M-face mesh costs what that part does."""
-    lo, hi = points.min(0) - reach, points.max(0) + reach
-    return np.all((vertices >= lo) & (vertices <= hi), axis=1)[faces].any(1)

@@ -10,7 +10,7 @@ from dataclasses import replace
 import numpy as np
 import trimesh
 
-from ..geometry.clusters import cluster_means, grid_clusters, nondegenerate
+from ..geometry.clusters import cluster_means, grid_clusters, nondegenerate, surface_cell
 from ..geometry.normals import vertex_normals
 from ..skeleton import Skeleton
 from .bodies import Body
@@ -261,9 +261,7 @@ def _extra_offset(body: Body, skeleton: Skeleton) -> np.ndarray:
 
 def decimated(body: Body, keep: float) -> Body:
     """Mesh variety: vertices clustered on a grid so about ``keep`` of them remain, weights averaged per cluster."""
-    tri = body.vertices[body.faces]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
-    cell = np.sqrt(area / max(keep * len(body.vertices), 16)) * 0.7
+    cell = surface_cell(body.vertices, body.faces, max(keep * len(body.vertices), 16)) * 0.7
     cluster, counts = grid_clusters(body.vertices, cell)
     weights = cluster_means(body.weights.astype(np.float64), cluster, counts)
     return replace(body, vertices=cluster_means(body.vertices, cluster, counts), faces=nondegenerate(cluster[body.faces]),

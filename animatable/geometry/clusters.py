@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
+
+from .sampling import face_areas
 
 
 def grid_clusters(points: np.ndarray, cell: float) -> tuple[np.ndarray, np.ndarray]:
@@ -25,19 +29,29 @@ def nondegenerate(faces: np.ndarray) -> np.ndarray:
     return faces[(faces[:, 0] != faces[:, 1]) & (faces[:, 1] != faces[:, 2]) & (faces[:, 0] != faces[:, 2])]
 
 
+def surface_cell(points: np.ndarray, faces: np.ndarray, n: float) -> float:
+    """The grid cell that would cut the faces' surface into about ``n`` squares."""
+    return float(np.sqrt(face_areas(points, faces).sum() / n))
+
+
+def grown_clusters(points: np.ndarray, cell: float, fits: Callable[[np.ndarray, np.ndarray], bool],
+                   tries: int = 8) -> tuple[np.ndarray, np.ndarray]:
+    """`grid_clusters` of the points with the cell grown 1.25x at a time (at most ``tries`` times) until
+    ``fits(cluster, counts)``."""
+    for _ in range(tries):
+        cluster, counts = grid_clusters(points, cell)
+        if fits(cluster, counts):
+            break
+        cell *= 1.25
+    return cluster, counts
+
+
 def clustered(points: np.ndarray, faces: np.ndarray, max_faces: int) -> tuple[np.ndarray, np.ndarray]:
     """A stand-in for the mesh made of the vertices its faces (F, 3) use, clustered on a grid so that at most about
     ``max_faces`` faces remain: (C, 3) cluster means and their faces, each with its corners in the order it had, so
     that the stand-in's inside (its winding number) is the mesh's."""
     used, faces = np.unique(faces, return_inverse=True)
     points, faces = points[used], faces.reshape(-1, 3)
-    tri = points[faces]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
-    cell = np.sqrt(2 * area / max_faces)                                    # a closed surface has ~2 faces per vertex
-    for _ in range(8):                                                      # grow the cell until it fits
-        cluster, counts = grid_clusters(points, cell)
-        small = nondegenerate(cluster[faces])
-        if len(small) <= max_faces:
-            break
-        cell *= 1.25
-    return cluster_means(points, cluster, counts), small
+    cell = surface_cell(points, faces, max_faces / 2)                       # a closed surface has ~2 faces per vertex
+    cluster, counts = grown_clusters(points, cell, lambda c, _: len(nondegenerate(c[faces])) <= max_faces)
+    return cluster_means(points, cluster, counts), nondegenerate(cluster[faces])

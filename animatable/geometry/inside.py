@@ -46,3 +46,11 @@ def centred_inside(points: np.ndarray, faces: np.ndarray, probes: np.ndarray, de
     chord = np.where(outside.any(1), t[outside.argmax(1)], depth)             # (n,) where it leaves the mesh
     moved[out] = skin + 0.5 * chord[:, None] * way
     return moved, out
+
+
+def faces_about(vertices: np.ndarray, faces: np.ndarray, points: np.ndarray, reach: float) -> np.ndarray:
+    """(F,) bool, the faces with a corner in the box about ``points`` (P, 3) grown by ``reach``: the part of the mesh
+    whose inside a test there needs (what is cut off beyond subtends a small angle: a winding number moves by its
+    share of the sphere), so a 1M-face mesh costs what that part does."""
+    lo, hi = points.min(0) - reach, points.max(0) + reach
+    return np.all((vertices >= lo) & (vertices <= hi), axis=1)[faces].any(1)

@@ -18,7 +18,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from ..geometry.segments import closest_on_segments
-from ..geometry.clusters import cluster_means, grid_clusters, nondegenerate
+from ..geometry.clusters import cluster_means, grown_clusters, nondegenerate, surface_cell
 from ..geometry.inside import inside_mesh
 from ..geometry.normals import point_normals, vertex_normals
 from ..geometry.sampling import nearest_blend, spacing
@@ -239,14 +239,7 @@ def _proxy(points, faces, options: HeatOptions):
     if faces is None:
         rng = np.random.default_rng(options.seed)
         return points[np.sort(rng.choice(len(points), n, replace=False))], None
-    tri = points[faces]
-    area = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
-    cell = np.sqrt(area / n)                                                # ~n cells on the surface
-    for _ in range(8):                                                      # grow the cell until it fits
-        cluster, counts = grid_clusters(points, cell)
-        if len(counts) <= n:
-            break
-        cell *= 1.25
+    cluster, counts = grown_clusters(points, surface_cell(points, faces, n), lambda _, counts: len(counts) <= n)
     small = np.unique(np.sort(nondegenerate(cluster[faces]), axis=1), axis=0)
     return cluster_means(points, cluster, counts), small
 
