@@ -1,7 +1,7 @@
 """Inside tests against a triangle mesh by the generalised winding number (libigl): ~1 inside, ~0 outside, and
 unlike ray parity it holds inside parts that overlap or are left open, which is what real assets are (of the joints
 the network reads in the dev set's cyberpunk character, whose parts overlap, ray parity put 55 % inside, the
-winding number 82 %)."""
+winding number 82 %; a development script, thirty-first session)."""
 
 from __future__ import annotations
 
