@@ -19,6 +19,12 @@ from .skeleton import Skeleton
 
 HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis
 TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
+QUIET_MARGIN = 0.3      # ... by this much where the reading as it stands raises no stance warning: most files come
+                        # upright. The dev set's upright posed inputs over pose seeds 0-3 were stood the wrong way 4
+                        # times in 48 with TURN_MARGIN, 2 with this (benchmarks/posed_orientation.py; the wrong turns
+                        # gained 0.17-0.75, the right turns of inputs read without a warning 0.41-1.07, a development
+                        # script), turned ones 15 either way; held-out synthetic turned inputs stood right 27 -> 26 of
+                        # 32 and 37 -> 37 of 48 (benchmarks/standing_turn.py, seeds 30,000 and 40,000)
 TURN_TRIES = 2          # turns read again at most: the surest, then the surest about the up axis (`stood_up`)
 STANDING_ENTROPY = 1.0  # weights surer than this (mean entropy, nats) of a reading that raises no stance warning: it
                         # stands up already, so only the turns about the up axis are searched (standing_turn.md: 43
@@ -204,8 +210,8 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     The blend weights are sure (low entropy) of a character standing as the network was trained and unsure of one
     lying down, upside down or sideways: of SEARCHED_TURNS (and the half turn about the up axis where the reading
     warns: a character facing away that reads badly, not only as its mirror image), those whose weights beat the
-    input's as it is by TURN_MARGIN are read again: the surest, then (up to TURN_TRIES in all) the surest of those
-    about the up axis (a posed character standing sideways can read as surely lying as standing; a second tipping
+    input's as it is by TURN_MARGIN (QUIET_MARGIN where it raises no warning) are read again: the surest, then (up
+    to TURN_TRIES in all) the surest of those about the up axis (a posed character standing sideways can read as surely lying as standing; a second tipping
     try stood the dev set's horse on its hind legs and its shark on its tail, a development check), and the first is
     kept whose reading raises no stance warning, has two legs (`confidence.legs_apart`: a shark stood on its tail
     reads surely enough, its tail as both) and reads its bones surely enough: after a turn that tips it, surer than
@@ -232,7 +238,7 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
         entropy[1:][~about_up] = np.inf
     gain = entropy[0] - entropy[1:]                                         # (T,) how much surer each turn reads
     order = np.argsort(-gain)
-    order = order[gain[order] >= TURN_MARGIN]                               # turns worth reading, surest first
+    order = order[gain[order] >= (TURN_MARGIN if warnings else QUIET_MARGIN)]  # turns worth reading, surest first
     tries = np.concatenate([order[:1], order[1:][about_up[order[1:]]]])[:TURN_TRIES]  # then only about the up axis
     centre = unit_frame(samples)[0]
     for k in tries:

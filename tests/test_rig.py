@@ -271,8 +271,9 @@ def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_nee
 
 def test_a_sure_reading_without_warnings_is_only_turned_about_the_up_axis():
     """The turn search on a reading that stands up already (no stance warning, weights surer than STANDING_ENTROPY)
-    tries only the turns about the up axis, however much surer a tipping turn reads; an unsure one tries them all."""
-    from animatable.orientation import STANDING_ENTROPY, Reading, stood_up
+    tries only the turns about the up axis, however much surer a tipping turn reads; an unsure one tries them all.
+    Without a warning a turn must gain QUIET_MARGIN, not only TURN_MARGIN."""
+    from animatable.orientation import QUIET_MARGIN, STANDING_ENTROPY, TURN_MARGIN, Reading, stood_up
     from animatable.predict import Predictor
     from animatable.rigging import surface_samples
     src = read_character(SAMPLE)
@@ -294,11 +295,13 @@ def test_a_sure_reading_without_warnings_is_only_turned_about_the_up_axis():
                 return np.array([table(R) for R in rotations])
         return Table(Predictor.load().model)
 
-    predictor = stand_in(STANDING_ENTROPY - 0.2, STANDING_ENTROPY - 0.5)
+    predictor = stand_in(STANDING_ENTROPY - 0.2, STANDING_ENTROPY - 0.3 - QUIET_MARGIN)
     samples, normals = surface_samples(sideways, predictor.n_points, np.random.default_rng(0))
     reading = Reading(sideways, samples, normals, predictor(samples, normals, sideways.points))
     found = stood_up(reading, predictor)
     assert found is not None and found.sideways and np.allclose(found.turn[:3, :3], side.T)
+    close = stand_in(STANDING_ENTROPY - 0.2, STANDING_ENTROPY - 0.2 - (TURN_MARGIN + QUIET_MARGIN) / 2)
+    assert stood_up(reading, close) is None and close.reads == 0              # surer, but by less than QUIET_MARGIN
     sure = stand_in(STANDING_ENTROPY - 0.2, 2.0)                              # only the tip reads surer
     assert stood_up(reading, sure) is None and sure.reads == 0                # not even tried
     unsure = stand_in(STANDING_ENTROPY + 0.2, 2.0)
