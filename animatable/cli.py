@@ -29,6 +29,9 @@ def build_parser() -> argparse.ArgumentParser:
     rig.add_argument("--skeleton", "-s", default="standard", help="standard (52 Mixamo bones), ears-tail, or a skeleton .json")
     rig.add_argument("--no-fingers", action="store_true", help="merge finger weights into the hands (Mixamo's 22+ bones)")
     rig.add_argument("--keep-pose", action="store_true", help="bind in the input pose instead of the T-pose")
+    rig.add_argument("--upright", action="store_true",
+                     help="the character stands upright in the file: do not search which way is up (use it when an "
+                          "upright character comes out stood on its side or head); which way it faces is still checked")
     rig.add_argument("--pose", choices=("input", "rest"), default="input",
                      help="the pose the file opens in: the input's (default) or the T-pose")
     rig.add_argument("--weights", choices=WEIGHT_SOURCES, default="learned",
@@ -187,7 +190,7 @@ def stance_note(report: dict) -> str:
     """What the rig did to read the character the way it stands ("" when nothing): stood up, turned to face
     forward (it stood sideways), turned round, levelled (it leant)."""
     stood = "turned to face forward" if report.get("turned_sideways") else "stood up"
-    done = ([f"{stood} ({report['turned_deg']:.0f}°)"] if report.get("turned_deg") else []) + \
+    done = ([f"{stood} ({report['turned_deg']:.0f}°; --upright keeps it as the file stands)"] if report.get("turned_deg") else []) + \
            (["turned round (it faced away)"] if report.get("turned_around") else []) + \
            ([f"levelled ({report['levelled_deg']:.0f}°)"] if report.get("levelled_deg") else [])
     return "".join(f"; {d}" for d in done)
@@ -196,7 +199,8 @@ def stance_note(report: dict) -> str:
 def _rig(args: argparse.Namespace) -> int:
     from .rigging import RigOptions
 
-    options = RigOptions(fingers=not args.no_fingers, keep_pose=args.keep_pose, weights=args.weights, influences=args.influences)
+    options = RigOptions(fingers=not args.no_fingers, keep_pose=args.keep_pose, weights=args.weights, influences=args.influences,
+                         upright=args.upright)
     many = Path(args.input).is_dir() or any(c in args.input for c in "*?[")
     if many:
         inputs = pipeline.rig_inputs(args.input)

@@ -96,9 +96,10 @@ class Reading:
                        pool=pool, **changes)
 
 
-def settled(reading: Reading, predictor: Predictor) -> Reading:
+def settled(reading: Reading, predictor: Predictor, search: bool = True) -> Reading:
     """The reading after the turn search (`stood_up`) and the facing check (`turned_around`), each where it applies
-    (not both half turns: the search may have turned it round already).
+    (not both half turns: the search may have turned it round already); without ``search`` (the user says the file
+    stands upright, `RigOptions.upright`) the facing check alone.
 
     Where the predictor has its own orientation network (`Predictor.orienter`, `predict.ORIENTERS`), that network
     decides, and only where orientation is in question (`in_question`): it reads the character itself, settles
@@ -106,14 +107,14 @@ def settled(reading: Reading, predictor: Predictor) -> Reading:
     costs no second reading."""
     orienter = predictor.orienter
     if orienter is not predictor:
-        if not in_question(reading, predictor):
+        if not in_question(reading, predictor, search):
             return reading
         own = replace(reading, pred=orienter(reading.samples, reading.normals, reading.character.points, pool=reading.pool))
-        done = settled(own, orienter)
+        done = settled(own, orienter, search)
         if np.array_equal(done.turn, reading.turn):                         # left as it stands
             return replace(reading, facing_doubt=done.facing_doubt)
         return replace(done, pred=predictor(done.samples, done.normals, done.character.points, pool=done.pool))
-    reading = stood_up(reading, predictor) or reading
+    reading = (stood_up(reading, predictor) if search else None) or reading
     return reading if reading.around else turned_around(reading, predictor) or reading
 
 
@@ -159,19 +160,20 @@ def body_axis(points: np.ndarray, weights: np.ndarray, skeleton: Skeleton) -> np
     return axis / max(float(np.linalg.norm(axis)), 1e-12)
 
 
-def in_question(reading: Reading, predictor: Predictor) -> bool:
+def in_question(reading: Reading, predictor: Predictor, search: bool = True) -> bool:
     """Whether the turn search or the facing check would look further at this reading: the gates of `stood_up`
     (stance warnings, an unsure body, a shape deeper than wide), the orientation network's own quick look unsure of
     the character as it stands (QUICK_UNSURE: the rigging network can read a character calmly that the orientation
     network would not — the fine_cpu_s14 candidate read the dev set's upside-down robot at body 0.42, the orientation
     network at 0.37), and the gates of `turned_around` (toes short of SURE_FACING, weights surer than
-    FACING_ENTROPY, and the quick look not clearly surer as it is than turned half round)."""
+    FACING_ENTROPY, and the quick look not clearly surer as it is than turned half round); without ``search`` only
+    the last."""
     pred = reading.pred
     warnings, body, _ = stance_warnings(reading.character, predictor.skeleton, pred.heads, pred.spread, reading.samples)
-    if stance_in_question(warnings, body, reading.samples):
+    if search and stance_in_question(warnings, body, reading.samples):
         return True
     as_is, half = quick_look(reading, predictor.orienter)
-    if as_is >= QUICK_UNSURE:
+    if search and as_is >= QUICK_UNSURE:
         return True
     return facing_cues_as_is(reading, predictor.skeleton) is not None and bool(half < as_is + QUICK_MARGIN)
 

@@ -48,6 +48,9 @@ class RigOptions:
                                     # (their mean: closer than either on the dev set, at heat's cost; WEIGHT_SOURCES)
     influences: int = 4             # joints per vertex, 4 or 8
     seed: int = 0                   # surface sampling
+    upright: bool = False           # the file stands upright (`rig --upright`): no search for which way is up, only
+                                    # the facing check (the search can tip a character it reads unsurely, 2 of 48 of
+                                    # the dev set's posed inputs: benchmarks/posed_orientation.py)
 
     def __post_init__(self):
         if self.weights not in WEIGHT_SOURCES:
@@ -192,7 +195,7 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
     reading = Reading(character, samples, normals, predictor(samples, normals, character.points, pool=pool), turn=turn,
                       pool=pool)
     clock.lap("network")
-    reading = settled(reading, predictor)
+    reading = settled(reading, predictor, search=not options.upright)
     reading = with_joints_inside(levelled(reading, predictor) or reading, predictor)
     clock.lap("stand")
     return reading

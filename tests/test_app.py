@@ -3,6 +3,7 @@
 import shutil
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -90,6 +91,25 @@ def test_blend_weights_from_the_form(rigged):
     job = wait_done(client, res.json()["id"])
     assert job["status"] == "done", job["error"]
     assert dict(job["stages"])["weights"] > 10 * dict(learned["stages"])["weights"] + 0.02
+
+
+def test_upright_from_the_form(rigged, tmp_path):
+    """The form's "stands upright" box reaches the rig: a character lying on its back is stood up without it and
+    rigged as it lies with it."""
+    from animatable.geometry.rotations import axis_angle_to_matrix
+    from animatable.io.gltf_export import write_glb
+
+    client, _ = rigged
+    src = read_character(SAMPLE)
+    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))
+    lying = write_glb(tmp_path / "lying.glb", replace(src, vertices=src.vertices @ lay.T, normals=None, rig=None))
+    turned = {}
+    for box in ("0", "1"):
+        res = client.post("/api/jobs", files={"file": ("lying.glb", lying.read_bytes())}, data={"upright": box})
+        job = wait_done(client, res.json()["id"])
+        assert job["status"] == "done", job["error"]
+        turned[box] = job["report"]["turned_deg"]
+    assert turned == {"0": 90.0, "1": 0.0}
 
 
 def test_splat_upload_gets_a_viewable_mesh_and_a_rigged_ply(tmp_path):

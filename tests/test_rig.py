@@ -226,6 +226,17 @@ def test_splats_rig_to_ply_and_glb(tmp_path):
     assert_valid_gltf(tmp_path / "points.glb")
 
 
+def test_upright_rigs_a_character_as_the_file_stands(tmp_path):
+    """`rig --upright`: no search for which way is up, even for a character lying on its back."""
+    src = read_character(SAMPLE)
+    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back: rigged as is, turned 90°
+    lying = replace(src, vertices=src.vertices @ lay.T, normals=None, rig=None)
+    path = write_glb(tmp_path / "lying.glb", lying)
+    assert main(["rig", str(path), "-o", str(tmp_path / "as_is.glb"), "--upright", "--report", "-q"]) == 0
+    report = json.loads((tmp_path / "as_is.report.json").read_text())
+    assert report["turned_deg"] == 0 and not report["turned_sideways"]
+
+
 def test_batch_continues_past_failures(tmp_path, capsys):
     folder = tmp_path / "in"
     folder.mkdir()
@@ -257,7 +268,7 @@ def knows_up(up: np.ndarray, gap: float = 1.0):
 
 def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_needed():
     from animatable.orientation import TURN_MARGIN
-    from animatable.rigging import rig_character
+    from animatable.rigging import RigOptions, rig_character
     src = replace(read_character(SAMPLE), normals=None, rig=None)
     lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back, head towards +Z
     lying = replace(src, vertices=src.vertices @ lay.T)
@@ -267,6 +278,8 @@ def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_nee
     assert rig_character(lying, close).report["turned_deg"] == 0 and close.calls == 1
     upright = knows_up(lay.T)
     assert rig_character(src, upright).report["turned_deg"] == 0 and upright.calls == 0  # read as it stands: no search
+    told = knows_up(lay.T)                                                    # the user says it stands as it is
+    assert rig_character(lying, told, RigOptions(upright=True)).report["turned_deg"] == 0 and told.calls == 0
 
 
 def test_a_sure_reading_without_warnings_is_only_turned_about_the_up_axis():
@@ -337,8 +350,9 @@ def test_lying_and_upside_down_characters_are_stood_up_and_open_as_they_lie(tmp_
     assert_valid_gltf(rigged.save(tmp_path / "sideways.glb"))
     assert rig_character(replace(src, rig=None), predictor).report["turned_deg"] == 0  # an upright input stays
     from animatable.cli import stance_note
-    assert stance_note(rigged.report) == "; turned to face forward (90°)"     # what the CLI's last line says
-    assert stance_note({"turned_deg": 180.0, "turned_sideways": False}) == "; stood up (180°)"
+    keep = "; --upright keeps it as the file stands"                         # the way out where it was wrong
+    assert stance_note(rigged.report) == f"; turned to face forward (90°{keep})"  # what the CLI's last line says
+    assert stance_note({"turned_deg": 180.0, "turned_sideways": False}) == f"; stood up (180°{keep})"
 
 
 def test_a_tilted_character_is_levelled_and_opens_as_it_leans(tmp_path):

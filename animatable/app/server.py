@@ -37,7 +37,8 @@ def run_job(job: Job, models) -> None:
     start = time.perf_counter()
     character = read_character(job.input)
     job.stages.append(["read", round(time.perf_counter() - start, 3)])
-    options = RigOptions(fingers=job.options["fingers"], keep_pose=job.options["keep_pose"], weights=job.options["weights"])
+    options = RigOptions(fingers=job.options["fingers"], keep_pose=job.options["keep_pose"], weights=job.options["weights"],
+                         upright=job.options["upright"])
     result = rig_character(character, models(job.options["skeleton"]), options)
     job.stages += [[k, v] for k, v in result.report["timings"].items()]
     start = time.perf_counter()
@@ -48,7 +49,7 @@ def run_job(job: Job, models) -> None:
         mesh, weights = splat_crosses(result.character, result.rig.weights)
         write_glb(job.folder / "view.glb", mesh, replace(result.rig, weights=weights))
     job.stages.append(["write", round(time.perf_counter() - start, 3)])
-    job.report = {k: result.report[k] for k in ("bones", "warnings", "regions", "confidence", "vertices", "kind")}
+    job.report = {k: result.report[k] for k in ("bones", "warnings", "regions", "confidence", "vertices", "kind", "turned_deg")}
 
 
 def splat_crosses(splats, weights: np.ndarray):
@@ -107,7 +108,8 @@ def create_app(workdir: str | Path | None = None, max_upload_mb: float = 200.0, 
         if len(data) > limit:
             return JSONResponse({"error": f"upload larger than {max_upload_mb:g} MB"}, 413)
         options = {"skeleton": form.get("skeleton", "standard"), "fingers": form.get("fingers", "1") == "1",
-                   "keep_pose": form.get("keep_pose", "0") == "1", "weights": form.get("weights", "learned")}
+                   "keep_pose": form.get("keep_pose", "0") == "1", "weights": form.get("weights", "learned"),
+                   "upright": form.get("upright", "0") == "1"}
         if options["skeleton"] not in ("standard", "ears-tail") or options["weights"] not in WEIGHT_SOURCES:
             return JSONResponse({"error": "unknown skeleton or weights option"}, 400)
         try:

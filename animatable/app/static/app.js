@@ -68,6 +68,7 @@ $('upload').addEventListener('submit', async (e) => {
   form.append('weights', f.weights.value);
   form.append('fingers', f.fingers.checked ? '1' : '0');
   form.append('keep_pose', f.keep_pose.checked ? '1' : '0');
+  form.append('upright', f.upright.checked ? '1' : '0');
   $('error').textContent = '';
   $('stages').innerHTML = '<li>uploading…</li>';
   state.status = 'uploading';
