@@ -32,6 +32,8 @@ def build_parser() -> argparse.ArgumentParser:
     rig.add_argument("--upright", action="store_true",
                      help="the character stands upright in the file: do not search which way is up (use it when an "
                           "upright character comes out stood on its side or head); which way it faces is still checked")
+    rig.add_argument("--up", choices=("Y", "Z"), default=None,
+                     help="the file's up axis, where its reader guesses wrong (a Z-up OBJ): read so, and stand it that way up")
     rig.add_argument("--pose", choices=("input", "rest"), default="input",
                      help="the pose the file opens in: the input's (default) or the T-pose")
     rig.add_argument("--weights", choices=WEIGHT_SOURCES, default="learned",
@@ -200,7 +202,7 @@ def _rig(args: argparse.Namespace) -> int:
     from .rigging import RigOptions
 
     options = RigOptions(fingers=not args.no_fingers, keep_pose=args.keep_pose, weights=args.weights, influences=args.influences,
-                         upright=args.upright)
+                         upright=args.upright, up=args.up)
     many = Path(args.input).is_dir() or any(c in args.input for c in "*?[")
     if many:
         inputs = pipeline.rig_inputs(args.input)

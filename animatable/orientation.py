@@ -14,6 +14,7 @@ from .geometry import transforms
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle, rotation_between
 from .geometry.sampling import spread_subset
 from .io import Mesh, Splats
+from .io.mesh import axis_to_y_up
 from .predict import Prediction, Predictor, decoded_rows, mean_entropy
 from .skeleton import Skeleton
 
@@ -358,6 +359,16 @@ def facing_turn(character: Mesh | Splats) -> np.ndarray:
     if character.frame.facing == "+Z":
         return np.eye(4)
     return transforms.about(HALF_TURN, unit_frame(character.points)[0])
+
+
+def with_up(character: Mesh | Splats, up: str) -> Mesh | Splats:
+    """The character as read from a file whose up axis is ``up`` ("Y" or "Z": the user's word, `rig --up`, over the
+    reader's, `io.Frame.up`): turned from the reader's Y-up into that one's, its frame saying so, so that outputs
+    that go back to the file's axes (splat PLYs) do."""
+    if up == character.frame.up:
+        return character
+    M = axis_to_y_up(up) @ np.linalg.inv(axis_to_y_up(character.frame.up))
+    return replace(turned(character, M), frame=replace(character.frame, up=up))
 
 
 def turned(character: Mesh | Splats, M: np.ndarray) -> Mesh | Splats:

@@ -21,7 +21,7 @@ from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, surface_edges, tidy_bones, unposed_points
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
 from .io import Mesh, Splats
-from .orientation import Reading, facing_turn, levelled, settled, turned
+from .orientation import Reading, facing_turn, levelled, settled, turned, with_up
 from .joints_inside import joints_inside
 from .predict import Prediction, Predictor
 from .rigs import Rig, rig_from_bones
@@ -51,10 +51,13 @@ class RigOptions:
     upright: bool = False           # the file stands upright (`rig --upright`): no search for which way is up, only
                                     # the facing check (the search can tip a character it reads unsurely, 2 of 48 of
                                     # the dev set's posed inputs: benchmarks/posed_orientation.py)
+    up: str | None = None           # the file's up axis, "Y" or "Z" (`rig --up`), over the reader's; stands it upright
 
     def __post_init__(self):
         if self.weights not in WEIGHT_SOURCES:
             raise ValueError(f"weights must be one of {WEIGHT_SOURCES}, not {self.weights!r}")
+        if self.up not in (None, "Y", "Z"):
+            raise ValueError(f"up must be 'Y' or 'Z', not {self.up!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -175,6 +178,8 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     """The whole rig of one character read from a file (see `io.read_character`); ``progress`` is told the name
     of each stage (`STAGES`) as it ends."""
     clock = Clock(progress)
+    if options.up is not None:
+        character = with_up(character, options.up)
     return rig_reading(character, character_reading(character, predictor, options, clock), predictor, options, clock)
 
 
@@ -195,7 +200,7 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
     reading = Reading(character, samples, normals, predictor(samples, normals, character.points, pool=pool), turn=turn,
                       pool=pool)
     clock.lap("network")
-    reading = settled(reading, predictor, search=not options.upright)
+    reading = settled(reading, predictor, search=not (options.upright or options.up))
     reading = with_joints_inside(levelled(reading, predictor) or reading, predictor)
     clock.lap("stand")
     return reading

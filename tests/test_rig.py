@@ -237,6 +237,24 @@ def test_upright_rigs_a_character_as_the_file_stands(tmp_path):
     assert report["turned_deg"] == 0 and not report["turned_sideways"]
 
 
+def test_up_reads_a_file_by_the_axis_the_user_gives(tmp_path):
+    """`rig --up Z`: a Z-up character in a file its reader takes for Y-up (lying on its back, as read) is rigged
+    standing, without a search: the report's bones stand along the file's Z, the bind pose along Y."""
+    from animatable.io.mesh import axis_to_y_up
+    src = read_character(SAMPLE)
+    to_file = np.linalg.inv(axis_to_y_up("Z"))[:3, :3]                        # Y-up -> the file's Z-up axes
+    path = write_glb(tmp_path / "z_up.glb", replace(src, vertices=src.vertices @ to_file.T, normals=None, rig=None))
+    assert main(["rig", str(path), "-o", str(tmp_path / "up.glb"), "--up", "Z", "--report", "-q"]) == 0
+    report = json.loads((tmp_path / "up.report.json").read_text())
+    bones = {b["name"]: np.array(b["head"]) for b in report["bones"]}
+    height = np.ptp(src.vertices[:, 1])
+    assert report["turned_deg"] == 0 and report["up_axis"] == "Z"
+    assert bones["mixamorig:Head"][2] > bones["mixamorig:LeftFoot"][2] + 0.6 * height  # along the file's up
+    rig = read_character(tmp_path / "up.glb").rig
+    rest = dict(zip(rig.names, rig.heads))
+    assert rest["mixamorig:Head"][1] > rest["mixamorig:LeftFoot"][1] + 0.6 * height   # the bind pose stands on +Y
+
+
 def test_batch_continues_past_failures(tmp_path, capsys):
     folder = tmp_path / "in"
     folder.mkdir()
