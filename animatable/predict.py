@@ -7,7 +7,8 @@ boundary (`geometry.joints`; the upper arms and legs, knees and toes only part o
 agree: READ_OFF_SHARE; MODEL_CARD.md has the measurements), the weights are multiplied by a nearness prior on
 the bones so placed (`skinning.proximity`), and every other query point blends its nearest decoded ones. Weights with
 hand samples (`ModelConfig.hand_points`, paper §3.3) read the shape twice: the second time with more samples about
-each hand the first reading found; that reading gives the weights and the hands' bones, the first the others."""
+each hand the first reading found, keeping the first's encoder context of the uniform samples (the same rows,
+0.024 -> 0.008 s at 10k vertices, a development A/B); that reading gives the weights and the hands' bones, the first the others."""
 
 from __future__ import annotations
 
@@ -115,14 +116,16 @@ class Predictor:
         idx = latent_indices(unit, m.cfg.n_latents)
         if queries is not None and anchors is None:
             anchors = decoded_rows(len(queries))                                    # (A,) decoded queries
-        first = None
+        first, context = None, self._context(unit, normals)
         if m.cfg.hand_points:                                                       # hierarchical sampling
-            first = self._bones(self._latents(unit, normals, idx))                  # the first reading
+            first = self._bones(self._latents(context, idx))                        # the first reading
             pool = None if pool is None else ((pool[0] - centre) / scale, pool[1])
             balls = hand_balls(first[0][:, 0], first[0][:, 1], self.skeleton.hands)
             unit, normals = with_hands(unit, normals, pool, *balls, m.cfg.hand_points, np.random.default_rng(0))
             idx = np.concatenate([idx, hand_latent_indices(unit, len(points), m.cfg.hand_points, m.cfg.hand_latents)])
-        latents = self._latents(unit, normals, idx)                                 # (2, M, C)
+            hands = self._context(unit[len(points):], normals[len(points):])        # the uniform samples' is kept
+            context = tuple(torch.cat(parts, 1) for parts in zip(context, hands))
+        latents = self._latents(context, idx)                                       # (2, M, C)
         bones, R, R_back, spread = self._bones(latents) if first is None else self._hands_from(first, self._bones(latents))
         with autocast():
             weights = None if queries is None else self._weights((queries[anchors] - centre) / scale, latents)  # (A, K)
@@ -151,14 +154,17 @@ class Predictor:
             mine[hands] = theirs[hands]
         return out
 
-    def _latents(self, unit: np.ndarray, normals: np.ndarray, idx: np.ndarray) -> torch.Tensor:
-        """(2, M, C) shape latents of unit-frame samples (N, 3) with normals and latent indices (M,), and of their
-        mirror image."""
-        both = np.stack([unit, unit @ MIRROR])                                      # (2, N, 3)
+    def _context(self, unit: np.ndarray, normals: np.ndarray) -> tuple[torch.Tensor, ...]:
+        """The encoder's per-point context (`ShapeEncoder.context`, each (2, N, ·)) of unit-frame samples (N, 3)
+        with normals, and of their mirror image."""
         with autocast():
-            return self.model.encoder(torch.as_tensor(both, dtype=torch.float32),
-                                      torch.as_tensor(np.stack([normals, normals @ MIRROR]), dtype=torch.float32),
-                                      torch.as_tensor(np.stack([idx, idx])))
+            return self.model.encoder.context(torch.as_tensor(np.stack([unit, unit @ MIRROR]), dtype=torch.float32),
+                                              torch.as_tensor(np.stack([normals, normals @ MIRROR]), dtype=torch.float32))
+
+    def _latents(self, context: tuple[torch.Tensor, ...], idx: np.ndarray) -> torch.Tensor:
+        """(2, M, C) shape latents of a `_context` at latent indices (M,) into its samples."""
+        with autocast():
+            return self.model.encoder.latents(context, torch.as_tensor(np.stack([idx, idx])))
 
     def _bones(self, latents: torch.Tensor):
         """From latents (2, M, C): bones (K, 2, 3) in the unit frame, the mean of the direct and the mirrored answer

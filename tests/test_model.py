@@ -97,6 +97,22 @@ def test_normal_branch_has_no_effect_at_initialisation():
     assert torch.allclose(a["weight_logits"], b["weight_logits"]) and torch.allclose(a["joints"], b["joints"])
 
 
+def test_the_context_of_more_points_is_the_two_contexts_joined():
+    """What a second reading with hand samples relies on (`predict.Predictor`): the encoder's per-point context of
+    points A then B is A's and B's joined, so the latents from it are those of encoding them all at once."""
+    torch.manual_seed(0)
+    encoder = Rigger(CFG, SKELETON).eval().encoder
+    torch.nn.init.normal_(encoder.normal_attn.proj.weight)                     # the normal branch live, as trained
+    batch = fake_batch()
+    points, normals, idx = batch["points"], batch["normals"], batch["latent_idx"]
+    with torch.no_grad():
+        whole = encoder(points, normals, idx)
+        joined = tuple(torch.cat(parts, 1) for parts in zip(encoder.context(points[:, :200], normals[:, :200]),
+                                                             encoder.context(points[:, 200:], normals[:, 200:])))
+        assert torch.allclose(encoder.latents(joined, idx), whole, atol=1e-5)
+        assert not torch.allclose(encoder.latents(joined[:1] + joined[1:][::-1], idx), whole, atol=1e-3)  # each part counts
+
+
 def test_level_by_level_decoding_equals_teacher_forcing_on_its_own_outputs():
     torch.manual_seed(0)
     structure = Rigger(CFG, SKELETON).structure.eval()
@@ -152,7 +168,8 @@ def test_predictor_shrinks_the_input_by_the_models_frame_and_answers_in_the_inpu
     torch.manual_seed(0)
     model = Rigger(replace(CFG, frame=1.25), SKELETON).eval()
     seen = []
-    model.encoder.register_forward_hook(lambda module, args, out: seen.append(float(args[0].abs().max())))
+    encode = model.encoder.context                                                  # what the encoder reads
+    model.encoder.context = lambda points, normals: (seen.append(float(points.abs().max())), encode(points, normals))[1]
     points = np.random.default_rng(0).normal(size=(256, 3)) * [0.3, 0.9, 0.2] + [5.0, 1.0, -2.0]
     normals = np.zeros_like(points)
     a = Predictor(model)(points, normals)
@@ -168,13 +185,14 @@ def test_predictor_with_hand_samples_reads_again_with_samples_about_the_hands_it
     model = Rigger(replace(CFG, hand_points=32, hand_latents=4), SKELETON).eval()
     plain = Rigger(CFG, SKELETON).eval()
     plain.load_state_dict(model.state_dict())                                       # the same network, one reading
-    seen = []
-    model.encoder.register_forward_hook(lambda module, args, out: seen.append((args[0][0].numpy(), args[2][0].numpy())))
+    read, picked = [], []                                                           # points encoded, latent indices
+    encode, gather = model.encoder.context, model.encoder.latents
+    model.encoder.context = lambda points, normals: (read.append(points[0].numpy()), encode(points, normals))[1]
+    model.encoder.latents = lambda context, idx: (picked.append(idx[0].numpy()), gather(context, idx))[1]
     rng = np.random.default_rng(0)
     points, pool = (rng.normal(size=(n, 3)) * [0.6, 0.9, 0.2] for n in (256, 4000))
     two = Predictor(model)(points, np.zeros_like(points), pool=(pool, np.zeros_like(pool)))
-    assert [len(x) for x, _ in seen] == [256, 256 + 64] and [len(i) for _, i in seen] == [32, 32 + 8]
-    assert np.allclose(seen[0][0], seen[1][0][:256])                                # the uniform samples, then the hands'
+    assert [len(x) for x in read] == [256, 64] and [len(i) for i in picked] == [32, 32 + 8]  # the hands' samples added
     first = Predictor(plain)(points, np.zeros_like(points))                         # what the first reading found
     hands = np.concatenate(SKELETON.hands)
     body = np.setdiff1d(np.arange(SKELETON.n_bones), hands)
@@ -182,7 +200,7 @@ def test_predictor_with_hand_samples_reads_again_with_samples_about_the_hands_it
     assert not np.allclose(two.heads[hands], first.heads[hands])                    # the hands' from the second reading
     centre, scale = unit_frame(points, CFG.frame)
     centres, radii = hand_balls((first.heads - centre) / scale, (first.tails - centre) / scale, SKELETON.hands)
-    x, idx = seen[1]
+    x, idx = np.concatenate(read), picked[1]                                      # the second reading's
     every = (np.concatenate([points, pool]) - centre) / scale
     for h in range(2):
         part = x[256 + 32 * h: 256 + 32 * (h + 1)]

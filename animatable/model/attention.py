@@ -15,13 +15,14 @@ class Attention(nn.Module):
         self.to_kv = nn.Linear(dim, 2 * dim)
         self.proj = nn.Linear(dim, dim)
 
-    def forward(self, x: Tensor, ctx: Tensor | None = None, mask: Tensor | None = None) -> Tensor:
-        """Queries x (B, Q, C) attend to ctx (B, M, C) (x itself when None); mask (Q, M) bool, True = may attend."""
-        ctx = x if ctx is None else ctx
+    def forward(self, x: Tensor, ctx: Tensor | None = None, mask: Tensor | None = None, kv: Tensor | None = None) -> Tensor:
+        """Queries x (B, Q, C) attend to ctx (B, M, C) (x itself when None), or to keys and values kv (B, M, 2C)
+        made already (`to_kv`); mask (Q, M) bool, True = may attend."""
         B, Q, C = x.shape
         H, D = self.n_heads, C // self.n_heads
+        kv = self.to_kv(x if ctx is None else ctx) if kv is None else kv            # (B, M, 2C)
         q = self.to_q(x).view(B, Q, H, D).transpose(1, 2)                          # (B, H, Q, D)
-        k, v = self.to_kv(ctx).view(B, -1, 2, H, D).permute(2, 0, 3, 1, 4)        # 2 x (B, H, M, D)
+        k, v = kv.view(B, -1, 2, H, D).permute(2, 0, 3, 1, 4)                      # 2 x (B, H, M, D)
         y = F.scaled_dot_product_attention(q, k, v, attn_mask=mask)                # (B, H, Q, D)
         return self.proj(y.transpose(1, 2).reshape(B, Q, C))                       # (B, Q, C)
 
@@ -47,8 +48,13 @@ class Block(nn.Module):
         self.norm_mlp = nn.LayerNorm(dim)
         self.mlp = MLP(dim)
 
-    def forward(self, x: Tensor, ctx: Tensor | None = None, mask: Tensor | None = None) -> Tensor:
-        """A self-attention block given ctx treats it as the whole sequence x belongs to (normalised as x is)."""
+    def forward(self, x: Tensor, ctx: Tensor | None = None, mask: Tensor | None = None, kv: Tensor | None = None) -> Tensor:
+        """A self-attention block given ctx treats it as the whole sequence x belongs to (normalised as x is); kv
+        (B, M, 2C): ctx's keys and values made already (`keys`)."""
         ctx = None if ctx is None else (self.norm_ctx or self.norm_x)(ctx)
-        x = x + self.attn(self.norm_x(x), ctx, mask)
+        x = x + self.attn(self.norm_x(x), ctx, mask, kv)
         return x + self.mlp(self.norm_mlp(x))
+
+    def keys(self, ctx: Tensor) -> Tensor:
+        """(B, M, 2C) the keys and values of ctx (B, M, C), per token: rows of a longer ctx are its parts' rows."""
+        return self.attn.to_kv((self.norm_ctx or self.norm_x)(ctx))

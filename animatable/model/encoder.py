@@ -41,10 +41,21 @@ class ShapeEncoder(nn.Module):
 
     def forward(self, points: Tensor, normals: Tensor, latent_idx: Tensor) -> Tensor:
         """Points and normals (B, N, 3), FPS indices (B, M) -> shape latents (B, M, C)."""
+        return self.latents(self.context(points, normals), latent_idx)
+
+    def context(self, points: Tensor, normals: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """What the latents read of each point (B, N, 3) with its normal: its features (B, N, C) and the keys and
+        values (B, N, 2C) of the cross block and of the normal branch. All per point, so the context of more points
+        is two contexts joined along N (a second reading with hand samples keeps the first's, `predict`)."""
         feats = self.embed(points)                                                  # (B, N, C)
+        return feats, self.cross.keys(feats), self.normal_attn.to_kv(feats + self.normal_embed(normals))
+
+    def latents(self, context: tuple[Tensor, Tensor, Tensor], latent_idx: Tensor) -> Tensor:
+        """Shape latents (B, M, C) from a `context` and FPS indices (B, M) into its points."""
+        feats, cross_kv, normal_kv = context
         latents = torch.gather(feats, 1, latent_idx[..., None].expand(-1, -1, feats.shape[-1]))  # (B, M, C)
-        x = self.cross(latents, feats)                                              # (B, M, C)
-        x = x + self.normal_attn(x, feats + self.normal_embed(normals))             # zero at initialisation
+        x = self.cross(latents, kv=cross_kv)                                        # (B, M, C)
+        x = x + self.normal_attn(x, kv=normal_kv)                                   # zero at initialisation
         for layer in self.layers:
             x = layer(x)
         return x
