@@ -1120,11 +1120,12 @@ def test_a_model_with_hand_samples_rigs_a_character_drawing_them_from_its_own_po
     cfg = replace(PRESETS["tiny"], n_points=256, n_latents=32, hand_points=32, hand_latents=4)
     predictor = Predictor(Rigger(cfg, load_skeleton("standard")).eval())
     assert predictor.n_pool == 7 * 256
-    seen = []
-    predictor.model.encoder.register_forward_hook(lambda module, args, out: seen.append(args[0].shape[1]))
+    seen = []                                                             # points the encoder reads, per call
+    encode = predictor.model.encoder.context
+    predictor.model.encoder.context = lambda points, normals: (seen.append(points.shape[1]), encode(points, normals))[1]
     mesh, _ = capsule
     reading = character_reading(mesh, predictor, RigOptions(weights="learned"))
-    assert seen[:2] == [256, 256 + 64]                                    # a first reading, then with the hands'
+    assert seen[:2] == [256, 64]                                          # a first reading, then the hands' added
     assert reading.samples.shape == (256, 3) and reading.pool[0].shape == (7 * 256, 3)
     assert np.allclose(reading.pool[0][:, 1].min(), mesh.vertices[:, 1].min(), atol=0.05)  # drawn over the whole surface
     rigged = rig_reading(mesh, reading, predictor, RigOptions(weights="learned"))
