@@ -1,5 +1,6 @@
 """The web app in a real browser (Playwright + Debian's headless Chromium): upload the sample, see 52 bones, heat
-maps that change with the bone, a motion whose frames advance, and a download that passes the glTF validator."""
+maps that change with the bone, a motion whose frames advance, a download that passes the glTF validator, and the
+note a character the rig stood up gets (gone with "it stands upright in the file" ticked)."""
 
 import json
 import os
@@ -8,9 +9,15 @@ import socket
 import subprocess
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
+
+from animatable.geometry.rotations import axis_angle_to_matrix
+from animatable.io import read_character
+from animatable.io.gltf_export import write_glb
 
 from conftest import assert_valid_gltf
 
@@ -49,7 +56,10 @@ def server(tmp_path):
 def test_viewer_rigs_shows_heat_maps_plays_and_downloads(server, tmp_path):
     if not (NODE_MODULES / "playwright-core").is_dir() or not Path(CHROMIUM).exists() or not shutil.which("node"):
         pytest.skip("needs node, playwright-core (make test installs it) and Debian's chromium")
-    out = subprocess.run(["node", str(SCRIPT), server, str(ROOT / "samples" / "mannequin.glb"), str(tmp_path)],
+    src = read_character(ROOT / "samples" / "mannequin.glb")
+    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back: the rig stands it up
+    lying = write_glb(tmp_path / "lying.glb", replace(src, vertices=src.vertices @ lay.T, normals=None, rig=None))
+    out = subprocess.run(["node", str(SCRIPT), server, str(ROOT / "samples" / "mannequin.glb"), str(tmp_path), str(lying)],
                          capture_output=True, text=True, timeout=400, env={**os.environ, "NODE_PATH": str(NODE_MODULES),
                                                                              "CHROMIUM": CHROMIUM})
     seen = json.loads(out.stdout.strip().splitlines()[-1]) if out.stdout.strip() else {}
@@ -60,6 +70,8 @@ def test_viewer_rigs_shows_heat_maps_plays_and_downloads(server, tmp_path):
     assert seen["heatLeftArm"] > 10 and seen["heatRightUpLeg"] > 10 and seen["heatLeftArm"] != seen["heatRightUpLeg"]
     assert seen["clip"] == "walk" and seen["timeMoves"] >= 5 and seen["frames"] > 5   # it plays
     assert_valid_gltf(tmp_path / "download.glb")
+    stood = lambda notes: any(n.startswith("stood up") for n in notes)
+    assert not stood(seen["notes"]) and stood(seen["lyingNotes"]) and not stood(seen["uprightNotes"])  # the way back
     assert (tmp_path / "screenshot.png").stat().st_size > 20_000
     shots = ROOT / "out" / "browser"
     shots.mkdir(parents=True, exist_ok=True)

@@ -1,10 +1,11 @@
 // Drives the web app in Debian's headless Chromium: upload, wait for the rig, pick bones, play a motion, download.
-// node viewer.mjs URL SAMPLE OUTDIR  -> prints one JSON line of what it saw; writes OUTDIR/screenshot.png, download.glb
+// node viewer.mjs URL SAMPLE OUTDIR LYING -> prints one JSON line of what it saw; writes OUTDIR/screenshot.png, download.glb
+// (LYING: the sample on its back, uploaded last, once as it comes and once with "it stands upright" ticked)
 import { createRequire } from 'node:module';
 
 const { chromium } = createRequire(`${process.env.NODE_PATH}/`)('playwright-core');  // ESM ignores NODE_PATH
 
-const [url, sample, outdir] = process.argv.slice(2);
+const [url, sample, outdir, lying] = process.argv.slice(2);
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
   args: ['--no-sandbox', '--disable-gpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
@@ -50,6 +51,15 @@ try {
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('#downloads a')]);
   await download.saveAs(`${outdir}/download.glb`);
   seen.downloaded = download.suggestedFilename();
+  seen.notes = await page.$$eval('#warnings li', (li) => li.map((x) => x.textContent));
+  for (const [key, upright] of [['lyingNotes', false], ['uprightNotes', true]]) {
+    await page.evaluate(() => { window.appState.status = 'uploading'; });
+    await page.setInputFiles('#file', lying);
+    await page.setChecked('input[name=upright]', upright);
+    await page.click('#rig');
+    await page.waitForFunction(() => ['done', 'failed'].includes(window.appState.status), null, { timeout: 180000 });
+    seen[key] = await page.$$eval('#warnings li', (li) => li.map((x) => x.textContent));
+  }
 } finally {
   seen.errors = errors;
   console.log(JSON.stringify(seen));

@@ -106,7 +106,12 @@ function characterUrl(motion, fmt = 'glb', forView = true) {
 
 function showReport(job) {
   state.warnings = job.report.warnings;
-  $('warnings').innerHTML = job.report.warnings.map((w) => `<li>${w}</li>`).join('') ||
+  const notes = job.report.warnings.map((w) => `<li>${w}</li>`);
+  if (job.report.turned_deg) {                              // the rig stood it up: the way back where that was wrong
+    notes.push(`<li>stood up (turned ${Math.round(job.report.turned_deg)}°); if it already stood upright in the file, ` +
+               'rig it again with “it stands upright in the file” ticked</li>');
+  }
+  $('warnings').innerHTML = notes.join('') ||
     `<li style="color:#484">no warnings (confidence ${job.report.confidence})</li>`;
   $('controls').hidden = false;
   updateDownloads();
