@@ -8,7 +8,8 @@ agree: READ_OFF_SHARE; MODEL_CARD.md has the measurements), the weights are mult
 the bones so placed (`skinning.proximity`), and every other query point blends its nearest decoded ones. Weights with
 hand samples (`ModelConfig.hand_points`, paper §3.3) read the shape twice: the second time with more samples about
 each hand the first reading found, keeping the first's encoder context of the uniform samples (the same rows,
-0.024 -> 0.008 s at 10k vertices, a development A/B); that reading gives the weights and the hands' bones, the first the others."""
+0.024 -> 0.008 s at 10k vertices, a development A/B); that reading gives the weights and the hands' bones, the
+first the others."""
 
 from __future__ import annotations
 
