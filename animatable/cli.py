@@ -192,7 +192,8 @@ def stance_note(report: dict) -> str:
     """What the rig did to read the character the way it stands ("" when nothing): stood up, turned to face
     forward (it stood sideways), turned round, levelled (it leant)."""
     stood = "turned to face forward" if report.get("turned_sideways") else "stood up"
-    done = ([f"{stood} ({report['turned_deg']:.0f}°; --upright keeps it as the file stands)"] if report.get("turned_deg") else []) + \
+    way_back = "--upright keeps it as the file stands"                    # where the search was wrong
+    done = ([f"{stood} ({report['turned_deg']:.0f}°; {way_back})"] if report.get("turned_deg") else []) + \
            (["turned round (it faced away)"] if report.get("turned_around") else []) + \
            ([f"levelled ({report['levelled_deg']:.0f}°)"] if report.get("levelled_deg") else [])
     return "".join(f"; {d}" for d in done)

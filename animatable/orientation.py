@@ -170,9 +170,10 @@ def in_question(reading: Reading, predictor: Predictor, search: bool = True) -> 
     FACING_ENTROPY, and the quick look not clearly surer as it is than turned half round); without ``search`` only
     the last."""
     pred = reading.pred
-    warnings, body, _ = stance_warnings(reading.character, predictor.skeleton, pred.heads, pred.spread, reading.samples)
-    if search and stance_in_question(warnings, body, reading.samples):
-        return True
+    if search:
+        warnings, body, _ = stance_warnings(reading.character, predictor.skeleton, pred.heads, pred.spread, reading.samples)
+        if stance_in_question(warnings, body, reading.samples):
+            return True
     as_is, half = quick_look(reading, predictor.orienter)
     if search and as_is >= QUICK_UNSURE:
         return True
@@ -214,9 +215,9 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     lying down, upside down or sideways: of SEARCHED_TURNS (and the half turn about the up axis where the reading
     warns: a character facing away that reads badly, not only as its mirror image), those whose weights beat the
     input's as it is by TURN_MARGIN (QUIET_MARGIN where it raises no warning) are read again: the surest, then (up
-    to TURN_TRIES in all) the surest of those about the up axis (a posed character standing sideways can read as surely lying as standing; a second tipping
-    try stood the dev set's horse on its hind legs and its shark on its tail, a development check), and the first is
-    kept whose reading raises no stance warning, has two legs (`confidence.legs_apart`: a shark stood on its tail
+    to TURN_TRIES in all) the surest of those about the up axis (a posed character standing sideways can read as
+    surely lying as standing; a second tipping try stood the dev set's horse on its hind legs and its shark on its
+    tail, a development check), and the first is kept whose reading raises no stance warning, has two legs (`confidence.legs_apart`: a shark stood on its tail
     reads surely enough, its tail as both) and reads its bones surely enough: after a turn that tips it, surer than
     the input's and than BODY_UNSURE (a quadruped turned onto its hind legs reads as a doubtful biped), every body
     region at REGION_UNSURE or surer (the seventh weights read the dev set's spider stood on its side at 0.41 from

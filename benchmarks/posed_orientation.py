@@ -1,5 +1,5 @@
 """Which way up and round does `animatable rig` stand the dev set's posed characters? The eval's posed inputs
-(`eval.evaluate.posed_input`: seeded random poses at half the joint limits, each character its own stream) over
+(`eval.evaluate.eval_inputs`: seeded random poses at half the joint limits, each character its own stream) over
 several pose seeds, each as the file stands (upright, facing +Z) and turned the way files come (the eval's own
 seeded quarter turn, jittered up to 20°), read as the rig reads them (`rigging.character_reading`: the turn search,
 the facing check, levelling).
@@ -16,8 +16,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from animatable.data.poses import whole_body_turn
-from animatable.eval.evaluate import character_rng, posed_input
+from animatable.eval.evaluate import character_rng, eval_inputs
 from animatable.geometry import transforms
 from animatable.geometry.rotations import nearest_quarter_turn
 from animatable.predict import Predictors
@@ -50,14 +49,8 @@ def main():
         rows = np.array([k for k in np.flatnonzero(mask) if k not in fingers])
         mine = {"upright": [], "turned": []}
         for seed in args.seeds:
-            rng = character_rng(path.stem, seed)
-            posed, M = posed_input(bare, body, rng)
-            heads = transforms.apply(M, body.heads[:, None])[:, 0]
-            R = whole_body_turn(rng)
-            T = transforms.about(R, posed.vertices.mean(0))
-            turned = replace(posed, vertices=transforms.apply(T, posed.vertices))
-            for kind, character, h, turn in (("upright", posed, heads, np.eye(3)),
-                                             ("turned", turned, transforms.apply(T, heads), R)):
+            inputs, R = eval_inputs(bare, body, character_rng(path.stem, seed))
+            for kind, (character, h, _), turn in (("upright", inputs["posed"], np.eye(3)), ("turned", inputs["turned"], R)):
                 right, err, angle = read(character, h, turn, predictor, rows, height)
                 mine[kind].append((right, err))
                 if not right:

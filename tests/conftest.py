@@ -52,6 +52,22 @@ def shared_glob(pattern: str) -> list[Path]:
     return sorted(SHARED.glob(pattern))
 
 
+def lying_sample(out: Path) -> Path:
+    """The bundled sample lying on its back (head towards +Z), rig and normals dropped, written as a GLB at ``out``:
+    an input the rig stands up by 90°."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from animatable.geometry.rotations import axis_angle_to_matrix
+    from animatable.io import read_character
+    from animatable.io.gltf_export import write_glb
+
+    src = read_character(ROOT / "samples" / "mannequin.glb")
+    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))
+    return write_glb(out, replace(src, vertices=src.vertices @ lay.T, normals=None, rig=None))
+
+
 @pytest.fixture(scope="session")
 def capsule():
     from animatable.data.capsule import capsule_humanoid

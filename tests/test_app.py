@@ -3,7 +3,6 @@
 import shutil
 import threading
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +12,7 @@ from starlette.testclient import TestClient
 from animatable.app.jobs import Busy, JobQueue
 from animatable.app.server import create_app
 from animatable.io import read_character
-from conftest import assert_valid_gltf
+from conftest import assert_valid_gltf, lying_sample
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "samples" / "mannequin.glb"
@@ -96,13 +95,8 @@ def test_blend_weights_from_the_form(rigged):
 def test_upright_from_the_form(rigged, tmp_path):
     """The form's "stands upright" box reaches the rig: a character lying on its back is stood up without it and
     rigged as it lies with it."""
-    from animatable.geometry.rotations import axis_angle_to_matrix
-    from animatable.io.gltf_export import write_glb
-
     client, _ = rigged
-    src = read_character(SAMPLE)
-    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))
-    lying = write_glb(tmp_path / "lying.glb", replace(src, vertices=src.vertices @ lay.T, normals=None, rig=None))
+    lying = lying_sample(tmp_path / "lying.glb")
     turned = {}
     for box in ("0", "1"):
         res = client.post("/api/jobs", files={"file": ("lying.glb", lying.read_bytes())}, data={"upright": box})

@@ -9,17 +9,11 @@ import socket
 import subprocess
 import threading
 import time
-from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from animatable.geometry.rotations import axis_angle_to_matrix
-from animatable.io import read_character
-from animatable.io.gltf_export import write_glb
-
-from conftest import assert_valid_gltf
+from conftest import assert_valid_gltf, lying_sample
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "tests" / "browser" / "viewer.mjs"
@@ -56,9 +50,7 @@ def server(tmp_path):
 def test_viewer_rigs_shows_heat_maps_plays_and_downloads(server, tmp_path):
     if not (NODE_MODULES / "playwright-core").is_dir() or not Path(CHROMIUM).exists() or not shutil.which("node"):
         pytest.skip("needs node, playwright-core (make test installs it) and Debian's chromium")
-    src = read_character(ROOT / "samples" / "mannequin.glb")
-    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back: the rig stands it up
-    lying = write_glb(tmp_path / "lying.glb", replace(src, vertices=src.vertices @ lay.T, normals=None, rig=None))
+    lying = lying_sample(tmp_path / "lying.glb")                              # the rig stands it up
     out = subprocess.run(["node", str(SCRIPT), server, str(ROOT / "samples" / "mannequin.glb"), str(tmp_path), str(lying)],
                          capture_output=True, text=True, timeout=400, env={**os.environ, "NODE_PATH": str(NODE_MODULES),
                                                                              "CHROMIUM": CHROMIUM})

@@ -17,7 +17,7 @@ from animatable.io import read_character
 from animatable.io.gltf_export import write_glb
 from animatable.rigging import STRETCHED, _without_fingers
 from animatable.skeleton import load_skeleton
-from conftest import assert_valid_gltf, shared_file
+from conftest import assert_valid_gltf, lying_sample, shared_file
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "samples" / "mannequin.glb"
@@ -228,10 +228,7 @@ def test_splats_rig_to_ply_and_glb(tmp_path):
 
 def test_upright_rigs_a_character_as_the_file_stands(tmp_path):
     """`rig --upright`: no search for which way is up, even for a character lying on its back."""
-    src = read_character(SAMPLE)
-    lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back: rigged as is, turned 90°
-    lying = replace(src, vertices=src.vertices @ lay.T, normals=None, rig=None)
-    path = write_glb(tmp_path / "lying.glb", lying)
+    path = lying_sample(tmp_path / "lying.glb")                               # rigged as is, turned 90°
     assert main(["rig", str(path), "-o", str(tmp_path / "as_is.glb"), "--upright", "--report", "-q"]) == 0
     report = json.loads((tmp_path / "as_is.report.json").read_text())
     assert report["turned_deg"] == 0 and not report["turned_sideways"]

@@ -66,13 +66,7 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
     truth_rig = rig_from_bones(s, body.heads, body.tails, body.weights)
     poses = _test_poses(truth_rig, mask)
     name = Path(mesh.frame.path).stem
-    bare = replace(mesh, rig=None)
-    posed, M = posed_input(bare, body, rng)
-    posed_heads, posed_tails = transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0]
-    T = transforms.about(whole_body_turn(rng), posed.vertices.mean(0))
-    inputs = {"rest": (bare, body.heads, body.tails), "posed": (posed, posed_heads, posed_tails),
-              "turned": (replace(posed, vertices=transforms.apply(T, posed.vertices)),      # lying, upside down, ...
-                         transforms.apply(T, posed_heads), transforms.apply(T, posed_tails))}
+    inputs, _ = eval_inputs(replace(mesh, rig=None), body, rng)
     rows, rest_result = [], None
     for kind, (character, heads, tails) in inputs.items():
         start = time.perf_counter()
@@ -103,6 +97,19 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
                                                                   axis=1).mean() / height)
         rows.append(row)
     return rows
+
+
+def eval_inputs(bare: Mesh, body, rng: np.random.Generator) -> tuple[dict, np.ndarray]:
+    """The eval's inputs of one rig-less character with its standard body, by kind — "rest" (as it comes), "posed"
+    (`posed_input`), "turned" (that pose turned one of the ways files come, `data.poses.whole_body_turn`) — each
+    (character, true heads (K, 3), true tails (K, 3)); and the turn (3, 3) that made "turned" from "posed"."""
+    posed, M = posed_input(bare, body, rng)
+    posed_heads, posed_tails = transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0]
+    R = whole_body_turn(rng)
+    T = transforms.about(R, posed.vertices.mean(0))
+    return {"rest": (bare, body.heads, body.tails), "posed": (posed, posed_heads, posed_tails),
+            "turned": (replace(posed, vertices=transforms.apply(T, posed.vertices)),        # lying, upside down, ...
+                       transforms.apply(T, posed_heads), transforms.apply(T, posed_tails))}, R
 
 
 def posed_input(bare: Mesh, body, rng: np.random.Generator) -> tuple[Mesh, np.ndarray]:

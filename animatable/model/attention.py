@@ -51,8 +51,8 @@ class Block(nn.Module):
     def forward(self, x: Tensor, ctx: Tensor | None = None, mask: Tensor | None = None, kv: Tensor | None = None) -> Tensor:
         """A self-attention block given ctx treats it as the whole sequence x belongs to (normalised as x is); kv
         (B, M, 2C): ctx's keys and values made already (`keys`)."""
-        ctx = None if ctx is None else (self.norm_ctx or self.norm_x)(ctx)
-        x = x + self.attn(self.norm_x(x), ctx, mask, kv)
+        kv = self.keys(ctx) if kv is None and ctx is not None else kv
+        x = x + self.attn(self.norm_x(x), mask=mask, kv=kv)
         return x + self.mlp(self.norm_mlp(x))
 
     def keys(self, ctx: Tensor) -> Tensor:
