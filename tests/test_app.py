@@ -106,6 +106,23 @@ def test_upright_from_the_form(rigged, tmp_path):
     assert turned == {"0": 90.0, "1": 0.0}
 
 
+def test_up_axis_from_the_form(rigged, tmp_path):
+    """The form's up axis reaches the rig: the lying sample is a Z-up file read as Y-up (head towards +Z), so with
+    "Z" it is read standing, with no search and no turn, its bones along the file's Z; an axis the rig does not know
+    is refused."""
+    client, _ = rigged
+    lying = lying_sample(tmp_path / "lying.glb").read_bytes()
+    res = client.post("/api/jobs", files={"file": ("lying.glb", lying)}, data={"up": "Z"})
+    job = wait_done(client, res.json()["id"])
+    assert job["status"] == "done", job["error"]
+    assert job["report"]["turned_deg"] == 0                                 # read standing: no turn (90 without it)
+    bones = {b["name"]: np.array(b["head"]) for b in job["report"]["bones"]}
+    assert bones["mixamorig:Head"][2] > bones["mixamorig:LeftFoot"][2] + 0.5 * np.ptp(
+        [b["head"][2] for b in job["report"]["bones"]])                         # standing along the file's Z
+    bad = client.post("/api/jobs", files={"file": ("lying.glb", lying)}, data={"up": "W"})
+    assert bad.status_code == 400 and "up" in bad.json()["error"]
+
+
 def test_splat_upload_gets_a_viewable_mesh_and_a_rigged_ply(tmp_path):
     from test_splats import write_splat_ply
 

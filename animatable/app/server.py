@@ -38,7 +38,7 @@ def run_job(job: Job, models) -> None:
     character = read_character(job.input)
     job.stages.append(["read", round(time.perf_counter() - start, 3)])
     options = RigOptions(fingers=job.options["fingers"], keep_pose=job.options["keep_pose"], weights=job.options["weights"],
-                         upright=job.options["upright"])
+                         upright=job.options["upright"], up=job.options["up"])
     result = rig_character(character, models(job.options["skeleton"]), options)
     job.stages += [[k, v] for k, v in result.report["timings"].items()]
     start = time.perf_counter()
@@ -109,9 +109,10 @@ def create_app(workdir: str | Path | None = None, max_upload_mb: float = 200.0, 
             return JSONResponse({"error": f"upload larger than {max_upload_mb:g} MB"}, 413)
         options = {"skeleton": form.get("skeleton", "standard"), "fingers": form.get("fingers", "1") == "1",
                    "keep_pose": form.get("keep_pose", "0") == "1", "weights": form.get("weights", "learned"),
-                   "upright": form.get("upright", "0") == "1"}
-        if options["skeleton"] not in ("standard", "ears-tail") or options["weights"] not in WEIGHT_SOURCES:
-            return JSONResponse({"error": "unknown skeleton or weights option"}, 400)
+                   "upright": form.get("upright", "0") == "1", "up": form.get("up") or None}
+        if options["skeleton"] not in ("standard", "ears-tail") or options["weights"] not in WEIGHT_SOURCES \
+                or options["up"] not in (None, "Y", "Z"):
+            return JSONResponse({"error": "unknown skeleton, weights or up option"}, 400)
         try:
             job = jobs.submit(data, suffix, options)
         except Busy as err:

@@ -69,6 +69,7 @@ $('upload').addEventListener('submit', async (e) => {
   form.append('fingers', f.fingers.checked ? '1' : '0');
   form.append('keep_pose', f.keep_pose.checked ? '1' : '0');
   form.append('upright', f.upright.checked ? '1' : '0');
+  form.append('up', f.up.value);
   $('error').textContent = '';
   $('stages').innerHTML = '<li>uploading…</li>';
   state.status = 'uploading';
