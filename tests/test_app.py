@@ -111,14 +111,14 @@ def test_up_axis_from_the_form(rigged, tmp_path):
     "Z" it is read standing, with no search and no turn, its bones along the file's Z; an axis the rig does not know
     is refused."""
     client, _ = rigged
-    lying = lying_sample(tmp_path / "lying.glb").read_bytes()
+    path = lying_sample(tmp_path / "lying.glb")
+    lying, height = path.read_bytes(), np.ptp(read_character(path).vertices[:, 2])  # its height lies along Z
     res = client.post("/api/jobs", files={"file": ("lying.glb", lying)}, data={"up": "Z"})
     job = wait_done(client, res.json()["id"])
     assert job["status"] == "done", job["error"]
     assert job["report"]["turned_deg"] == 0                                 # read standing: no turn (90 without it)
     bones = {b["name"]: np.array(b["head"]) for b in job["report"]["bones"]}
-    assert bones["mixamorig:Head"][2] > bones["mixamorig:LeftFoot"][2] + 0.5 * np.ptp(
-        [b["head"][2] for b in job["report"]["bones"]])                         # standing along the file's Z
+    assert bones["mixamorig:Head"][2] > bones["mixamorig:LeftFoot"][2] + 0.6 * height  # standing along the file's Z
     bad = client.post("/api/jobs", files={"file": ("lying.glb", lying)}, data={"up": "W"})
     assert bad.status_code == 400 and "up" in bad.json()["error"]
 
