@@ -170,7 +170,8 @@ def score(args):
     print(f"up named right {up.float().mean():.3f}, forward {forward.float().mean():.3f}, both {(up & forward).float().mean():.3f}; "
           f"upright inputs' up {up[ys[:, 0] == 2].float().mean():.3f}")
     if args.names:
-        names = np.repeat(np.load(args.names)["names"], len(ys) // len(np.load(args.names)["names"]))
+        inputs = np.load(args.names)["names"]
+        names = np.repeat(inputs, len(ys) // len(inputs))                  # each input's turns in a row
         for character in sorted({n.split("/")[0] for n in names}):
             mine = torch.as_tensor([n.startswith(character + "/") for n in names])
             print(f"  {character}: up {int(up[mine].sum())}/{int(mine.sum())}, forward {int(forward[mine].sum())}/{int(mine.sum())}")
