@@ -4,6 +4,7 @@ are turned that way before rigging and the rig is turned back (`rigging.rig_char
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -41,7 +42,11 @@ SURE_FACING = 0.12      # toes reaching this far forward (share of the height) b
 TOE_FORWARD, FOOT_FORWARD = 0.01, 0.005  # toes (the surface below the ankles) reaching less far forward than this
                         # (share of the height) turned round say nothing for the turn (`facing_vote`); on the cue tables
                         # (benchmarks/results/facing_cues_*.md) they cost no right turn with the fourth or fifth weights
-FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say nothing of the facing: no check
+FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say nothing of the facing: no check,
+                        # unless the quick look reads the character surer turned round and sure there (below
+                        # QUICK_UNSURE): posed characters facing away read above it (the dev set's at 1.15-1.5 nats)
+                        # and were turned round 31 times in 72 (two poses, three sample seeds); with the quick look 40,
+                        # none facing +Z turned either way (benchmarks/results/facing_seeds.md, facing_seeds_before.md)
 QUICK_STEP, QUICK_QUERIES, QUICK_LATENTS = 8, 256, 128  # the quick check: every 8th sample, weights at 256 of them,
                         # 128 latents: on 152 inputs it lets through 75 of 76 facing away and 23 of 76 facing +Z to
                         # the second reading (every 4th, 512 queries: 74 and 27) at 0.063 s instead of 0.082
@@ -166,18 +171,18 @@ def in_question(reading: Reading, predictor: Predictor, search: bool = True) -> 
     (stance warnings, an unsure body, a shape deeper than wide), the orientation network's own quick look unsure of
     the character as it stands (QUICK_UNSURE: the rigging network can read a character calmly that the orientation
     network would not — the fine_cpu_s14 candidate read the dev set's upside-down robot at body 0.42, the orientation
-    network at 0.37), and the gates of `turned_around` (toes short of SURE_FACING, weights surer than
-    FACING_ENTROPY, and the quick look not clearly surer as it is than turned half round); without ``search`` only
-    the last."""
+    network at 0.37), and the gates of `turned_around` (`facing_cues_as_is`, and the quick look not clearly surer
+    as it is than turned half round); without ``search`` only the last."""
     pred = reading.pred
     if search:
         warnings, body, _ = stance_warnings(reading.character, predictor.skeleton, pred.heads, pred.spread, reading.samples)
         if stance_in_question(warnings, body, reading.samples):
             return True
-    as_is, half = quick_look(reading, predictor.orienter)
+    quick = quick_look(reading, predictor.orienter)
+    as_is, half = quick
     if search and as_is >= QUICK_UNSURE:
         return True
-    return facing_cues_as_is(reading, predictor.skeleton) is not None and bool(half < as_is + QUICK_MARGIN)
+    return facing_cues_as_is(reading, predictor.skeleton, lambda: quick) is not None and bool(half < as_is + QUICK_MARGIN)
 
 
 def stance_in_question(warnings: list[str], body: float, samples: np.ndarray) -> bool:
@@ -185,18 +190,25 @@ def stance_in_question(warnings: list[str], body: float, samples: np.ndarray) ->
     return bool(warnings) or body < BODY_UNSURE or deeper_than_wide(samples)
 
 
-def facing_cues_as_is(reading: Reading, skeleton: Skeleton) -> tuple[float, np.ndarray, float] | None:
-    """The facing check's gate: (toe reach, decoded rows, their mean entropy) of a reading whose toes reach less
-    than SURE_FACING forward and whose weights are surer than FACING_ENTROPY, else None (also for a reading
-    without weights or a skeleton without toes)."""
+def facing_cues_as_is(reading: Reading, skeleton: Skeleton,
+                      quick: Callable[[], tuple[float, float]]) -> tuple[float, np.ndarray, float, tuple[float, float]] | None:
+    """The facing check's gate: (toe reach, decoded rows, their mean entropy, the quick look) of a reading whose toes
+    reach less than SURE_FACING forward and whose weights are surer than FACING_ENTROPY or, less sure, whose quick
+    look (``quick()``, `quick_look`: entropy as it is, turned half round; only asked once the toes pass) reads it
+    surer turned round and below QUICK_UNSURE there; else None (also for a reading without weights or a skeleton
+    without toes)."""
     pred = reading.pred
     if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(skeleton.names):
         return None
     reach = toe_reach(pred, reading.character.points, skeleton)
-    rows = decoded_rows(len(pred.weights))                                   # entropy at the decoded vertices
-    if reach >= SURE_FACING or (entropy := mean_entropy(pred.weights[rows])) >= FACING_ENTROPY:
+    if reach >= SURE_FACING:
         return None
-    return reach, rows, entropy
+    rows = decoded_rows(len(pred.weights))                                   # entropy at the decoded vertices
+    entropy = mean_entropy(pred.weights[rows])
+    as_is, half = looked = quick()
+    if entropy >= FACING_ENTROPY and not half < min(as_is, QUICK_UNSURE):
+        return None
+    return reach, rows, entropy, looked
 
 
 def quick_look(reading: Reading, predictor: Predictor) -> tuple[float, float]:
@@ -312,18 +324,18 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     surer and the toes or the feet agree, reaching forward (`facing_vote`), and any split marks the reading doubtful
     (the report warns), turned or not.
 
-    The second reading costs a network pass. It is made only for a reading whose weights are sure enough to say
-    anything (mean entropy at the decoded vertices below FACING_ENTROPY: with the fourth weights the eval's posed
-    knight, its leg kicked sideways, read at 1.26 and every cue pointed the wrong way; the fifth read it at 0.50, the
-    cues still wrong, and turn it round), whose toes reach less than SURE_FACING forward,
-    and whose weights at an eighth of the samples (`Predictor.entropy`, ~0.06 s) are not clearly surer (by
-    QUICK_MARGIN) as it is. On a big mesh it decodes the same vertices but blends weights to CHECK_POINTS of the
+    The second reading costs a network pass. It is made only for a reading whose toes reach less than SURE_FACING
+    forward, whose weights at an eighth of the samples (the quick look, `Predictor.entropy`, ~0.06 s) are not
+    clearly surer (by QUICK_MARGIN) as it is, and whose weights are sure enough to say anything: mean entropy at
+    the decoded vertices below FACING_ENTROPY (with the fourth weights the eval's posed knight, its leg kicked
+    sideways, read at 1.26 and every cue pointed the wrong way; the fifth read it at 0.50, the cues still wrong, and
+    turn it round), or the quick look surer turned round and sure there (below QUICK_UNSURE: posed characters facing
+    away read above FACING_ENTROPY as often as not; `facing_cues_as_is`). On a big mesh it decodes the same vertices but blends weights to CHECK_POINTS of the
     rest only, and a turn it takes is read again in full. Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
-    if (cues := facing_cues_as_is(reading, s)) is None:
+    if (cues := facing_cues_as_is(reading, s, lambda: quick_look(reading, predictor))) is None:
         return None
-    reach, rows, entropy = cues
-    as_is, half = quick_look(reading, predictor)
+    reach, rows, entropy, (as_is, half) = cues
     if half >= as_is + QUICK_MARGIN:
         return None
     M = transforms.about(HALF_TURN, unit_frame(reading.samples)[0])

@@ -184,10 +184,12 @@ class Predictor:
         """(R,) mean entropy of the blend weights at ``n_queries`` of the samples (N, 3) with normals (N, 3), for the
         samples turned by each of ``rotations`` (R, 3, 3) about their centre: low where the network reads the shape
         as a character it knows, high for a character on its side or upside down (benchmarks/standing_turn.py).
-        ``n_latents``: fewer shape latents than the model was trained with, for a cheaper, rougher look."""
+        ``n_latents``: fewer shape latents than the model was trained with, for a cheaper, rougher look (never more
+        than the samples: a small model's quick look, every 8th of 256, has 32)."""
         m = self.model
         centre = unit_frame(points)[0]
-        idx = torch.as_tensor(latent_indices(points, n_latents or m.cfg.n_latents))  # FPS does not see a turn
+        n_latents = min(n_latents or m.cfg.n_latents, len(points))
+        idx = torch.as_tensor(latent_indices(points, n_latents))                    # FPS does not see a turn
         pick = np.linspace(0, len(points) - 1, min(n_queries, len(points))).round().astype(int)
         out = []
         for chunk in np.array_split(rotations, -(-len(rotations) // ENTROPY_BATCH)):

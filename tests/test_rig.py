@@ -927,8 +927,9 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_
     at a quarter of the samples are not clearly surer as they are. It is kept where its weights are surer and its
     toes or the surface below its ankles reach further forward, marked doubtful unless both do; any other split
     leaves the reading as it was, marked doubtful. Toes
-    reaching forward, or weights unsure everywhere, skip even the quick check; a quick entropy only a little higher
-    turned round (within QUICK_MARGIN) still reads again."""
+    reaching forward skip even the quick check; weights unsure everywhere read again only where the quick look is
+    surer turned round and sure there (below QUICK_UNSURE); a quick entropy only a little higher turned round
+    (within QUICK_MARGIN) still reads again."""
     import animatable.orientation as orientation
     from animatable.io import Frame, Splats
     from animatable.orientation import FACING_ENTROPY, FOOT_FORWARD, SURE_FACING, Reading, facing_vote, toe_reach, turned_around
@@ -990,7 +991,9 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_
              (first, [1.0, 0.5], prediction(0.2, 0.25), 1, "kept"),             # none
              (first, [0.5, 1.0], better, 0, "kept"),                            # the quick entropy says +Z
              (first, [0.5, 0.53], better, 1, "turned"),                         # ... not clearly: read again
-             (replace(first, pred=unsure), [1.0, 0.5], better, 0, "kept"),      # weights say nothing
+             (replace(first, pred=unsure), [1.2, 1.1], better, 0, "kept"),      # weights say nothing, nor the quick
+             (replace(first, pred=unsure), [0.9, 0.92], better, 0, "kept"),     # ... the quick not surer turned round
+             (replace(first, pred=unsure), [1.0, 0.5], better, 1, "turned"),    # ... but the quick is, and sure
              (replace(first, pred=prediction(-2 * SURE_FACING, 0.2)), [1.0, 0.5], better, 0, "kept")]
     assert mean_entropy(first.pred.weights) < FACING_ENTROPY < np.log(K)
     for reading, quick, again, reads, kept in cases:
@@ -1001,7 +1004,7 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_
         assert (back is not None and back.facing_doubt) == kept.endswith("doubt")
         if kept == "doubt":                                                   # left as it is, with a warning
             assert back.pred is reading.pred and np.array_equal(back.turn, reading.turn)
-        assert fake.quick_reads == (0 if reading.pred.heads[feet[0], 2] < 0 or reading.pred is unsure else 1)
+        assert fake.quick_reads == (0 if reading.pred.heads[feet[0], 2] < 0 else 1)      # toes reaching forward
         if kept.startswith("turned"):
             assert back.pred is again and np.allclose(back.turn[:3, :3], np.diag([-1.0, 1.0, -1.0]))
 
