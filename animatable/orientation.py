@@ -182,7 +182,8 @@ def in_question(reading: Reading, predictor: Predictor, search: bool = True) -> 
     as_is, half = quick
     if search and as_is >= QUICK_UNSURE:
         return True
-    return facing_cues_as_is(reading, predictor.skeleton, lambda: quick) is not None and bool(half < as_is + QUICK_MARGIN)
+    gate = facing_cues_as_is(reading, predictor.skeleton, lambda: quick)
+    return gate is not None and bool(half < as_is + QUICK_MARGIN)
 
 
 def stance_in_question(warnings: list[str], body: float, samples: np.ndarray) -> bool:
@@ -190,8 +191,8 @@ def stance_in_question(warnings: list[str], body: float, samples: np.ndarray) ->
     return bool(warnings) or body < BODY_UNSURE or deeper_than_wide(samples)
 
 
-def facing_cues_as_is(reading: Reading, skeleton: Skeleton,
-                      quick: Callable[[], tuple[float, float]]) -> tuple[float, np.ndarray, float, tuple[float, float]] | None:
+def facing_cues_as_is(reading: Reading, skeleton: Skeleton, quick: Callable[[], tuple[float, float]]
+                      ) -> tuple[float, np.ndarray, float, tuple[float, float]] | None:
     """The facing check's gate: (toe reach, decoded rows, their mean entropy, the quick look) of a reading whose toes
     reach less than SURE_FACING forward and whose weights are surer than FACING_ENTROPY or, less sure, whose quick
     look (``quick()``, `quick_look`: entropy as it is, turned half round; only asked once the toes pass) reads it
@@ -330,8 +331,9 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     the decoded vertices below FACING_ENTROPY (with the fourth weights the eval's posed knight, its leg kicked
     sideways, read at 1.26 and every cue pointed the wrong way; the fifth read it at 0.50, the cues still wrong, and
     turn it round), or the quick look surer turned round and sure there (below QUICK_UNSURE: posed characters facing
-    away read above FACING_ENTROPY as often as not; `facing_cues_as_is`). On a big mesh it decodes the same vertices but blends weights to CHECK_POINTS of the
-    rest only, and a turn it takes is read again in full. Skeletons without toes are left as they are."""
+    away read above FACING_ENTROPY as often as not; `facing_cues_as_is`). On a big mesh it decodes the same
+    vertices but blends weights to CHECK_POINTS of the rest only, and a turn it takes is read again in full.
+    Skeletons without toes are left as they are."""
     s, pred = predictor.skeleton, reading.pred
     if (cues := facing_cues_as_is(reading, s, lambda: quick_look(reading, predictor))) is None:
         return None

@@ -37,6 +37,8 @@ def main():
     parser.add_argument("--poses", type=int, default=2)
     parser.add_argument("--out", default="facing_seeds")
     args = parser.parse_args()
+    if not DEV_SET.exists():
+        raise SystemExit(f"facing_seeds.py: {DEV_SET} not found (the dev set, ../shared beside the repo)")
     torch.set_num_threads(2)
     predictor = load_predictor()
     rows = []                                               # (character, kind, faces, [(right, warned)] per seed)
