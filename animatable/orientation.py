@@ -87,6 +87,8 @@ class Reading:
     around: bool = False                # turned half round: it faced away
     facing_doubt: bool = False          # read both ways round, the facing cues split (`turned_around`)
     pool: tuple[np.ndarray, np.ndarray] | None = None  # more surface samples and normals the hand samples come from
+    quick: tuple[float, float] | None = None  # the orientation network's quick look at these samples, once taken
+                                        # (`quick_look`; `settled` takes it once for `in_question` and the facing check)
 
     def read_turned(self, M: np.ndarray, predictor: Predictor, at: np.ndarray | None = None, **changes) -> "Reading":
         """This reading's character turned by the rigid M (4, 4) about its own frame, and read again: weights at
@@ -99,7 +101,7 @@ class Reading:
         pred = (predictor(samples, normals, points, pool=pool) if at is None else    # the same decoded points either way
                 predictor(samples, normals, points[at], np.searchsorted(at, decoded_rows(len(points))), pool=pool))
         return replace(self, character=character, samples=samples, normals=normals, turn=M @ self.turn, pred=pred,
-                       pool=pool, **changes)
+                       pool=pool, quick=None, **changes)
 
 
 def settled(reading: Reading, predictor: Predictor, search: bool = True) -> Reading:
@@ -113,6 +115,7 @@ def settled(reading: Reading, predictor: Predictor, search: bool = True) -> Read
     costs no second reading."""
     orienter = predictor.orienter
     if orienter is not predictor:
+        reading = replace(reading, quick=quick_look(reading, orienter))     # the same samples, looked at once
         if not in_question(reading, predictor, search):
             return reading
         own = replace(reading, pred=orienter(reading.samples, reading.normals, reading.character.points, pool=reading.pool))
@@ -213,7 +216,10 @@ def facing_cues_as_is(reading: Reading, skeleton: Skeleton, quick: Callable[[], 
 
 
 def quick_look(reading: Reading, predictor: Predictor) -> tuple[float, float]:
-    """The weights' entropy at an eighth of the samples as they stand and turned half round (~0.06 s)."""
+    """The weights' entropy at an eighth of the samples as they stand and turned half round (~0.06 s); the
+    reading's own (``reading.quick``) where it has been taken (by the orientation network, ``predictor`` here)."""
+    if reading.quick is not None:
+        return reading.quick
     as_is, half = predictor.entropy(reading.samples[::QUICK_STEP], reading.normals[::QUICK_STEP],
                                     np.stack([np.eye(3), HALF_TURN]), n_queries=QUICK_QUERIES, n_latents=QUICK_LATENTS)
     return float(as_is), float(half)

@@ -556,6 +556,33 @@ def test_the_orientation_networks_doubt_puts_a_calm_reading_in_question():
         assert orientation.in_question(reading, Predictor(shipped.model, orienter)) is doubted
 
 
+def test_the_orientation_network_takes_its_quick_look_once_for_the_gate_and_the_facing_check():
+    """`in_question` and the facing check it lets through read the same samples with the same network: the quick look
+    (a network pass) is taken once, and the facing check still reads the character turned round."""
+    from animatable import orientation
+    from animatable.predict import Predictor, Predictors
+    from animatable.rigging import surface_samples
+
+    class Counted(Predictor):                                                 # a quick look surer turned round
+        looks = reads = 0
+
+        def entropy(self, points, normals, rotations, n_queries=None, n_latents=None):
+            Counted.looks += 1
+            return np.array([0.8, 0.7])
+
+        def __call__(self, *args, **kwargs):
+            Counted.reads += 1
+            return super().__call__(*args, **kwargs)
+
+    shipped = Predictors()("standard")
+    src = replace(read_character(SAMPLE), rig=None)
+    samples, normals = surface_samples(src, shipped.n_points, np.random.default_rng(0))
+    reading = orientation.Reading(src, samples, normals, shipped(samples, normals, src.points))
+    orientation.settled(reading, Predictor(shipped.model, Counted(shipped.orienter.model)), search=False)
+    assert Counted.reads >= 2                               # its own reading, then the look at it turned round
+    assert Counted.looks == 1
+
+
 def test_a_lying_character_no_turn_reads_better_is_flagged():
     from animatable.predict import Predictor
     from animatable.rigging import rig_character
