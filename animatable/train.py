@@ -260,10 +260,10 @@ def validate_real(model: Rigger, bodies: list, holdout: tuple[str, ...] = ()) ->
     return out
 
 
-def save(path: Path, model: Rigger, opt, step: int, cfg: TrainConfig, best: float):
+def save(path: Path, model: Rigger, opt, step: int, cfg: TrainConfig, best: float, trained_on: list[str]):
     tmp = path.with_suffix(".tmp")
     torch.save({"model": model.state_dict(), "opt": opt.state_dict(), "step": step, "model_config": model.cfg.to_dict(),
-                "train_config": asdict(cfg), "best": best}, tmp)
+                "train_config": asdict(cfg), "best": best, "real_trained_on": trained_on}, tmp)
     tmp.replace(path)
 
 
@@ -307,16 +307,27 @@ def fine_tuned_parameters(model: Rigger, n_standard: int, tune: str = "last") ->
 
 
 def real_trained_on(cfg: TrainConfig, read: list | None = None) -> list[str]:
-    """File stems of the real characters a run trains on (none without ``real_share``); exported with the weights
-    so an evaluation can tell them from the held-out ones. ``read``: `real_bodies` of ``real_train`` if already
-    read (the validation folder is usually the same one)."""
+    """File stems of the real characters a run's weights were trained on: those it trains on (none without
+    ``real_share``) and those its ``init`` weights were (a fine-tune without real characters still knows them);
+    exported with the weights so an evaluation can tell them from the held-out ones. ``read``: `real_bodies` of
+    ``real_train`` if already read (the validation folder is usually the same one)."""
+    inherited = set(init_trained_on(cfg.init)) if cfg.init else set()
     if not cfg.real_share:
-        return []
+        return sorted(inherited)
     bodies = read if read is not None else real_bodies(cfg.real_train)
-    stems = sorted(stem for body, _ in bodies if (stem := Path(body.info["source"]).stem) not in cfg.holdout)
+    stems = {stem for body, _ in bodies if (stem := Path(body.info["source"]).stem) not in cfg.holdout}
     if not stems:
         raise ValueError(f"{cfg.real_train}: no rigged character with a hips joint left to train on")
-    return stems
+    return sorted(stems | inherited)
+
+
+def init_trained_on(path: str | Path) -> list[str]:
+    """The real characters the weights in ``path`` were trained on, as their file records them (a training
+    checkpoint records none); none where the file is gone (a resumed run keeps what its checkpoint recorded)."""
+    if not Path(path).is_file():
+        return []
+    state = torch.load(path, map_location="cpu", weights_only=False)
+    return list(state.get("meta", {}).get("real_trained_on", ()))
 
 
 def main(cfg: TrainConfig) -> Path:
@@ -336,12 +347,12 @@ def main(cfg: TrainConfig) -> Path:
     model.to(device)
     params = fine_tuned_parameters(model, load_skeleton("standard").n_bones, cfg.tune) if cfg.extra_bones else model.parameters()
     opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=0.0 if cfg.extra_bones else cfg.weight_decay)
-    step, best = 0, float("inf")
+    step, best, resumed_on = 0, float("inf"), []
     if ckpt.exists():                                                           # resume
         state = torch.load(ckpt, map_location="cpu", weights_only=False)
         model.load_state_dict(state["model"])
         opt.load_state_dict(state["opt"])
-        step, best = state["step"], state.get("best", float("inf"))
+        step, best, resumed_on = state["step"], state.get("best", float("inf")), state.get("real_trained_on", [])
         print(f"resumed {ckpt} at step {step}")
     net = torch.nn.parallel.DistributedDataParallel(model) if world > 1 else model
     lead = rank == 0                                                            # validates, logs, saves
@@ -351,7 +362,7 @@ def main(cfg: TrainConfig) -> Path:
     val = validation_set(cfg, model_cfg) if lead else []
     real = real_bodies(cfg.real_val) if lead and cfg.real_val and Path(cfg.real_val).is_dir() else []  # read once
     same = bool(real) and Path(cfg.real_train).resolve() == Path(cfg.real_val).resolve()
-    trained_on = real_trained_on(cfg, real if same else None) if lead else []
+    trained_on = sorted({*real_trained_on(cfg, real if same else None), *resumed_on}) if lead else []
     data = batches(cfg, model_cfg, rank, world)
     rng = np.random.default_rng(cfg.seed + step)
     start, first_step = time.perf_counter(), step
@@ -388,7 +399,7 @@ def main(cfg: TrainConfig) -> Path:
             if step % 25 == 0:
                 print(" ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in record.items()), flush=True)
             if step % cfg.ckpt_every == 0 or step == cfg.steps:
-                save(ckpt, model, opt, step, cfg, best)
+                save(ckpt, model, opt, step, cfg, best, trained_on)
     if world > 1:
         torch.distributed.destroy_process_group()
     return out

@@ -169,6 +169,13 @@ def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
     exported = torch.load(tmp_path / "run" / "step2_fp16.pt", weights_only=False)
     assert exported["model_config"]["frame"] == 1.2                              # inference shrinks as trained
     assert (exported["model_config"]["hand_points"], exported["model_config"]["hand_latents"]) == (32, 8)
+    ckpt = torch.load(tmp_path / "run" / "ckpt.pt", weights_only=False)
+    ckpt["real_trained_on"] = ["a_char"]                            # as a run from weights trained on one records it
+    torch.save(ckpt, tmp_path / "run" / "ckpt.pt")
+    config.update(steps=3, val_every=3, ckpt_every=3)
+    (tmp_path / "tiny.json").write_text(json.dumps(config))
+    assert main(["train", "--config", str(tmp_path / "tiny.json")]) == 0          # resumed in one process
+    assert torch.load(tmp_path / "run" / "step3_fp16.pt", weights_only=False)["meta"]["real_trained_on"] == ["a_char"]
 
 
 def test_soup_tool_writes_the_weighted_average_and_refuses_other_models(tmp_path):
@@ -202,6 +209,23 @@ def test_soup_tool_writes_the_weighted_average_and_refuses_other_models(tmp_path
         bad = subprocess.run([sys.executable, str(tool), *map(str, paths), *args], capture_output=True, text=True)
         assert bad.returncode != 0 and "Traceback" not in bad.stderr
     assert paths[0].read_bytes() == original                                        # the input untouched
+
+
+def test_a_fine_tune_records_the_real_characters_its_init_was_trained_on(tmp_path):
+    from dataclasses import replace
+    from types import SimpleNamespace
+    from animatable.model.config import PRESETS
+    from animatable.model.network import Rigger
+    from animatable.skeleton import load_skeleton
+    from animatable.train import export_weights, real_trained_on
+    init = export_weights(Rigger(replace(PRESETS["tiny"], n_points=128, n_latents=16), load_skeleton("standard")),
+                          tmp_path / "init.pt", {"real_trained_on": ["a_char"]})
+    # without real characters of its own, a fine-tune still knows its parent's: held-out checks must leave them out
+    assert real_trained_on(TrainConfig(model="tiny", init=str(init))) == ["a_char"]
+    read = [(SimpleNamespace(info={"source": f"/data/{stem}.glb"}), None) for stem in ("b_char", "c_char")]
+    cfg = TrainConfig(model="tiny", init=str(init), real_share=0.5, holdout=("c_char",))
+    assert real_trained_on(cfg, read) == ["a_char", "b_char"]
+    assert real_trained_on(replace(cfg, init=""), read) == ["b_char"]
 
 
 def test_validation_reads_roots_alike_both_ways_and_leaves_the_model_training(capsule):
