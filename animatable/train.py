@@ -71,7 +71,8 @@ class TrainConfig:
                                     # ears and a tail; what learns is ``tune``
     tune: str = "last"              # with extra_bones: "last" (the paper's: the extra queries and the final weight
                                     # layer) or "decoders" (all of the weight, bone and structure decoders; the
-                                    # shape encoder stays frozen)
+                                    # shape encoder stays frozen). Without: "decoders" freezes the shape encoder
+                                    # likewise; otherwise everything learns
     chibi: float = 0.0              # share of training characters given chibi proportions (data.bodies.CHIBI_LENGTHS);
                                     # the validation samples keep the default generator, so runs compare
     short_legged: float = 0.0       # share given a long torso on short legs (data.bodies.SHORT_LEGGED_LENGTHS)
@@ -306,6 +307,14 @@ def fine_tuned_parameters(model: Rigger, n_standard: int, tune: str = "last") ->
     return [p for p in model.parameters() if p.requires_grad]
 
 
+def learning_parameters(model: Rigger, cfg: TrainConfig) -> list[torch.nn.Parameter]:
+    """The parameters a run trains: those `fine_tuned_parameters` leaves learning for an extra-bone fine-tune, or for
+    ``tune`` "decoders" (the shape encoder frozen); else all of them."""
+    if cfg.extra_bones or cfg.tune == "decoders":
+        return fine_tuned_parameters(model, load_skeleton("standard").n_bones, cfg.tune)
+    return list(model.parameters())
+
+
 def real_trained_on(cfg: TrainConfig, read: list | None = None) -> list[str]:
     """File stems of the real characters a run's weights were trained on: those it trains on (none without
     ``real_share``) and those its ``init`` weights were (a fine-tune without real characters still knows them);
@@ -345,8 +354,7 @@ def main(cfg: TrainConfig) -> Path:
     if cfg.init and not ckpt.exists():
         initialised(model, cfg.init)
     model.to(device)
-    params = fine_tuned_parameters(model, load_skeleton("standard").n_bones, cfg.tune) if cfg.extra_bones else model.parameters()
-    opt = torch.optim.AdamW(params, lr=cfg.lr, weight_decay=0.0 if cfg.extra_bones else cfg.weight_decay)
+    opt = torch.optim.AdamW(learning_parameters(model, cfg), lr=cfg.lr, weight_decay=0.0 if cfg.extra_bones else cfg.weight_decay)
     step, best, resumed_on = 0, float("inf"), []
     if ckpt.exists():                                                           # resume
         state = torch.load(ckpt, map_location="cpu", weights_only=False)

@@ -150,6 +150,20 @@ def test_extra_bone_fine_tune_trains_only_the_extra_queries_and_the_weight_layer
     assert {k.split(".")[0] for k in changed} == {"weights", "bones", "structure"}
 
 
+def test_a_standard_fine_tune_can_freeze_the_shape_encoder():
+    from dataclasses import replace
+    from animatable.model.config import PRESETS
+    from animatable.model.network import Rigger
+    from animatable.skeleton import load_skeleton
+    from animatable.train import learning_parameters
+    model = Rigger(replace(PRESETS["tiny"], n_points=128, n_latents=16), load_skeleton("standard"))
+    names = {id(p): n for n, p in model.named_parameters()}
+    learning = lambda cfg: {names[id(p)].split(".")[0] for p in learning_parameters(model, cfg)}
+    assert learning(TrainConfig(model="tiny", tune="decoders")) == {"weights", "bones", "structure"}
+    assert not any(p.requires_grad for p in model.encoder.parameters())
+    assert len(learning_parameters(model, TrainConfig(model="tiny"))) == len(list(model.parameters()))
+
+
 def test_training_runs_under_torchrun_with_two_ranks(tmp_path):
     import subprocess
     import sys
