@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from animatable.predict import Predictor
+from animatable.pipeline import load_predictor
 from animatable.rigging import RigOptions, rig_character
 from tables import DEV_SET, dev_bodies, write_results
 
@@ -38,7 +38,7 @@ def main():
     parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor = Predictor.load()
+    predictor = load_predictor()                                            # with the orientation network, as the rig
     skeleton = predictor.skeleton
     index = lambda bone: skeleton.index(f"mixamorig:{bone}")
     trained = set(predictor.model.trained_on)
