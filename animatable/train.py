@@ -65,6 +65,7 @@ class TrainConfig:
     real_train: str = ""            # a folder of rigged characters posed for ``real_share`` of the training samples
     real_share: float = 0.0         # (their own proportions: `data.shards.real_config`), but those in ``holdout``
     real_stylise: float = 0.0       # strength of the plain build's cartoon proportions on those characters (0: their own)
+    real_kitbash: float = 0.0       # share of those samples with another character's head, arms or legs (`data.kitbash`)
     holdout: tuple[str, ...] = ()   # file stems of real characters never trained on; validation scores them apart
     init: str = ""                  # start from these weights (a shipped fp16 file or a checkpoint)
     extra_bones: bool = False       # fine-tune the ears-tail skeleton onto ``init`` (paper §3.5) on characters grown
@@ -154,7 +155,7 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
                               long_arms=cfg.long_arms, pool=pool_size(model_cfg))
     hands = load_skeleton("ears-tail" if cfg.extra_bones else "standard").hands
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world, cfg.real_train, cfg.real_share, cfg.holdout,
-                               cfg.real_stylise)
+                               cfg.real_stylise, cfg.real_kitbash)
                if cfg.data == "onthefly" else ShardDataset(cfg.data))
     rng = np.random.default_rng([cfg.seed + 1, rank])
 

@@ -105,6 +105,56 @@ def test_real_characters_can_be_given_cartoon_proportions(tmp_path, capsule):
     assert lo ** 0.5 < scales.min() and scales.max() < hi ** 0.5                 # half strength: their square roots
 
 
+def test_a_grafted_part_lands_at_the_bodys_joint_with_its_own_rig(capsule):
+    from dataclasses import replace
+    from animatable.data.kitbash import PARTS, grafted, subtree
+    from animatable.data.real import standard_body
+    mesh, rig = capsule
+    body, mask = standard_body(replace(mesh, rig=rig))
+    s = body.skeleton
+    # the donor: the same character twice the size and elsewhere, its arms' tips pulled out 0.1 and no fingers
+    donor = replace(body, vertices=2 * body.vertices + [5, 1, 0], heads=2 * body.heads + [5, 1, 0],
+                    tails=2 * body.tails + [5, 1, 0])
+    donor_mask = mask & ~s.fingers
+    rng = np.random.default_rng(0)
+    for part in PARTS:
+        out, out_mask = grafted(body, mask, donor, donor_mask, part, rng)
+        bones = np.logical_or.reduce([subtree(s, s.index(r)) for r in PARTS[part]])
+        assert np.allclose(out.heads, body.heads) and np.allclose(out.tails, body.tails)  # scaled by 1/2, moved back
+        assert (out_mask[bones] == donor_mask[bones]).all() and (out_mask[~bones] == mask[~bones]).all()
+        assert np.allclose(out.weights.sum(1), 1) and out.faces.max() < len(out.vertices)
+        own = body.weights[:, bones].sum(1)
+        assert len(out.vertices) == (own <= 0.9).sum() + (own > 0.1).sum()     # the seam's vertices twice
+    arm = s.index("mixamorig:LeftArm")
+    left = subtree(s, arm)                                                      # a donor whose left arm is 1.5x long
+    stretch = lambda p: np.where(left[:, None], body.heads[arm] + (p - body.heads[arm]) * [1.5, 1, 1], p)
+    longer = replace(body, heads=stretch(body.heads), tails=stretch(body.tails))
+    scales = [grafted(body, mask, longer, mask, "arms", rng)[0].info["grafted"][0][2] for _ in range(8)]
+    assert min(scales) > (1 / 1.5 + 1) / 2 - 1e-3 and max(scales) <= 1 and np.ptp(scales) > 0  # between length, height
+
+
+def test_kitbashed_real_characters_join_the_stream(tmp_path, capsule):
+    from dataclasses import replace
+    from animatable.data.shards import OnTheFlyDataset, RealSource
+    from animatable.data.synthetic import SampleConfig
+    from animatable.io.gltf_export import write_glb
+    mesh, rig = capsule
+    write_glb(tmp_path / "small.glb", mesh, rig)
+    assert RealSource(tmp_path, kitbash=1.0).kitbash == 0                       # one character: nothing to graft
+    bind = rig.bind.copy()
+    bind[:, :3, 3] *= 3
+    write_glb(tmp_path / "big.glb", replace(mesh, vertices=mesh.vertices * 3), replace(rig, bind=bind, tails=rig.tails * 3))
+    rng = np.random.default_rng(0)
+    drawn = [RealSource(tmp_path, kitbash=1.0).draw(rng)[0] for _ in range(4)]
+    for body in drawn:                                                          # each part from the other one
+        assert body.info["grafted"] and all(Path(src).stem != Path(body.info["source"]).stem
+                                            for _, src, _ in body.info["grafted"])
+    plain, mixed = (iter(OnTheFlyDataset(0, SampleConfig(n_points=256, n_queries=64, mesh=True), real=str(tmp_path),
+                                         real_share=1.0, real_kitbash=k)) for k in (0.0, 1.0))
+    sizes = lambda stream: {len(next(stream)["vertices"]) for _ in range(6)}
+    assert sizes(plain) == {len(mesh.vertices)} and len(mesh.vertices) not in sizes(mixed)  # grafts: seams twice
+
+
 def test_extra_bone_fine_tune_trains_only_the_extra_queries_and_the_weight_layer(tmp_path):
     from dataclasses import replace
     from animatable.model.config import PRESETS

@@ -19,6 +19,7 @@ import torch.utils.data
 from ..io.files import write_atomic
 from ..skeleton import load_skeleton
 from .bodies import PHENOTYPES, AnnyBodies
+from .kitbash import kitbashed
 from .poses import PoseLibrary
 from .synthetic import SampleConfig, random_sample
 
@@ -27,15 +28,20 @@ class RealSource:
     """Draws from a folder of real rigged characters (see `data.real`) but those whose file stem is in ``skip`` (held
     out for validation); ``phenotype`` is -1 for them."""
 
-    def __init__(self, folder: str | Path, skip: tuple[str, ...] = ()):
+    def __init__(self, folder: str | Path, skip: tuple[str, ...] = (), kitbash: float = 0.0):
         from .real import real_bodies
 
         self.items = [(b, m) for b, m in real_bodies(folder) if Path(b.info["source"]).stem not in skip]
         if not self.items:
             raise ValueError(f"{folder}: no rigged character with a hips joint" + (" left to train on" if skip else ""))
+        self.kitbash = kitbash if len(self.items) > 1 else 0.0
 
     def draw(self, rng: np.random.Generator):
-        body, mask = self.items[rng.integers(len(self.items))]
+        """A character as it is or, for ``kitbash`` of the draws, with parts of others grafted on (`data.kitbash`)."""
+        if self.kitbash and rng.random() < self.kitbash:
+            body, mask = kitbashed(self.items, rng)
+        else:
+            body, mask = self.items[rng.integers(len(self.items))]
         return body, mask, np.full(len(PHENOTYPES), -1.0)
 
 
@@ -148,19 +154,22 @@ class ShardDataset:
 class OnTheFlyDataset(torch.utils.data.IterableDataset):
     """An endless stream of fresh samples for torch's DataLoader; each worker of each rank (DDP) draws its own
     indices. With a ``real`` folder of rigged characters, ``real_share`` of the samples pose one of them (but those
-    in ``skip``) instead of the anny body, restyled by ``real_stylise`` (`real_config`)."""
+    in ``skip``) instead of the anny body, restyled by ``real_stylise`` (`real_config`), ``real_kitbash`` of them
+    with parts of the others grafted on (`RealSource`)."""
 
     def __init__(self, seed: int = 0, config: SampleConfig = SampleConfig(), rank: int = 0, world: int = 1,
-                 real: str = "", real_share: float = 0.0, skip: tuple[str, ...] = (), real_stylise: float = 0.0):
+                 real: str = "", real_share: float = 0.0, skip: tuple[str, ...] = (), real_stylise: float = 0.0,
+                 real_kitbash: float = 0.0):
         super().__init__()
         self.seed, self.config, self.rank, self.world = seed, config, rank, world
         self.real, self.real_share, self.skip, self.real_stylise = real, real_share, skip, real_stylise
+        self.real_kitbash = real_kitbash
 
     def __iter__(self):
         info = torch.utils.data.get_worker_info()
         worker, workers = (info.id, info.num_workers) if info is not None else (0, 1)
         source = AnnySource()
-        rigged = RealSource(self.real, self.skip) if self.real and self.real_share > 0 else None
+        rigged = RealSource(self.real, self.skip, self.real_kitbash) if self.real and self.real_share > 0 else None
         rigged_config = real_config(self.config, self.real_stylise)
         index, stride = self.rank * workers + worker, self.world * workers
         while True:
