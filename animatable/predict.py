@@ -13,6 +13,7 @@ first the others."""
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -81,8 +82,9 @@ class Prediction:
 class Predictor:
     """A trained Rigger, loaded once, applied to one character at a time."""
 
-    def __init__(self, model: Rigger, orienter: "Predictor | None" = None):
+    def __init__(self, model: Rigger, orienter: "Predictor | None" = None, shrink: float | None = None):
         self.model, self.skeleton = model, model.skeleton
+        self.shrink = shrink                                                        # None: the weights' own frame
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
         self.read_off = read_off_shares(self.skeleton)                            # (K,) in [0, 1]
         self.orienter = orienter or self                                           # settles up and facing (ORIENTERS)
@@ -100,6 +102,17 @@ class Predictor:
     def n_points(self) -> int:
         return self.model.cfg.n_points
 
+    @property
+    def frame(self) -> float:
+        """How far the samples are shrunk inside the unit frame: the weights' own (`ModelConfig.frame`) or ``shrink``."""
+        return self.model.cfg.frame if self.shrink is None else self.shrink
+
+    def at_frame(self, frame: float) -> "Predictor":
+        """The same network (and orienter) reading its input shrunk by ``frame`` instead."""
+        other = copy.copy(self)
+        other.shrink, other.orienter = frame, other if self.orienter is self else self.orienter
+        return other
+
     @torch.no_grad()
     def __call__(self, points: np.ndarray, normals: np.ndarray, queries: np.ndarray | None = None,
                  anchors: np.ndarray | None = None, pool: tuple[np.ndarray, np.ndarray] | None = None) -> Prediction:
@@ -112,7 +125,7 @@ class Predictor:
         m = self.model
         if m.weights is None:
             queries = None
-        centre, scale = unit_frame(points, m.cfg.frame)
+        centre, scale = unit_frame(points, self.frame)
         unit = (points - centre) / scale
         idx = latent_indices(unit, m.cfg.n_latents)
         if queries is not None and anchors is None:
@@ -194,7 +207,7 @@ class Predictor:
         out = []
         for chunk in np.array_split(rotations, -(-len(rotations) // ENTROPY_BATCH)):
             turned = (points - centre) @ chunk.transpose(0, 2, 1)                   # (r, N, 3)
-            frames = [unit_frame(t, m.cfg.frame) for t in turned]                   # each turn's own unit frame
+            frames = [unit_frame(t, self.frame) for t in turned]                        # each turn's own unit frame
             x = torch.as_tensor(np.stack([(t - c) / scale for t, (c, scale) in zip(turned, frames)]), dtype=torch.float32)
             with autocast():
                 latents = m.encoder(x, torch.as_tensor(normals @ chunk.transpose(0, 2, 1), dtype=torch.float32),

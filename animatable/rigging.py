@@ -33,6 +33,12 @@ STRETCHED = 0.10        # unposing that stretches more of the surface than this 
                         # good rig stretches <= 0.06 of it (ninth, eighth and seventh weights; fifth: <= 0.10) from
                         # rest inputs and random poses, the platformer's misplaced skeleton 0.05 at rest and 0.20
                         # posed (seventh: 0.12, 0.22; the posed frog's 0.18) (benchmarks/results/stretch.md)
+# A rig the stretch check doubts is read again with the samples shrunk by each of these (the weights' own frame is 1.1,
+# trained on 1.0-1.2) and the surest reading kept: on the dev set's inputs rigged as `animatable eval` rigs them
+# (rest and posed, three seeds) 4 of 72 were doubted, their body joints 8.97 -> 6.42 % of height (3 better, none
+# worse); on 296 held-out synthetic ones 27 were, 13.78 -> 13.55 and 8.87 -> 8.50 % (13 better, 9 worse)
+# (benchmarks/reframe.py)
+REFRAMES = (1.0, 1.2, 1.3)
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
 FACING_DOUBT = ("facing uncertain: its toes, feet and blend weights disagree on which way it faces; if the rig's left and "
                 "right look swapped, turn the input to face +Z and rig it again")
@@ -180,7 +186,30 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
     clock = Clock(progress)
     if options.up is not None:
         character = with_up(character, options.up)
-    return rig_reading(character, character_reading(character, predictor, options, clock), predictor, options, clock)
+    return surest_rig(character, predictor, options, clock)[1]
+
+
+def surest_rig(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
+               clock: Clock | None = None) -> tuple[Reading, RiggedCharacter]:
+    """The reading of a character and its rig; where the T-pose tears the surface (the stretch check: the skeleton
+    is likely misplaced), the character is read again with its samples shrunk by each of `REFRAMES` instead of the
+    weights' own frame, and the rig the mirror passes agree on best (its confidence) is kept."""
+    clock = clock or Clock()
+    reading = character_reading(character, predictor, options, clock)
+    result = rig_reading(character, reading, predictor, options, clock)
+    timings = result.report["timings"]
+    if result.report.get("stretched", 0.0) <= STRETCHED:
+        result.report["reframed"] = None
+        return reading, result
+    start, tries = time.perf_counter(), [(reading, result, predictor.frame)]
+    for frame in REFRAMES:
+        other = predictor.at_frame(frame)
+        again = character_reading(character, other, options)
+        tries.append((again, rig_reading(character, again, other, options), frame))
+    reading, result, frame = max(tries, key=lambda t: t[1].report["confidence"])
+    result.report.update(reframed=None if frame == predictor.frame else frame,
+                         timings={**timings, "reframe": round(time.perf_counter() - start, 4)})
+    return reading, result
 
 
 @one_blas_thread

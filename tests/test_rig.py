@@ -283,18 +283,39 @@ def knows_up(up: np.ndarray, gap: float = 1.0):
 
 def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_needed():
     from animatable.orientation import TURN_MARGIN
-    from animatable.rigging import RigOptions, rig_character
+    from animatable.rigging import RigOptions, character_reading, rig_character
     src = replace(read_character(SAMPLE), normals=None, rig=None)
     lay = axis_angle_to_matrix(np.array([np.pi / 2, 0, 0]))                   # on its back, head towards +Z
     lying = replace(src, vertices=src.vertices @ lay.T)
     rigged = rig_character(lying, knows_up(lay.T))
     assert rigged.report["turned_deg"] == pytest.approx(90) and not rigged.report["warnings"]
     close = knows_up(lay.T, gap=TURN_MARGIN)                                  # the best turn lowers it by half the margin
-    assert rig_character(lying, close).report["turned_deg"] == 0 and close.calls == 1
+    assert character_reading(lying, close).angle == 0 and close.calls == 1     # (its rig, lying, would be re-read)
     upright = knows_up(lay.T)
     assert rig_character(src, upright).report["turned_deg"] == 0 and upright.calls == 0  # read as it stands: no search
     told = knows_up(lay.T)                                                    # the user says it stands as it is
     assert rig_character(lying, told, RigOptions(upright=True)).report["turned_deg"] == 0 and told.calls == 0
+
+
+def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept():
+    from animatable.predict import Predictor
+    from animatable.rigging import REFRAMES, STAGES, RigOptions, character_reading, rig_reading, surest_rig
+    src = replace(read_character(SAMPLE), normals=None, rig=None)
+    lying = replace(src, vertices=src.vertices @ axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])).T)
+    options = RigOptions(upright=True)                                        # read lying as if it stood: torn
+    predictor = Predictor.load()
+    reports = {f: rig_reading(lying, character_reading(lying, p, options), p, options).report
+               for f, p in ((f, predictor.at_frame(f)) for f in (predictor.frame, *REFRAMES))}
+    assert reports[predictor.frame]["stretched"] > STRETCHED
+    surest = max(reports, key=lambda f: reports[f]["confidence"])
+    _, result = surest_rig(lying, predictor, options)
+    assert result.report["confidence"] == reports[surest]["confidence"]
+    assert result.report["reframed"] == (None if surest == predictor.frame else surest) and {*STAGES, "reframe"} <= set(result.report["timings"])
+    from animatable.cli import stance_note
+    assert ("read again at another size" in stance_note(result.report)) == (surest != predictor.frame)  # the CLI says so
+    _, standing = surest_rig(src, predictor, options)                         # not doubted: read once
+    assert standing.report["stretched"] <= STRETCHED and standing.report["reframed"] is None
+    assert "reframe" not in standing.report["timings"]
 
 
 def test_a_sure_reading_without_warnings_is_only_turned_about_the_up_axis():

@@ -22,7 +22,7 @@ from ..geometry import transforms
 from ..geometry.skinning import linear_blend
 from ..io import Mesh, read_character
 from ..predict import Predictor
-from ..rigging import RigOptions, character_reading, rig_reading
+from ..rigging import RigOptions, rig_reading, surest_rig
 from ..rigs import rig_from_bones
 from ..skinning.heat import HeatOptions, heat_weights
 from .metrics import test_poses, weight_error
@@ -70,8 +70,7 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
     rows, rest_result = [], None
     for kind, (character, heads, tails) in inputs.items():
         start = time.perf_counter()
-        reading = character_reading(character, predictor)
-        result = rig_reading(character, reading, predictor)
+        reading, result = surest_rig(character, predictor)
         seconds = time.perf_counter() - start
         ph, pt = result.posed_bones()
         W = rolled_up(result.weights, s, mask)
