@@ -103,7 +103,10 @@ def main():
              "| inputs | n | doubted | kept by | doubted: body joints % | better | worse | all inputs: body joints % |",
              "|---|---|---|---|---|---|---|---|"]
     if dev:
-        lines += summary(f"dev set, rest and posed, seeds 0–{args.seeds - 1}", dev)
+        seeds = f"seeds 0–{args.seeds - 1}"
+        new = [(name, t) for name, t in dev if name.split()[0] not in set(predictor.model.trained_on)]
+        lines += summary(f"dev set, rest and posed, {seeds}", dev)
+        lines += summary(f"dev set, posed, never trained on, {seeds}", [(n, t) for n, t in new if " posed " in n])
     if synthetic:
         lines += summary("held-out synthetic (seeds 30,000, 40,000)", synthetic)
     lines += ["", "Doubted inputs, body joint error % per reading (first rig, then " + ", ".join(map(str, REFRAMES)) +
