@@ -217,13 +217,15 @@ def _rig(args: argparse.Namespace) -> int:
         return 1 if failed else 0
     from tqdm import tqdm
 
-    from .rigging import STAGES
+    from .rigging import REFRAME, STAGES
 
     report = None if args.report is None else Path(args.report or args.output.with_suffix(".report.json"))
     stages = ["read", *STAGES, "write"]
     with tqdm(total=len(stages), desc=Path(args.input).name, unit="stage", postfix=stages[0], disable=args.quiet,
               leave=False, mininterval=0) as bar:
         def step(done):                                                     # show the stage now running
+            if done == REFRAME:                                             # a doubted rig, read again: no step
+                return bar.set_postfix_str("reading again at other sizes")
             later = stages[stages.index(done) + 1:]
             bar.set_postfix_str(later[0] if later else "done", refresh=False)
             bar.update()

@@ -110,7 +110,8 @@ def rig_file(input: str | Path, output: str | Path, skeleton: str | Path = "stan
              motion: str | Path | None = None, pose: str = "input", report: str | Path | None = None, models=None,
              progress=None):
     """Rig one file end to end and write it (see `rigging.rig_character`); returns the RiggedCharacter.
-    ``progress`` is told each stage's name as it ends: "read", the rig's `rigging.STAGES`, "write"."""
+    ``progress`` is told each stage's name as it ends: "read", the rig's `rigging.STAGES`, "write"; and, for a rig
+    read again, `rigging.REFRAME` as that starts."""
     import json
     import time
 

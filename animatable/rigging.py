@@ -157,6 +157,7 @@ def floaters(points: np.ndarray, k: int = 8) -> np.ndarray:
 
 
 STAGES = ("sample", "network", "stand", "weights", "unpose")   # the stages of rigging, timed in the report
+REFRAME = "reframe"     # told as it starts, after "unpose", where a doubted rig is read again (`surest_rig`)
 
 
 class Clock:
@@ -201,6 +202,8 @@ def surest_rig(character: Mesh | Splats, predictor: Predictor, options: RigOptio
     if result.report.get("stretched", 0.0) <= STRETCHED:
         result.report["reframed"] = None
         return reading, result
+    if clock.progress is not None:
+        clock.progress(REFRAME)
     start, tries = time.perf_counter(), [(reading, result, predictor.frame)]
     for frame in REFRAMES:
         other = predictor.at_frame(frame)
@@ -208,7 +211,7 @@ def surest_rig(character: Mesh | Splats, predictor: Predictor, options: RigOptio
         tries.append((again, rig_reading(character, again, other, options), frame))
     reading, result, frame = max(tries, key=lambda t: t[1].report["confidence"])
     result.report.update(reframed=None if frame == predictor.frame else frame,
-                         timings={**timings, "reframe": round(time.perf_counter() - start, 4)})
+                         timings={**timings, REFRAME: round(time.perf_counter() - start, 4)})
     return reading, result
 
 

@@ -299,7 +299,7 @@ def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_nee
 
 def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept():
     from animatable.predict import Predictor
-    from animatable.rigging import REFRAMES, STAGES, RigOptions, character_reading, rig_reading, surest_rig
+    from animatable.rigging import REFRAME, REFRAMES, STAGES, Clock, RigOptions, character_reading, rig_reading, surest_rig
     src = replace(read_character(SAMPLE), normals=None, rig=None)
     lying = replace(src, vertices=src.vertices @ axis_angle_to_matrix(np.array([np.pi / 2, 0, 0])).T)
     options = RigOptions(upright=True)                                        # read lying as if it stood: torn
@@ -308,14 +308,18 @@ def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept():
                for f, p in ((f, predictor.at_frame(f)) for f in (predictor.frame, *REFRAMES))}
     assert reports[predictor.frame]["stretched"] > STRETCHED
     surest = max(reports, key=lambda f: reports[f]["confidence"])
-    _, result = surest_rig(lying, predictor, options)
+    told = []
+    _, result = surest_rig(lying, predictor, options, Clock(told.append))
+    assert told == [*STAGES, REFRAME]                                          # the CLI shows the second look
     assert result.report["confidence"] == reports[surest]["confidence"]
-    assert result.report["reframed"] == (None if surest == predictor.frame else surest) and {*STAGES, "reframe"} <= set(result.report["timings"])
+    assert result.report["reframed"] == (None if surest == predictor.frame else surest) and {*STAGES, REFRAME} <= set(result.report["timings"])
     from animatable.cli import stance_note
     assert ("read again at another size" in stance_note(result.report)) == (surest != predictor.frame)  # the CLI says so
-    _, standing = surest_rig(src, predictor, options)                         # not doubted: read once
+    told.clear()
+    _, standing = surest_rig(src, predictor, options, Clock(told.append))     # not doubted: read once
+    assert told == list(STAGES)
     assert standing.report["stretched"] <= STRETCHED and standing.report["reframed"] is None
-    assert "reframe" not in standing.report["timings"]
+    assert REFRAME not in standing.report["timings"]
 
 
 def test_a_sure_reading_without_warnings_is_only_turned_about_the_up_axis():
