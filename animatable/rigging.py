@@ -192,27 +192,34 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
 
 def surest_rig(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
                clock: Clock | None = None) -> tuple[Reading, RiggedCharacter]:
-    """The reading of a character and its rig; where the T-pose tears the surface (the stretch check: the skeleton
-    is likely misplaced), the character is read again with its samples shrunk by each of `REFRAMES` instead of the
-    weights' own frame, and the rig the mirror passes agree on best (its confidence) is kept."""
+    """The reading of a character and its rig; where the T-pose tears the surface, the surest of `reframed_rigs`
+    (the rig the mirror passes agree on best: its confidence)."""
+    clock = clock or Clock()
+    rigs = reframed_rigs(character, predictor, options, clock)
+    reading, result, frame = max(rigs, key=lambda t: t[1].report["confidence"])
+    result.report.update(reframed=None if frame == predictor.frame else frame, timings=clock.timings)
+    return reading, result
+
+
+def reframed_rigs(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
+                  clock: Clock | None = None) -> list[tuple[Reading, RiggedCharacter, float]]:
+    """(reading, rig, frame) of the character as read; where the T-pose tears the surface (the stretch check: the
+    skeleton is likely misplaced), also read again with its samples shrunk by each of `REFRAMES` instead of the
+    weights' own frame (``clock`` times the first reading's stages and those readings together, REFRAME)."""
     clock = clock or Clock()
     reading = character_reading(character, predictor, options, clock)
-    result = rig_reading(character, reading, predictor, options, clock)
-    timings = result.report["timings"]
-    if result.report.get("stretched", 0.0) <= STRETCHED:
-        result.report["reframed"] = None
-        return reading, result
+    rigs = [(reading, rig_reading(character, reading, predictor, options, clock), predictor.frame)]
+    if rigs[0][1].report.get("stretched", 0.0) <= STRETCHED:
+        return rigs
     if clock.progress is not None:
         clock.progress(REFRAME)
-    start, tries = time.perf_counter(), [(reading, result, predictor.frame)]
+    start = time.perf_counter()
     for frame in REFRAMES:
         other = predictor.at_frame(frame)
         again = character_reading(character, other, options)
-        tries.append((again, rig_reading(character, again, other, options), frame))
-    reading, result, frame = max(tries, key=lambda t: t[1].report["confidence"])
-    result.report.update(reframed=None if frame == predictor.frame else frame,
-                         timings={**timings, REFRAME: round(time.perf_counter() - start, 4)})
-    return reading, result
+        rigs.append((again, rig_reading(character, again, other, options), frame))
+    clock.timings[REFRAME] = round(time.perf_counter() - start, 4)
+    return rigs
 
 
 @one_blas_thread

@@ -21,20 +21,14 @@ from animatable.eval.evaluate import character_rng, eval_inputs
 from animatable.io import read_character
 from animatable.io.mesh import Frame, Material, Mesh, Part
 from animatable.pipeline import load_predictor
-from animatable.rigging import REFRAMES, STRETCHED, character_reading, rig_reading
+from animatable.rigging import REFRAMES, STRETCHED, reframed_rigs
 from tables import DEV_SET, synthetic_samples, write_results
 
 
 def tries(character, predictor) -> list[dict]:
     """The first rig's body heads, stretch and confidence; for a doubted one, also each of REFRAMES' (in order)."""
-    out = []
-    for p in [predictor, *(predictor.at_frame(f) for f in REFRAMES)]:
-        result = rig_reading(character, character_reading(character, p), p)
-        out.append({"heads": result.posed_bones()[0], "stretched": result.report["stretched"],
-                    "confidence": result.report["confidence"]})
-        if out[0]["stretched"] <= STRETCHED:
-            break
-    return out
+    return [{"heads": result.posed_bones()[0], "stretched": result.report["stretched"],
+             "confidence": result.report["confidence"]} for _, result, _ in reframed_rigs(character, predictor)]
 
 
 def errors(readings: list[dict], truth: np.ndarray, keep: np.ndarray, height: float) -> list[dict]:
