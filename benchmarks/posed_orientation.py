@@ -19,14 +19,12 @@ from dataclasses import replace
 import numpy as np
 
 from animatable.data.poses import whole_body_turn
-from animatable.data.synthetic import SampleConfig
 from animatable.eval.evaluate import character_rng, eval_inputs
 from animatable.geometry import transforms
 from animatable.geometry.rotations import nearest_quarter_turn
-from animatable.io import Frame, Material, Mesh, Part
 from animatable.predict import Predictors
 from animatable.rigging import character_reading
-from tables import DEV_SET, dev_bodies, synthetic_samples, write_results
+from tables import DEV_SET, dev_bodies, synthetic_meshes, write_results
 
 
 def read(character, heads: np.ndarray, T: np.ndarray, predictor, rows: np.ndarray, height: float) -> tuple[bool, float, float]:
@@ -38,19 +36,39 @@ def read(character, heads: np.ndarray, T: np.ndarray, predictor, rows: np.ndarra
     return bool(right), float(100 * np.linalg.norm(ours[rows] - heads[rows], axis=1).mean() / height), reading.angle
 
 
+def tally(inputs, predictor, wrong: list) -> dict:
+    """{"upright": [(right way, body joint error %)], "turned": [...]} over ``inputs``, each (label, kind, character,
+    true heads (K, 3), the turn (3, 3) from upright, body bone rows, height); a line added to ``wrong`` for each
+    stood the wrong way."""
+    out = {"upright": [], "turned": []}
+    for label, kind, character, heads, turn, rows, height in inputs:
+        right, err, angle = read(character, heads, turn, predictor, rows, height)
+        out[kind].append((right, err))
+        if not right:
+            wrong.append(f"{label} {kind}: turned {angle:.0f}°, body joints {err:.1f} %")
+    return out
+
+
+def dev_inputs(path, mesh, body, mask, seeds, predictor):
+    """`tally`'s inputs for one dev-set character: its eval posed input and that turned, per pose seed."""
+    bare, height = replace(mesh, rig=None), float(np.ptp(body.vertices[:, 1]))
+    rows = np.flatnonzero(mask & ~predictor.skeleton.fingers)
+    for seed in seeds:
+        inputs, R = eval_inputs(bare, body, character_rng(path.stem, seed))
+        for kind, (character, heads, _), turn in (("upright", inputs["posed"], np.eye(3)), ("turned", inputs["turned"], R)):
+            yield f"{path.stem} seed {seed}", kind, character, heads, turn, rows, height
+
+
 def synthetic_inputs(seed: int, n: int, predictor):
-    """(name, upright mesh, true heads, its turned copy, true heads turned, the turn (3, 3), bone rows, height) of
-    the first ``n`` held-out synthetic characters of data seed ``seed``, as the data engine poses them."""
-    cfg = SampleConfig(n_points=predictor.n_points, n_queries=16, chibi=0.3, short_legged=0.25, animal_parts=0.3, mesh=True)
-    for i, smp in enumerate(synthetic_samples(seed, n, cfg)):
-        v = smp["vertices"].astype(np.float64)
-        mesh = Mesh(vertices=v, faces=smp["faces"], parts=(Part("body", 0, len(v), 0, len(smp["faces"]), 0),),
-                    normals=None, materials=(Material(name="body"),), frame=Frame(f"synthetic_{seed}_{i}", "glb", unit="m"))
+    """`tally`'s inputs for the first ``n`` held-out synthetic characters of data seed ``seed``, as the data engine
+    poses them: each upright and turned by its own seeded turn."""
+    for i, (name, mesh, smp) in enumerate(synthetic_meshes(seed, n, predictor)):
         R = whole_body_turn(np.random.default_rng((seed, i)))
-        T = transforms.about(R, v.mean(0))
-        rows = np.flatnonzero(smp["bone_mask"] & ~predictor.skeleton.fingers)
-        yield (f"synthetic {seed} #{i}", mesh, smp["heads"], replace(mesh, vertices=transforms.apply(T, v)),
-               transforms.apply(T, smp["heads"]), R, rows, float(smp["posed_height"]))
+        T = transforms.about(R, mesh.vertices.mean(0))
+        rows, height = np.flatnonzero(smp["bone_mask"] & ~predictor.skeleton.fingers), float(smp["posed_height"])
+        yield name, "upright", mesh, smp["heads"], np.eye(3), rows, height
+        yield (name, "turned", replace(mesh, vertices=transforms.apply(T, mesh.vertices)), transforms.apply(T, smp["heads"]),
+               R, rows, height)
 
 
 def main():
@@ -60,39 +78,23 @@ def main():
     parser.add_argument("--data-seeds", type=int, nargs="+", default=[30_000, 50_000])
     args = parser.parse_args()
     predictor = Predictors()("standard")
-    fingers = set(predictor.skeleton.fingers)
     lines = [f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/posed_orientation.py "
              f"--seeds {' '.join(map(str, args.seeds))} --synthetic {args.synthetic} --data-seeds "
              f"{' '.join(map(str, args.data_seeds))}`. The shipped networks, as `animatable rig` reads. Per character: inputs "
              "stood the right way (of the seeds), mean body joint error (% of height).", "",
              "| character | upright: right way | body err % | turned: right way | body err % |", "|---|---|---|---|---|"]
+    cell = lambda v, b="": f"{b}{sum(r for r, _ in v)} of {len(v)}{b} | {np.mean([e for _, e in v]):.2f}"
+    row = lambda label, t, b="": f"| {label} | {cell(t['upright'], b)} | {cell(t['turned'], b)} |"
     wrong, totals = [], {"upright": [], "turned": []}
     for path, mesh, body, mask in dev_bodies(DEV_SET, predictor.skeleton):
-        bare, height = replace(mesh, rig=None), float(np.ptp(body.vertices[:, 1]))
-        rows = np.array([k for k in np.flatnonzero(mask) if k not in fingers])
-        mine = {"upright": [], "turned": []}
-        for seed in args.seeds:
-            inputs, R = eval_inputs(bare, body, character_rng(path.stem, seed))
-            for kind, (character, h, _), turn in (("upright", inputs["posed"], np.eye(3)), ("turned", inputs["turned"], R)):
-                right, err, angle = read(character, h, turn, predictor, rows, height)
-                mine[kind].append((right, err))
-                if not right:
-                    wrong.append(f"{path.stem} seed {seed} {kind}: turned {angle:.0f}°, body joints {err:.1f} %")
+        mine = tally(dev_inputs(path, mesh, body, mask, args.seeds, predictor), predictor, wrong)
         for kind in mine:
             totals[kind] += mine[kind]
-        cell = lambda v: f"{sum(r for r, _ in v)} of {len(v)} | {np.mean([e for _, e in v]):.2f}"
-        lines.append(f"| {path.stem} | {cell(mine['upright'])} | {cell(mine['turned'])} |")
-    cell = lambda v: f"**{sum(r for r, _ in v)} of {len(v)}** | {np.mean([e for _, e in v]):.2f}"
-    lines.append(f"| **all** | {cell(totals['upright'])} | {cell(totals['turned'])} |")
+        lines.append(row(path.stem, mine))
+    lines.append(row("**all**", totals, "**"))
     for seed in args.data_seeds if args.synthetic else ():
-        mine = {"upright": [], "turned": []}
-        for name, mesh, heads, turned, turned_heads, R, rows, height in synthetic_inputs(seed, args.synthetic, predictor):
-            for kind, character, h, turn in (("upright", mesh, heads, np.eye(3)), ("turned", turned, turned_heads, R)):
-                right, err, angle = read(character, h, turn, predictor, rows, height)
-                mine[kind].append((right, err))
-                if not right:
-                    wrong.append(f"{name} {kind}: turned {angle:.0f}°, body joints {err:.1f} %")
-        lines.append(f"| **held-out synthetic, data seed {seed}** | {cell(mine['upright'])} | {cell(mine['turned'])} |")
+        lines.append(row(f"**held-out synthetic, data seed {seed}**",
+                         tally(synthetic_inputs(seed, args.synthetic, predictor), predictor, wrong), "**"))
     lines += ["", "Stood the wrong way:", ""]
     lines += [f"- {w}" for w in wrong] or ["- none"]
     write_results("posed_orientation", lines)

@@ -16,13 +16,11 @@ import numpy as np
 import torch
 
 from animatable.data.real import standard_body
-from animatable.data.synthetic import SampleConfig
 from animatable.eval.evaluate import character_rng, eval_inputs
 from animatable.io import read_character
-from animatable.io.mesh import Frame, Material, Mesh, Part
 from animatable.pipeline import load_predictor
 from animatable.rigging import REFRAMES, STRETCHED, reframed_rigs
-from tables import DEV_SET, synthetic_samples, write_results
+from tables import DEV_SET, synthetic_meshes, write_results
 
 
 def tries(character, predictor) -> list[dict]:
@@ -49,14 +47,10 @@ def dev_rows(folder: Path, predictor, seeds: int):
 
 
 def synthetic_rows(predictor, n: int):
-    cfg = SampleConfig(n_points=predictor.n_points, n_queries=16, chibi=0.3, short_legged=0.25, animal_parts=0.3, mesh=True)
     for seed in (30_000, 40_000):
-        for i, smp in enumerate(synthetic_samples(seed, n, cfg)):
-            v, f = smp["vertices"].astype(np.float64), smp["faces"]
-            mesh = Mesh(vertices=v, faces=f, parts=(Part("body", 0, len(v), 0, len(f), 0),), normals=None,
-                        materials=(Material(name="body"),), frame=Frame(f"synthetic_{seed}_{i}", "glb", unit="m"))
+        for name, mesh, smp in synthetic_meshes(seed, n, predictor):
             keep = smp["bone_mask"] & ~predictor.skeleton.fingers
-            yield f"synthetic {seed} #{i}", errors(tries(mesh, predictor), smp["heads"], keep, float(smp["posed_height"]))
+            yield name, errors(tries(mesh, predictor), smp["heads"], keep, float(smp["posed_height"]))
 
 
 PICKS = {"first rig": lambda t: t[0], "surest (shipped)": lambda t: max(t, key=lambda r: r["confidence"]),
