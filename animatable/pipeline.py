@@ -11,7 +11,7 @@ from .data.motions import MOTIONS, builtin_motion
 from .io import InputError, Mesh, Splats, read_character
 from .io.bvh import read_bvh
 from .io.gltf_export import write_glb
-from .io.mesh import Frame, Part
+from .io.mesh import Frame
 from .io.splats import posed, write_rigged_splats
 from .motion import Motion, retarget
 from .rigs import Clip, Rig
@@ -161,8 +161,7 @@ def _arrays_character(source) -> Mesh | Splats:
             raise InputError(f"arrays: expected vertices (V, 3) and faces (F, 3), got {vertices.shape} and {faces.shape}")
         if faces.min() < 0 or faces.max() >= len(vertices):
             raise InputError(f"arrays: face indices must lie in 0..{len(vertices) - 1}")
-        return Mesh(vertices=vertices.astype(np.float64), faces=faces.astype(np.int64),
-                    parts=(Part("mesh", 0, len(vertices), 0, len(faces)),), frame=Frame("arrays", "glb"))
+        return Mesh.one_part(vertices.astype(np.float64), faces.astype(np.int64), Frame("arrays", "glb"), "mesh")
     points = np.asarray(source, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 3 or len(points) < 16:
         raise InputError(f"arrays: expected a file path, (vertices, faces) or points (N, 3), got shape {points.shape}")
@@ -250,8 +249,8 @@ def evaluate(data: str | Path, output: str | Path, synthetic: int = 0, blender: 
 def splats_as_points(splats: Splats) -> Mesh:
     """A point-primitive Mesh of splat centres (with colours) for GLB export and viewing."""
     colors = None if splats.colors is None else np.c_[splats.colors, np.ones(splats.n_splats)]
-    return Mesh(vertices=splats.positions, faces=np.zeros((0, 3), np.int64), colors=colors,
-                parts=(Part("splats", 0, splats.n_splats, 0, 0),), frame=Frame(splats.frame.path, "glb"))
+    return Mesh.one_part(splats.positions, np.zeros((0, 3), np.int64), Frame(splats.frame.path, "glb"), "splats",
+                         colors=colors)
 
 
 def describe(path: str | Path) -> dict:
@@ -384,8 +383,7 @@ def preview_data(folder: str | Path, output: str | Path, n: int = 16, glb_dir: s
         bodies = AnnyBodies()
         for i, s in enumerate(s for s in samples[:4] if s["phenotype"][0] >= 0):
             body = stylised(bodies.bodies(s["phenotype"][None].astype(np.float64))[0], s["bone_scales"].astype(np.float64))
-            mesh = Mesh(vertices=body.vertices, faces=body.faces, parts=(Part("body", 0, len(body.vertices), 0, len(body.faces)),),
-                        frame=Frame(f"sample{i}", "glb", unit="m"))
+            mesh = Mesh.one_part(body.vertices, body.faces, Frame(f"sample{i}", "glb", unit="m"))
             rig = rig_from_bones(body.skeleton, body.heads, body.tails, body.weights)
             rig = rig.with_clips([retarget(load_motion("walk"), rig)])
             written.append(write_glb(Path(glb_dir) / f"sample_{i:02d}.glb", mesh, rig))

@@ -38,7 +38,7 @@ def resized(target: int):
     from animatable.data.accessories import subdivided
     from animatable.data.bodies import Body
     from animatable.geometry.clusters import cluster_means, grid_clusters, nondegenerate
-    from animatable.io import Frame, Mesh, Part, read_character
+    from animatable.io import Frame, Mesh, read_character
 
     src = read_character(SAMPLE)
     body = Body(vertices=src.vertices, faces=src.faces, weights=np.ones((src.n_verts, 1), np.float32),
@@ -58,8 +58,7 @@ def resized(target: int):
                 break
             lo, hi = (cell, hi) if n > goal else (lo, cell)
         body = replace(body, vertices=cluster_means(body.vertices, cluster, counts), faces=faces)
-    return Mesh(vertices=body.vertices, faces=body.faces, parts=(Part("body", 0, len(body.vertices), 0, len(body.faces)),),
-                frame=Frame("bench", "glb", unit="m"))
+    return Mesh.one_part(body.vertices, body.faces, Frame("bench", "glb", unit="m"))
 
 
 def timed_rigs(mesh, n: int, weights: str) -> list[tuple[float, object]]:

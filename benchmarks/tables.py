@@ -47,13 +47,12 @@ def synthetic_meshes(seed: int, n: int, predictor):
     """(name, mesh, sample) of the first ``n`` held-out synthetic characters of data seed ``seed`` as rigged meshes
     (one part, metres), in the data engine's poses and its shares of chibi, short-legged and animal-part bodies."""
     from animatable.data.synthetic import SampleConfig
-    from animatable.io import Frame, Material, Mesh, Part
+    from animatable.io import Frame, Material, Mesh
 
     cfg = SampleConfig(n_points=predictor.n_points, n_queries=16, chibi=0.3, short_legged=0.25, animal_parts=0.3, mesh=True)
     for i, smp in enumerate(synthetic_samples(seed, n, cfg)):
         v, f = smp["vertices"].astype(np.float64), smp["faces"]
-        mesh = Mesh(vertices=v, faces=f, parts=(Part("body", 0, len(v), 0, len(f), 0),), normals=None,
-                    materials=(Material(name="body"),), frame=Frame(f"synthetic_{seed}_{i}", "glb", unit="m"))
+        mesh = Mesh.one_part(v, f, Frame(f"synthetic_{seed}_{i}", "glb", unit="m"), materials=(Material(name="body"),))
         yield f"synthetic {seed} #{i}", mesh, smp
 
 

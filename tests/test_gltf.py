@@ -105,9 +105,9 @@ def test_export_renames_bones(tmp_path, capsule):
 
 
 def test_point_primitive_for_splats(tmp_path):
-    from animatable.io.mesh import Frame, Mesh, Part
+    from animatable.io.mesh import Frame, Mesh
     pts = np.random.default_rng(0).normal(size=(50, 3))
-    mesh = Mesh(vertices=pts, faces=np.zeros((0, 3), np.int64), parts=(Part("pts", 0, 50, 0, 0),), frame=Frame("x", "glb"))
+    mesh = Mesh.one_part(pts, np.zeros((0, 3), np.int64), Frame("x", "glb"), "pts")
     path = write_glb(tmp_path / "points.glb", mesh)
     assert_valid_gltf(path)
     assert pygltflib.GLTF2.load(path).meshes[0].primitives[0].mode == 0

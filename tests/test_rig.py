@@ -829,7 +829,7 @@ def test_units_and_floaters_do_not_change_the_rig():
 
 
 def test_one_stray_vertex_does_not_lift_the_rest_character():
-    from animatable.io.mesh import Frame, Mesh, Part
+    from animatable.io.mesh import Frame, Mesh
     from animatable.rigging import _rest_rig
     from animatable.skeleton import load_skeleton
 
@@ -843,8 +843,7 @@ def test_one_stray_vertex_does_not_lift_the_rest_character():
     weights[:-1, 0], weights[-1, arm] = 1.0, 1.0
     R = np.tile(np.eye(3), (s.n_bones, 1, 1))
     R[arm] = np.diag([1.0, -1.0, -1.0])                                      # a wild half turn flings it 3.2 m down
-    mesh = Mesh(vertices=points, faces=np.zeros((0, 3), np.int64), parts=(Part("pts", 0, len(points), 0, 0),),
-                frame=Frame("x", "glb"))
+    mesh = Mesh.one_part(points, np.zeros((0, 3), np.int64), Frame("x", "glb"), "pts")
     _, rest = _rest_rig(mesh, s, s.heads, s.tails, R, weights, np.eye(4))
     assert rest.vertices[-1, 1] < body[:, 1].min() - 0.1                     # the stray fell below the floor
     assert abs(rest.vertices[:-1, 1].min() - body[:, 1].min()) < 0.005       # the body stays on its floor (was 0.2 m off)
@@ -1229,7 +1228,7 @@ def test_a_pelvis_inside_the_body_or_with_nothing_above_it_stays():
 
 
 def test_the_rig_reads_a_mesh_pelvis_inside_and_leaves_splats_as_read():
-    from animatable.io import Frame, Part, Splats
+    from animatable.io import Frame, Splats
     from animatable.io.mesh import Mesh
     from animatable.orientation import Reading
     from animatable.predict import Prediction
@@ -1239,7 +1238,7 @@ def test_the_rig_reads_a_mesh_pelvis_inside_and_leaves_splats_as_read():
     pred = Prediction(heads=heads, tails=heads, to_rest=np.tile(np.eye(3), (s.n_bones, 1, 1)), weights=None,
                       spread=np.zeros(s.n_bones))
     predictor = type("P", (), {"skeleton": s})()
-    mesh = Mesh(vertices=V, faces=F, parts=(Part("body", 0, len(V), 0, len(F)),), frame=Frame("box", "glb", unit="m"))
+    mesh = Mesh.one_part(V, F, Frame("box", "glb", unit="m"))
     lifted = with_joints_inside(Reading(mesh, V, V, pred), predictor).pred
     assert lifted.heads[s.index("mixamorig:Hips"), 1] >= 1.0 and lifted.tails is pred.tails
     splats = Reading(Splats(positions=V, frame=Frame("box", "ply", unit="m")), V, V, pred)

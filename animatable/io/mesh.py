@@ -90,6 +90,13 @@ class Mesh:
     def with_rig(self, rig: Rig | None) -> "Mesh":
         return replace(self, rig=rig)
 
+    @classmethod
+    def one_part(cls, vertices: np.ndarray, faces: np.ndarray, frame: Frame, name: str = "body", **fields) -> "Mesh":
+        """A Mesh whose vertices and faces (none for points) are all one part, named ``name``, with the first of
+        ``materials`` where given."""
+        part = Part(name, 0, len(vertices), 0, len(faces), 0 if fields.get("materials") else -1)
+        return cls(vertices=vertices, faces=faces, parts=(part,), frame=frame, **fields)
+
 
 def axis_to_y_up(up: str) -> np.ndarray:
     """(4, 4) rotation taking a file with the given up axis ("Y" or "Z") into Y-up (+Z up -> +Y up, -Y fwd -> +Z)."""
