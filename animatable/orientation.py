@@ -327,9 +327,9 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     forward (`foot_reach`: feet are longer before the ankle than behind it, whatever the weights say). No cue is
     right every time: on 45 characters read both ways (benchmarks/results/facing_cues_*.md) the entropy was wrong for
     4-5, the toes for 6-8, the feet for 3-5; the two foot cues rest on the same predicted ankles and were wrong together
-    for 2-4, the entropy with either only for the 2 where all three were. So the turn is taken where the weights are
-    surer and the toes or the feet agree, reaching forward (`facing_vote`), and any split marks the reading doubtful
-    (the report warns), turned or not.
+    for 2-4, the entropy with either only for the 2 where all three were. So the turn is taken where all three agree,
+    or, for a character the search stood up or turned (no longer as its file has it), where the weights are surer and
+    the toes or the feet agree (`facing_vote`); any split marks the reading doubtful (the report warns).
 
     The second reading costs a network pass. It is made only for a reading whose toes reach less than SURE_FACING
     forward, whose weights at an eighth of the samples (the quick look, `Predictor.entropy`, ~0.06 s) are not
@@ -352,7 +352,8 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
     back = reading.read_turned(M, predictor, around=True, at=None if len(at) == n else at)
     turn, doubt = facing_vote(reach, toe_reach(back.pred, back.character.points[at], s),
                               entropy, mean_entropy(back.pred.weights[np.searchsorted(at, rows)]),
-                              foot_reach(pred, reading.samples, s), foot_reach(back.pred, back.samples, s))
+                              foot_reach(pred, reading.samples, s), foot_reach(back.pred, back.samples, s),
+                              as_filed=reading.angle == 0)
     if not (turn or doubt):
         return None
     if turn and len(at) < n:
@@ -361,17 +362,21 @@ def turned_around(reading: Reading, predictor: Predictor) -> Reading | None:
 
 
 def facing_vote(toes: float, toes_back: float, entropy: float, entropy_back: float, feet: float,
-                feet_back: float) -> tuple[bool, bool]:
+                feet_back: float, as_filed: bool = True) -> tuple[bool, bool]:
     """(turn round, warn) from the three cues, each read as it is and turned half round ("back"): toe reach
     (`toe_reach`), weight entropy, foot reach (`foot_reach`). The toes (feet) vote for the turn where they reach
     further forward turned round and at least TOE_FORWARD (FOOT_FORWARD) forward: the dev set's cyberpunk character
     reads with its toes and feet level with its ankles both ways round (toes -0.013 and 0.009, feet -0.004 and 0.000
-    with the sixth weights), which says nothing of the facing. Turn where the weights are surer and the toes or the
-    feet vote for it; warn wherever the three split."""
-    toes = toes_back > max(toes, TOE_FORWARD)
-    feet = feet_back > max(feet, FOOT_FORWARD)
+    with the sixth weights), which says nothing of the facing. Warn wherever the three split. A character
+    ``as_filed`` (standing as its file has it, not turned by the search) turns only where all three vote for it:
+    most files face +Z (glTF's, Mixamo's and Blender's exports; VRM 0.x's -Z is the reader's), so a split is read as
+    facing +Z (on strongly posed held-out synthetic characters, docs/rigging.md step 4, split turns were wrong 7
+    times for every 10 right). One the search stood up or turned has no such prior: it turns where the weights are
+    surer and the toes or the feet agree."""
+    toes, feet = toes_back > max(toes, TOE_FORWARD), feet_back > max(feet, FOOT_FORWARD)
     surer = entropy_back < entropy
-    return surer and (toes or feet), len({toes, feet, surer}) > 1
+    turn = (toes and feet) if as_filed else (toes or feet)
+    return surer and turn, len({toes, feet, surer}) > 1
 
 
 def facing_turn(character: Mesh | Splats) -> np.ndarray:

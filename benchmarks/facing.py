@@ -10,9 +10,9 @@ hand on its left).
                                           # the shipped orientation network's)
 
 The rule (`orientation.turned_around`: toes short of SURE_FACING, the quick entropy not clearly lower as it stands,
-the second reading's weights surer and its toes or the surface below its ankles further forward) was chosen on
-synthetic seed 20,000 and the dev set's rest inputs (`facing_cues.py`); the synthetic seed 30,000 had not been looked
-at for it.
+the second reading's weights surer and its toes and the surface below its ankles further forward) was chosen on
+synthetic seed 20,000 and the dev set's rest inputs (`facing_cues.py`), and narrowed to all three cues on strongly
+posed synthetic seeds 30,000 and 50,000 (docs/rigging.md step 4); the seed 30,000 had not been looked at before.
 """
 
 import platform

@@ -40,21 +40,23 @@ def cues(predictor: Predictor, reading: Reading) -> tuple[float, ...]:
 
 
 def tallies(upright: list[tuple]) -> list[str]:
-    """How often each cue is wrong, alone and together, and what two rules make of the characters, from the rows of
+    """How often each cue is wrong, alone and together, and what the rules make of the characters, from the rows of
     characters facing +Z (the reading turned round is then the one facing away; gates before the second reading
     aside)."""
     right = [(tp > tm, em > ep, fp > fm) for *_, tp, tm, ep, em, fp, fm in upright]   # (toes, entropy, feet)
     count = lambda f: sum(bool(f(t, e, f_)) for t, e, f_ in right)
-    turn = [facing_vote(tm, tp, em, ep, fm, fp)[0] for *_, tp, tm, ep, em, fp, fm in upright]  # -Z read, turned to +Z
-    wrong = [facing_vote(*r[3:])[0] for r in upright]                         # +Z read, turned to -Z
+    turned = lambda as_filed: sum(facing_vote(tm, tp, em, ep, fm, fp, as_filed)[0]     # -Z read, turned to +Z
+                                  for *_, tp, tm, ep, em, fp, fm in upright)
+    wrong = lambda as_filed: sum(facing_vote(*r[3:], as_filed)[0] for r in upright)     # +Z read, turned to -Z
     n = len(right)
     return [f"Of {n} characters: toes wrong for {count(lambda t, e, f: not t)}, entropy for {count(lambda t, e, f: not e)}, "
             f"feet for {count(lambda t, e, f: not f)}; toes and feet together for {count(lambda t, e, f: not (t or f))}, "
             f"entropy and toes for {count(lambda t, e, f: not (e or t))}, entropy and feet for {count(lambda t, e, f: not (e or f))}, "
             f"all three for {count(lambda t, e, f: not (t or e or f))}.", "",
-            f"Rule \"surer and (toes or feet reaching forward)\" (`orientation.facing_vote`): facing away turned round "
-            f"{sum(turn)} of {n}, facing +Z wrongly turned {sum(wrong)} of {n}. The earlier rule \"toes and surer\": {count(lambda t, e, f: t and e)} and "
-            f"{count(lambda t, e, f: not t and not e)}."]
+            f"Rule (`orientation.facing_vote`) as filed, \"surer, toes and feet reaching forward, all three\": facing away "
+            f"turned round {turned(True)} of {n}, facing +Z wrongly turned {wrong(True)} of {n}; stood up by the search, "
+            f"\"surer and (toes or feet)\": {turned(False)} and {wrong(False)}. The earlier rule \"toes and surer\": "
+            f"{count(lambda t, e, f: t and e)} and {count(lambda t, e, f: not t and not e)}."]
 
 
 def both_ways(kind: str, name: str, c: tuple[float, ...]) -> list[tuple]:

@@ -973,14 +973,15 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
     assert any("skeleton is likely misplaced" in w for w in result.report["warnings"])
 
 
-def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_and_a_foot_cue_agree(monkeypatch):
+def test_the_facing_check_reads_again_only_where_needed_and_turns_an_input_as_filed_only_where_all_three_cues_agree(monkeypatch):
     """The second reading costs a network pass: it is made only where the toes do not reach forward and the weights
     at a quarter of the samples are not clearly surer as they are. It is kept where its weights are surer and its
-    toes or the surface below its ankles reach further forward, marked doubtful unless both do; any other split
-    leaves the reading as it was, marked doubtful. Toes
-    reaching forward skip even the quick check; weights unsure everywhere read again only where the quick look is
-    surer turned round and sure there (below QUICK_UNSURE); a quick entropy only a little higher turned round
-    (within QUICK_MARGIN) still reads again."""
+    toes and the surface below its ankles both reach further forward; any split leaves the reading as it was,
+    marked doubtful. A character the search stood up (its file's facing no prior) is kept turned where its weights
+    are surer and the toes or the feet agree, marked doubtful unless both do. Toes reaching forward skip even the
+    quick check; weights unsure everywhere read again only where the quick look is surer turned round and sure there
+    (below QUICK_UNSURE); a quick entropy only a little higher turned round (within QUICK_MARGIN) still reads
+    again."""
     import animatable.orientation as orientation
     from animatable.io import Frame, Splats
     from animatable.orientation import FACING_ENTROPY, FOOT_FORWARD, SURE_FACING, Reading, facing_vote, toe_reach, turned_around
@@ -989,7 +990,10 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_
     # the dev set's cyberpunk character facing +Z, sixth weights: surer turned round, its toes and feet further forward
     # turned round but level with the ankles both ways: a split, not a turn
     assert facing_vote(-0.013, 0.009, 0.568, 0.545, -0.004, 0.000) == (False, True)
-    assert facing_vote(-0.013, 0.03, 0.568, 0.545, -0.004, 0.000) == (True, True)     # toes do reach forward
+    assert facing_vote(-0.013, 0.03, 0.568, 0.545, -0.004, 0.000) == (False, True)    # toes reach, the feet do not
+    assert facing_vote(-0.013, 0.03, 0.568, 0.545, -0.004, 0.01) == (True, False)     # all three agree
+    assert facing_vote(-0.013, 0.03, 0.568, 0.545, -0.004, 0.000, as_filed=False) == (True, True)  # stood up: no prior
+    assert facing_vote(-0.013, 0.009, 0.568, 0.545, -0.004, 0.000, as_filed=False) == (False, True)
     from animatable.skeleton import load_skeleton
 
     skeleton = load_skeleton("standard")
@@ -1034,8 +1038,11 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_where_weights_
     better = prediction(-0.5, 0.5, 0.1)                                       # toes reach 0.5, entropy ln 2, feet 0.1
     cases = [(first, [1.0, 0.5], better, 1, "turned"),                        # all three cues
              (first, [1.0, 0.5], prediction(-0.5, 0.25, 0.1), 1, "doubt"),      # toes and feet, not surer
-             (first, [1.0, 0.5], prediction(0.2, 0.5, 0.1), 1, "turned, doubt"),    # feet and surer, toes short
-             (first, [1.0, 0.5], prediction(-0.5, 0.5), 1, "turned, doubt"),    # toes and surer, feet not
+             (first, [1.0, 0.5], prediction(0.2, 0.5, 0.1), 1, "doubt"),           # feet and surer, toes short
+             (first, [1.0, 0.5], prediction(-0.5, 0.5), 1, "doubt"),           # toes and surer, feet not
+             (replace(first, angle=90.0), [1.0, 0.5], prediction(0.2, 0.5, 0.1), 1, "turned, doubt"),  # stood up
+             (replace(first, angle=90.0), [1.0, 0.5], prediction(-0.5, 0.5), 1, "turned, doubt"),     # by the search
+             (replace(first, angle=90.0), [1.0, 0.5], prediction(-0.5, 0.25, 0.1), 1, "doubt"),
              (first, [1.0, 0.5], prediction(0.2, 0.25, 0.1), 1, "doubt"),       # feet only
              (first, [1.0, 0.5], prediction(0.2, 0.5, FOOT_FORWARD / 2), 1, "doubt"),  # surer, feet short of forward
              (first, [1.0, 0.5], prediction(0.2, 0.5), 1, "doubt"),             # surer only
