@@ -264,6 +264,10 @@ def test_soup_tool_writes_the_weighted_average_and_refuses_other_models(tmp_path
         if value.is_floating_point():
             assert torch.allclose(value, 0.75 * a[key] + 0.25 * b[key], atol=2e-3), key
     assert set(souped.trained_on) == {"a_char", "b_char"}             # held-out checks must leave out either's characters
+    subprocess.run([sys.executable, str(tool), *map(str, paths), str(paths[0]), "--mix", "0.5", "-o", str(out)], check=True)
+    for key, value in load_rigger(out, skeleton).state_dict().items():     # the two after the first share half
+        if value.is_floating_point():
+            assert torch.allclose(value, 0.75 * a[key] + 0.25 * b[key], atol=2e-3), key
     export_weights(Rigger(replace(cfg, dim=cfg.dim * 2), skeleton), tmp_path / "big.pt", {})
     bad = subprocess.run([sys.executable, str(tool), str(paths[0]), str(tmp_path / "big.pt"), "-o", str(out)],
                          capture_output=True, text=True)
