@@ -10,9 +10,10 @@ hand on its left).
                                           # the shipped orientation network's)
 
 The rule (`orientation.turned_around`: toes short of SURE_FACING, the quick entropy not clearly lower as it stands,
-the second reading's weights surer and its toes and the surface below its ankles further forward) was chosen on
-synthetic seed 20,000 and the dev set's rest inputs (`facing_cues.py`), and narrowed to all three cues on strongly
-posed synthetic seeds 30,000 and 50,000 (docs/rigging.md step 4); the seed 30,000 had not been looked at before.
+the second reading's weights surer and its toes or the surface below its ankles further forward) was chosen on
+synthetic seed 20,000 and the dev set's rest inputs (`facing_cues.py`), the seed 30,000 not looked at for it. In the
+thirty-ninth session it was narrowed, for characters as their files stand, to all three cues, from strongly posed
+characters of data seeds 30,000 and 50,000 (docs/rigging.md step 4): for that choice this seed is not fresh.
 """
 
 import platform
