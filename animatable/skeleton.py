@@ -60,6 +60,10 @@ class Skeleton:
         """(K, K) bool, M[i, j] iff bone j is a proper ancestor of bone i."""
         return ancestor_mask(self.parents)
 
+    def subtree(self, root: int) -> np.ndarray:
+        """(K,) bool: ``root`` and every bone below it."""
+        return self.ancestor_mask[:, root] | (np.arange(self.n_bones) == root)
+
     @cached_property
     def children(self) -> tuple[tuple[int, ...], ...]:
         return tuple(tuple(np.flatnonzero(self.parents == k)) for k in range(self.n_bones))
@@ -71,7 +75,7 @@ class Skeleton:
         out = []
         for side in ("Left", "Right"):
             hand = [k for k, n in enumerate(self.names) if n.split(":")[-1] == f"{side}Hand"]
-            out.append(np.flatnonzero(np.isin(np.arange(self.n_bones), hand) | self.ancestor_mask[:, hand].any(1)))
+            out.append(np.flatnonzero(self.subtree(hand[0])) if hand else np.zeros(0, np.int64))
         return out[0], out[1]
 
     @property

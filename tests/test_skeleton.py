@@ -21,6 +21,10 @@ def test_standard_has_the_52_mixamo_bones_and_tree(skeleton):
             assert parent(f"{side}Hand{f}3") == f"mixamorig:{side}Hand{f}2"
     assert skeleton.fingers.sum() == 30
     assert skeleton.parents[0] == -1 and (skeleton.parents[1:] < np.arange(1, 52)).all()
+    names = lambda mask: {n.split(":")[-1] for n in np.array(skeleton.names)[mask]}
+    leg = names(skeleton.subtree(skeleton.index("mixamorig:LeftUpLeg")))
+    assert leg == {"LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"}       # the bone and all below it
+    assert skeleton.subtree(0).all() and len(skeleton.hands[0]) == 16       # the hand and its 15 finger bones
 
 
 def test_template_is_a_symmetric_t_pose(skeleton):

@@ -107,7 +107,7 @@ def test_real_characters_can_be_given_cartoon_proportions(tmp_path, capsule):
 
 def test_a_grafted_part_lands_at_the_bodys_joint_with_its_own_rig(capsule):
     from dataclasses import replace
-    from animatable.data.kitbash import PARTS, grafted, subtree
+    from animatable.data.kitbash import PARTS, grafted
     from animatable.data.real import standard_body
     mesh, rig = capsule
     body, mask = standard_body(replace(mesh, rig=rig))
@@ -119,14 +119,14 @@ def test_a_grafted_part_lands_at_the_bodys_joint_with_its_own_rig(capsule):
     rng = np.random.default_rng(0)
     for part in PARTS:
         out, out_mask = grafted(body, mask, donor, donor_mask, part, rng)
-        bones = np.logical_or.reduce([subtree(s, s.index(r)) for r in PARTS[part]])
+        bones = np.logical_or.reduce([s.subtree(s.index(r)) for r in PARTS[part]])
         assert np.allclose(out.heads, body.heads) and np.allclose(out.tails, body.tails)  # scaled by 1/2, moved back
         assert (out_mask[bones] == donor_mask[bones]).all() and (out_mask[~bones] == mask[~bones]).all()
         assert np.allclose(out.weights.sum(1), 1) and out.faces.max() < len(out.vertices)
         own = body.weights[:, bones].sum(1)
         assert len(out.vertices) == (own <= 0.9).sum() + (own > 0.1).sum()     # the seam's vertices twice
     arm = s.index("mixamorig:LeftArm")
-    left = subtree(s, arm)                                                      # a donor whose left arm is 1.5x long
+    left = s.subtree(arm)                                                      # a donor whose left arm is 1.5x long
     stretch = lambda p: np.where(left[:, None], body.heads[arm] + (p - body.heads[arm]) * [1.5, 1, 1], p)
     longer = replace(body, heads=stretch(body.heads), tails=stretch(body.tails))
     scales = [grafted(body, mask, longer, mask, "arms", rng)[0].info["grafted"][0][2] for _ in range(8)]

@@ -19,11 +19,6 @@ SEAM = 0.1  # the body keeps its vertices the part moves less than 1 - SEAM, the
             # SEAM: the two overlap at the seam (as a game character's pieces do) rather than leave a gap
 
 
-def subtree(skeleton, root: int) -> np.ndarray:
-    """(K,) bool: ``root`` and every bone below it."""
-    return skeleton.ancestor_mask[:, root] | (np.arange(skeleton.n_bones) == root)
-
-
 def part_length(body: Body, bones: np.ndarray) -> float:
     """How far the part reaches from its root's head: the farthest of its bones' heads and tails."""
     root = body.heads[np.flatnonzero(bones)[0]]
@@ -42,7 +37,7 @@ def grafted(body: Body, mask: np.ndarray, donor: Body, donor_mask: np.ndarray, p
     (drawn), then moved so each side's root joint lands on the body's."""
     s = body.skeleton
     roots = [s.index(name) for name in PARTS[part]]
-    sides = [subtree(s, r) for r in roots]                                  # (K,) bool per side
+    sides = [s.subtree(r) for r in roots]                                  # (K,) bool per side
     bones = np.logical_or.reduce(sides)
     by_length = np.mean([part_length(body, b) / part_length(donor, b) for b in sides])
     by_height = height(body) / height(donor)
