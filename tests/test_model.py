@@ -84,7 +84,7 @@ def test_bones_attend_only_to_ancestors():
     poked[0, hand] += torch.randn(CFG.dim) * 3                                   # change the left hand's token
     moved, _ = structure(poked, attrs)
     changed = (moved - base).abs().amax(-1)[0] > 1e-6                             # (K,)
-    descendants = {k for k in range(52) if SKELETON.ancestor_mask[k, hand]} | {hand}
+    descendants = set(np.flatnonzero(SKELETON.subtree(hand)))
     assert set(np.flatnonzero(changed.numpy())) == descendants                   # only itself and its subtree react
 
 

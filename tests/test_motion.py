@@ -98,7 +98,7 @@ def test_retarget_aligns_rest_poses(skeleton):
     heads, tails = skeleton.heads.copy(), skeleton.tails.copy()
     down = axis_angle_to_matrix(np.array([0, 0, -0.7]))
     sh = skeleton.index("mixamorig:LeftArm")
-    arm = [k for k in range(skeleton.n_bones) if skeleton.ancestor_mask[k, sh] or k == sh]
+    arm = skeleton.subtree(sh)
     pivot = heads[sh]
     heads[arm] = (heads[arm] - pivot) @ down.T + pivot
     tails[arm] = (tails[arm] - pivot) @ down.T + pivot
