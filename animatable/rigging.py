@@ -17,6 +17,7 @@ from threadpoolctl import threadpool_limits
 
 from .geometry import kinematics, transforms
 from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
+from .geometry.pedestal import pedestal, point_pedestal
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, surface_edges, tidy_bones, unposed_points
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
@@ -193,12 +194,72 @@ def rig_character(character: Mesh | Splats, predictor: Predictor, options: RigOp
 def surest_rig(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
                clock: Clock | None = None) -> tuple[Reading, RiggedCharacter]:
     """The reading of a character and its rig; where the T-pose tears the surface, the surest of `reframed_rigs`
-    (the rig the mirror passes agree on best: its confidence)."""
+    (the rig the mirror passes agree on best: its confidence). A base it stands on is left out of the reading and
+    bound to the root (`base_of`, `on_base`; the report's ``pedestal``: how many of its points)."""
     clock = clock or Clock()
-    rigs = reframed_rigs(character, predictor, options, clock)
+    alone, base = standing_alone(character)
+    rigs = reframed_rigs(alone, predictor, options, clock)
     reading, result, frame = max(rigs, key=lambda t: t[1].report["confidence"])
-    result.report.update(reframed=None if frame == predictor.frame else frame, timings=clock.timings)
+    result = on_base(result, character, base)
+    result.report.update(reframed=None if frame == predictor.frame else frame, timings=clock.timings,
+                         pedestal=int(base.sum()))
     return reading, result
+
+
+def standing_alone(character: Mesh | Splats) -> tuple[Mesh | Splats, np.ndarray]:
+    """The character without the base it stands on (itself where it has none; the reading is of this) and (V,)
+    bool, the base's points (`base_of`): `on_base` puts the base back into a rig of the first."""
+    base = base_of(character)
+    return (without(character, base) if base.any() else character), base
+
+
+def base_of(character: Mesh | Splats) -> np.ndarray:
+    """(V,) bool, the points of the base the character stands on (`geometry.pedestal`; none: all False)."""
+    if isinstance(character, Mesh) and len(character.faces):
+        return pedestal(character.vertices, character.faces)
+    return point_pedestal(character.points)
+
+
+def without(character: Mesh | Splats, drop: np.ndarray) -> Mesh | Splats:
+    """The character less the points ``drop`` (V,) bool (a mesh as one part, less every face that touches them): the
+    network's view of a character without its base; the rig puts the base back (`on_base`)."""
+    if isinstance(character, Splats):
+        return character.subset(~drop)
+    keep = np.flatnonzero(~drop)
+    index = np.cumsum(~drop) - 1                                            # old vertex -> new
+    faces = index[character.faces[~drop[character.faces].any(1)]] if len(character.faces) else character.faces
+    normals = None if character.normals is None else character.normals[keep]
+    return Mesh.one_part(character.vertices[keep], faces, character.frame, normals=normals)
+
+
+def on_base(result: RiggedCharacter, character: Mesh | Splats, base: np.ndarray) -> RiggedCharacter:
+    """The rig of ``character`` from ``result``, the rig of it `without` its ``base`` (V,) bool: the base's points
+    bound wholly to the root joint, at the bind pose where the root's transform puts them back on the input
+    (``result`` itself where there is no base)."""
+    if not base.any():
+        return result
+    rig, rest = result.rig, result.character
+    root = int(np.flatnonzero(rig.parents < 0)[0])
+    S = rig.skinning_transforms(result.pose)[root]                          # (4, 4) bind -> the input's pose (rigid)
+    points = np.empty_like(character.points)
+    points[~base], points[base] = rest.points, transforms.apply(np.linalg.inv(S), character.points[base])
+    weights = np.zeros((len(base), rig.n_joints), rig.weights.dtype)
+    weights[~base], weights[base, root] = rig.weights, 1.0
+    if isinstance(character, Splats):
+        rotations = character.rotations
+        if rotations is not None:
+            rotations = rotations.copy()
+            rotations[~base] = rest.rotations
+            rotations[base] = quat_multiply(matrix_to_quat(S[:3, :3].T), rotations[base])
+        full = replace(character, positions=points, rotations=rotations, normals=None, rig=None)
+    else:
+        normals = None
+        if character.normals is not None and rest.normals is not None:
+            normals = np.empty_like(character.normals)
+            normals[~base], normals[base] = rest.normals, character.normals[base] @ S[:3, :3]   # turned back
+        full = replace(character, vertices=points, normals=normals, rig=None)
+    return replace(result, character=full, rig=replace(rig, weights=weights),
+                   report={**result.report, "vertices": int(len(base))})
 
 
 def reframed_rigs(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),

@@ -12,7 +12,7 @@ from starlette.testclient import TestClient
 from animatable.app.jobs import Busy, JobQueue
 from animatable.app.server import create_app
 from animatable.io import read_character
-from conftest import assert_valid_gltf, lying_sample
+from conftest import assert_valid_gltf, lying_sample, sample_on_a_disc
 
 ROOT = Path(__file__).resolve().parent.parent
 SAMPLE = ROOT / "samples" / "mannequin.glb"
@@ -104,6 +104,18 @@ def test_upright_from_the_form(rigged, tmp_path):
         assert job["status"] == "done", job["error"]
         turned[box] = job["report"]["turned_deg"]
     assert turned == {"0": 90.0, "1": 0.0}
+
+
+def test_a_base_is_told(rigged, tmp_path):
+    """A character on a disc: the report the page shows counts the base's vertices (the page says it was bound to
+    the hips); the plain sample has none."""
+    client, _ = rigged
+    counts = {}
+    for name, path in (("plain", SAMPLE), ("disc", sample_on_a_disc(tmp_path / "disc.glb"))):
+        job = wait_done(client, client.post("/api/jobs", files={"file": (path.name, path.read_bytes())}).json()["id"])
+        assert job["status"] == "done", job["error"]
+        counts[name] = job["report"]["pedestal"]
+    assert counts["plain"] == 0 and counts["disc"] > 0
 
 
 def test_up_axis_from_the_form(rigged, tmp_path):

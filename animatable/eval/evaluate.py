@@ -22,7 +22,7 @@ from ..geometry import transforms
 from ..geometry.skinning import linear_blend
 from ..io import Mesh, read_character
 from ..predict import Predictor
-from ..rigging import RigOptions, rig_reading, surest_rig
+from ..rigging import RigOptions, on_base, rig_reading, standing_alone, surest_rig
 from ..rigs import rig_from_bones
 from ..skinning.heat import HeatOptions, heat_weights
 from .metrics import test_poses, weight_error
@@ -70,7 +70,7 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
     rows, rest_result = [], None
     for kind, (character, heads, tails) in inputs.items():
         start = time.perf_counter()
-        reading, result = surest_rig(character, predictor)
+        reading, result = surest_rig(character, predictor)                 # read without a base it stands on
         seconds = time.perf_counter() - start
         ph, pt = result.posed_bones()
         W = rolled_up(result.weights, s, mask)
@@ -81,8 +81,9 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
             rest_result = result
             cols = [s.index(b) for b in VISUAL_BONES]
             row["ours_deform_pct"] = deformation(truth_rig, ph, pt, W, body, poses, height)
+            alone, base = standing_alone(character)
             for source in ("heat", "blend"):                               # the other weight sources, same reading
-                other = rig_reading(character, reading, predictor, RigOptions(weights=source))
+                other = on_base(rig_reading(alone, reading, predictor, RigOptions(weights=source)), character, base)
                 other = rolled_up(other.weights, s, mask)
                 row[f"ours_{source}_weight_err"] = weight_error(other, body.weights)
                 row[f"ours_{source}_deform_pct"] = deformation(truth_rig, ph, pt, other, body, poses, height)

@@ -50,6 +50,11 @@ class Splats:
     def is_gaussian(self) -> bool:
         return self.rotations is not None
 
+    def subset(self, keep: np.ndarray) -> "Splats":
+        """The splats indexed by ``keep`` (a bool mask or indices), every per-splat field with them."""
+        fields = ("positions", "rotations", "scales", "opacities", "colors", "normals", "properties")
+        return replace(self, **{f: getattr(self, f)[keep] for f in fields if getattr(self, f) is not None}, rig=None)
+
 
 def is_splat_ply(data: bytes) -> bool:
     """True when a PLY header declares the 3DGS per-vertex properties and no faces."""

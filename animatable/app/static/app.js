@@ -112,6 +112,9 @@ function showReport(job) {
     notes.push(`<li>stood up (turned ${Math.round(job.report.turned_deg)}°); if it already stood upright in the file, ` +
                'rig it again with “it stands upright in the file” ticked</li>');
   }
+  if (job.report.pedestal) {                                // it stood on a base: left out of the reading
+    notes.push(`<li>its base (${job.report.pedestal} vertices) bound to the hips: it rides along as the character moves</li>`);
+  }
   $('warnings').innerHTML = notes.join('') ||
     `<li style="color:#484">no warnings (confidence ${job.report.confidence})</li>`;
   $('controls').hidden = false;

@@ -1,0 +1,131 @@
+"""A character standing on a base: the base is found (`geometry.pedestal`), left out of what the network reads, and
+bound to the root in the written file."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+
+from animatable.cli import main, stance_note
+from animatable.geometry.pedestal import pedestal
+from animatable.io import read_character
+from conftest import assert_valid_gltf, sample_on_a_disc, shared_glob
+
+SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"
+
+
+def disc(radius: float, thick: float, top: float, sections: int = 32) -> trimesh.Trimesh:
+    """A flat cylinder, axis +Y, its top at height ``top``."""
+    c = trimesh.creation.cylinder(radius=radius, height=thick, sections=sections)
+    c.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    return c.apply_translation([0, top - thick / 2, 0])
+
+
+def box(size, centre) -> trimesh.Trimesh:
+    return trimesh.creation.box(size).apply_translation(centre)
+
+
+def joined(*meshes: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Vertices, faces and each mesh's vertex rows of meshes put together as separate pieces."""
+    v, f, rows, n = [], [], [], 0
+    for m in meshes:
+        v.append(m.vertices), f.append(m.faces + n), rows.append(np.arange(n, n + len(m.vertices)))
+        n += len(m.vertices)
+    return np.vstack(v), np.vstack(f), rows
+
+
+def figure(foot_top: float = 0.05) -> list[trimesh.Trimesh]:
+    """A 1.8 tall box figure: two flat-topped feet 0.3 apart, two legs, a torso, a head."""
+    return [box([0.12, foot_top, 0.25], [x, foot_top / 2, 0.04]) for x in (-0.15, 0.15)] + \
+           [box([0.1, 0.8, 0.1], [x, foot_top + 0.4, 0]) for x in (-0.15, 0.15)] + \
+           [box([0.45, 0.7, 0.25], [0, 1.2, 0]), box([0.25, 0.25, 0.25], [0, 1.68, 0])]
+
+
+def test_a_disc_or_a_ground_quad_is_found_whole_and_nothing_of_the_figure_with_it():
+    for base in (disc(0.6, 0.1, 0.0), disc(0.6, 0.1, 0.02),                 # on it, and with the feet sunk in
+                 trimesh.Trimesh([[-2, 0, -2], [2, 0, -2], [2, 0, 2], [-2, 0, 2]], [[0, 2, 1], [0, 3, 2]])):
+        v, f, rows = joined(*figure(), base)
+        found = pedestal(v, f)
+        assert found[rows[-1]].all() and found.sum() == len(rows[-1])
+
+
+def test_no_base_on_flat_topped_feet_or_a_plain_figure():
+    v, f, _ = joined(*figure(foot_top=0.12))        # big flat-topped feet (0.06 of the height squared): no middle
+    assert not pedestal(v, f).any()
+    v, f, _ = joined(box([0.5, 1.0, 0.4], [0, 0.5, 0]))    # a plain box: its top is the top, not near the bottom
+    assert not pedestal(v, f).any()
+
+
+def test_a_base_fused_with_the_figure_gives_up_only_what_lies_at_or_under_its_top():
+    slab = trimesh.creation.box([1.2, 0.1, 1.2]).subdivide().subdivide()     # its top has vertices 0.3 apart
+    slab.apply_translation([0, -0.05, 0])
+    post = box([0.6, 1.6, 0.6], [0, 0.8, 0])                               # its bottom corners on four of them
+    v, f, rows = joined(slab, post)
+    assert (np.abs(v[rows[1]][:, None] - slab.vertices[None]).sum(2) < 1e-12).any(1).sum() == 4  # one surface
+    found = pedestal(v, f)
+    assert found[rows[0]].all()
+    assert not found[rows[1]].any()                                        # the post's own vertices stay its own
+
+
+@pytest.fixture(scope="module")
+def on_a_disc(tmp_path_factory):
+    """The sample character on a disc, rigged by the CLI: input, output, report."""
+    folder = tmp_path_factory.mktemp("pedestal")
+    src = sample_on_a_disc(folder / "on_a_disc.glb")
+    out = folder / "rigged.glb"
+    assert main(["rig", str(src), "-o", str(out), "--report", str(folder / "report.json")]) == 0
+    return src, out, json.loads((folder / "report.json").read_text())
+
+
+def test_a_character_on_a_base_rigs_as_it_would_without_it(on_a_disc, tmp_path):
+    src, out, report = on_a_disc
+    assert_valid_gltf(out)
+    plain = tmp_path / "plain.json"
+    assert main(["rig", str(SAMPLE), "-o", str(tmp_path / "plain.glb"), "--report", str(plain)]) == 0
+    heads = lambda r: np.array([b["head"] for b in r["bones"]])
+    expected = json.loads(plain.read_text())
+    height = np.ptp(read_character(SAMPLE).vertices[:, 1])
+    assert np.abs(heads(report) - heads(expected)).max() < 1e-6 * height      # the network read the same samples
+    got, given = read_character(out), read_character(src)
+    base = pedestal(given.vertices, given.faces)
+    assert report["pedestal"] == base.sum() > 0 and report["vertices"] == given.n_verts
+    rig = got.rig
+    assert np.allclose(rig.weights[base, 0], 1) and rig.names[0] == "mixamorig:Hips"   # the base rides the hips
+    opened = rig.deform(got.vertices, rig.default_local())
+    assert np.abs(opened - given.vertices).max() < 1e-5 * height              # the file opens as the input stood
+    assert stance_note(report) == f"; its base ({base.sum()} vertices) bound to the hips"
+
+
+def test_no_character_of_the_dev_set_has_a_base():
+    paths = shared_glob("characters/*/*.glb")
+    assert len(paths) == 19
+    for path in paths:
+        m = read_character(path)
+        assert not pedestal(m.vertices, m.faces).any(), path.name
+
+
+def test_splats_on_the_ground_rig_as_the_figure_alone_with_the_ground_on_the_root():
+    from animatable.geometry.sampling import sample_surface
+    from animatable.io import Frame, Splats
+    from animatable.predict import ORIENTERS, Predictor
+    from animatable.rigging import rig_character
+
+    rng = np.random.default_rng(0)
+    sample = read_character(SAMPLE)
+    figure, _, _ = sample_surface(sample.vertices, sample.faces, 6000, rng)
+    height, floor = np.ptp(figure[:, 1]), figure[:, 1].min()
+    ground = np.c_[rng.uniform(-1, 1, (3000, 2)) * height, rng.normal(floor, 0.004 * height, 3000)][:, [0, 2, 1]]
+    rotations = rng.normal(size=(9000, 4))
+    splats = Splats(np.vstack([figure, ground]), Frame("capture.ply", "splat-ply"),
+                    rotations=rotations / np.linalg.norm(rotations, axis=1, keepdims=True))
+    base = np.r_[np.zeros(6000, bool), np.ones(3000, bool)]
+    predictor = Predictor.load(orienter=ORIENTERS["standard"])
+    alone = rig_character(splats.subset(~base), predictor)
+    rigged = rig_character(splats, predictor)
+    found = rigged.weights[:, 0] == 1
+    assert rigged.report["pedestal"] >= 0.9 * 3000 and not found[~base & (splats.positions[:, 1] > floor + 0.06 * height)].any()
+    assert np.abs(rigged.posed_points() - splats.positions).max() < 1e-5 * height   # opens as the capture stood
+    err = np.linalg.norm(rigged.posed_heads() - alone.posed_heads(), axis=1)
+    assert np.median(err) < 0.01 * height and err.max() < 0.04 * height            # as rigged without the ground
