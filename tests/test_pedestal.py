@@ -36,7 +36,7 @@ def joined(*meshes: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, list[np.nd
     return np.vstack(v), np.vstack(f), rows
 
 
-def figure(foot_top: float = 0.05) -> list[trimesh.Trimesh]:
+def figure_boxes(foot_top: float = 0.05) -> list[trimesh.Trimesh]:
     """A 1.8 tall box figure: two flat-topped feet 0.3 apart, two legs, a torso, a head."""
     return [box([0.12, foot_top, 0.25], [x, foot_top / 2, 0.04]) for x in (-0.15, 0.15)] + \
            [box([0.1, 0.8, 0.1], [x, foot_top + 0.4, 0]) for x in (-0.15, 0.15)] + \
@@ -46,13 +46,13 @@ def figure(foot_top: float = 0.05) -> list[trimesh.Trimesh]:
 def test_a_disc_or_a_ground_quad_is_found_whole_and_nothing_of_the_figure_with_it():
     for base in (disc(0.6, 0.1, 0.0), disc(0.6, 0.1, 0.02),                 # on it, and with the feet sunk in
                  trimesh.Trimesh([[-2, 0, -2], [2, 0, -2], [2, 0, 2], [-2, 0, 2]], [[0, 2, 1], [0, 3, 2]])):
-        v, f, rows = joined(*figure(), base)
+        v, f, rows = joined(*figure_boxes(), base)
         found = pedestal(v, f)
         assert found[rows[-1]].all() and found.sum() == len(rows[-1])
 
 
 def test_no_base_on_flat_topped_feet_or_a_plain_figure():
-    v, f, _ = joined(*figure(foot_top=0.12))        # big flat-topped feet (0.06 of the height squared): no middle
+    v, f, _ = joined(*figure_boxes(foot_top=0.12))        # big flat-topped feet (0.06 of the height squared): no middle
     assert not pedestal(v, f).any()
     v, f, _ = joined(box([0.5, 1.0, 0.4], [0, 0.5, 0]))    # a plain box: its top is the top, not near the bottom
     assert not pedestal(v, f).any()
@@ -129,3 +129,25 @@ def test_splats_on_the_ground_rig_as_the_figure_alone_with_the_ground_on_the_roo
     assert np.abs(rigged.posed_points() - splats.positions).max() < 1e-5 * height   # opens as the capture stood
     err = np.linalg.norm(rigged.posed_heads() - alone.posed_heads(), axis=1)
     assert np.median(err) < 0.01 * height and err.max() < 0.04 * height            # as rigged without the ground
+
+
+def test_a_floor_wider_than_the_figure_is_tall_does_not_turn_a_file_z_up(tmp_path):
+    """STL and PLY carry no up axis, and the extents rule (taller along Z than Y: Z-up) reads a figure standing on a
+    floor wider than it is tall as lying; the floor says which way is up."""
+    from animatable.geometry.sampling import sample_surface
+    from test_splats import write_splat_ply
+
+    rng = np.random.default_rng(1)
+    sample = read_character(SAMPLE)
+    figure, _, _ = sample_surface(sample.vertices, sample.faces, 8000, rng)
+    height, floor = np.ptp(figure[:, 1]), figure[:, 1].min()
+    ground = np.c_[rng.uniform(-0.8, 0.8, 4000) * height, rng.normal(floor, 0.003 * height, 4000),
+                   rng.uniform(-0.8, 0.8, 4000) * height]
+    assert read_character(write_splat_ply(tmp_path / "on_a_floor.ply", xyz=np.vstack([figure, ground]))).frame.up == "Y"
+    out = tmp_path / "rigged.ply"
+    assert main(["rig", str(tmp_path / "on_a_floor.ply"), "-o", str(out), "--report", str(tmp_path / "r.json")]) == 0
+    assert json.loads((tmp_path / "r.json").read_text())["pedestal"] >= 3800
+    v, f, _ = joined(*figure_boxes(), trimesh.Trimesh([[-2, 0, -2], [2, 0, -2], [2, 0, 2], [-2, 0, 2]], [[0, 2, 1], [0, 3, 2]]))
+    stl = tmp_path / "on_a_quad.stl"
+    trimesh.Trimesh(v, f, process=False).export(stl)
+    assert read_character(stl).frame.up == "Y"

@@ -186,10 +186,21 @@ def _node_world(scene, geom_name) -> np.ndarray:
 
 
 def _looks_z_up(geoms) -> bool:
-    """STL and PLY carry no up axis; a humanoid standing in Z-up is taller along Z than along Y."""
-    v = np.concatenate([g.vertices for _, g in geoms])
-    ext = np.ptp(v, axis=0)
-    return ext[2] > ext[1] * 1.1
+    """STL and PLY carry no up axis (`guessed_up`)."""
+    sizes = np.cumsum([0] + [len(g.vertices) for _, g in geoms[:-1]])
+    faces = np.concatenate([np.asarray(g.faces, np.int64) + n for (_, g), n in zip(geoms, sizes)])
+    return guessed_up(np.concatenate([np.asarray(g.vertices, np.float64) for _, g in geoms]), faces) == "Z"
+
+
+def guessed_up(points: np.ndarray, faces: np.ndarray | None = None) -> str:
+    """The up axis, "Y" or "Z", of a file that carries none (STL, PLY): Y where a ground or base lies across Y
+    (`geometry.pedestal`; a capture's floor is often wider than the figure is tall), else Z where the points reach
+    over 1.1 times as far along Z as along Y (a humanoid stands taller than it is deep)."""
+    from ..geometry.pedestal import pedestal, point_pedestal
+
+    ground = pedestal(points, faces) if faces is not None and len(faces) else point_pedestal(points)
+    ext = np.ptp(points, axis=0)
+    return "Y" if ground.any() or ext[2] <= 1.1 * ext[1] else "Z"
 
 
 def _material_from_trimesh(mat) -> Material | None:

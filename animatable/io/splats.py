@@ -19,7 +19,7 @@ from ..geometry.skinning import posed_splats
 from ..rigs import Rig
 from .errors import InputError
 from .files import write_atomic
-from .mesh import Frame, axis_to_y_up, checked_vertices, guess_unit, unit_normals
+from .mesh import Frame, axis_to_y_up, checked_vertices, guess_unit, guessed_up, unit_normals
 
 GAUSSIAN_FIELDS = ("x", "y", "z", "opacity", "scale_0", "scale_1", "scale_2", "rot_0", "rot_1", "rot_2", "rot_3")
 SH_C0 = 0.28209479177387814  # degree-0 spherical harmonic, maps f_dc to colour
@@ -87,7 +87,7 @@ def read_points(path: Path, data: bytes, min_opacity: float = 0.0) -> Splats:
         if len(vertex) == 0:
             raise InputError(f"{path}: no splat has opacity >= {min_opacity}")
     xyz = checked_vertices(path, np.stack([vertex[a] for a in "xyz"], 1))
-    up = "Z" if np.ptp(xyz[:, 2]) > 1.1 * np.ptp(xyz[:, 1]) else "Y"
+    up = guessed_up(xyz)
     turn = axis_to_y_up(up)[:3, :3]
     fields = {"positions": xyz @ turn.T}
     if gaussian:
