@@ -4,11 +4,13 @@ body-joint error rigged as `animatable rig` rigs them, with the base found and b
 where there is none (the dev set's 7 non-humanoids and held-out synthetic characters in the data engine's poses).
 
     .venv/bin/python benchmarks/pedestal.py --synthetic 100      # writes results/pedestal.md (needs ../shared)
+    .venv/bin/python benchmarks/pedestal.py --timing             # writes results/pedestal_timing.md
 """
 
 import argparse
 import platform
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -20,6 +22,8 @@ from animatable.geometry.sampling import sample_surface
 from animatable.io import Mesh, Splats, read_character
 from animatable.predict import ORIENTERS, WEIGHTS, Predictor
 from tables import DEV_SET, dev_bodies, synthetic_meshes, write_results
+
+SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"
 
 BASES = ("disc", "plinth", "sunk disc", "ground quad")
 FUSED = ("one surface, no base", "one surface, disc")   # remeshed as one surface, as generated meshes come
@@ -107,12 +111,42 @@ def inputs_on_bases(plain: Mesh, rng: np.random.Generator):
         yield kind, *as_points(*meshes[base], rng, scatter=base == "ground quad")
 
 
+def timings(faces: int = 1_000_000) -> list[str]:
+    """Lines on what finding a base costs on the bundled sample subdivided to at least ``faces`` faces: alone, and on
+    a box (each the second of two runs)."""
+    import time
+
+    sample = read_character(SAMPLE)
+    big = trimesh.Trimesh(sample.vertices, sample.faces, process=False)
+    while len(big.faces) < faces:
+        big = big.subdivide()
+    plain = Mesh.one_part(np.asarray(big.vertices), np.asarray(big.faces), sample.frame)
+    boxed = on_base(plain, "plinth")[0]
+    lines = []
+    for name, mesh in (("alone", plain), ("on a plinth", boxed)):
+        for _ in range(2):
+            start = time.perf_counter()
+            found = rigging.base_of(mesh)
+            seconds = time.perf_counter() - start
+        lines.append(f"- {name}: {mesh.n_verts:,} vertices, {len(mesh.faces):,} faces, {found.sum():,} found as the base, "
+                     f"{seconds:.2f} s")
+    return lines
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--synthetic", type=int, default=100)
     parser.add_argument("--seed", type=int, default=30_000)
+    parser.add_argument("--timing", action="store_true", help="only time finding a base on a big mesh (no ../shared)")
     args = parser.parse_args()
     torch.set_num_threads(2)
+    if args.timing:
+        write_results("pedestal_timing", ["# What finding a base costs", "",
+                                          f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: "
+                                          "`.venv/bin/python benchmarks/pedestal.py --timing`. `rigging.base_of` on "
+                                          "the bundled sample subdivided past a million faces, the second of two runs:",
+                                          "", *timings()])
+        return
     predictor = Predictor.load(WEIGHTS, orienter=ORIENTERS["standard"])
     found = rigging.base_of
     rows = {}
