@@ -200,7 +200,7 @@ def surest_rig(character: Mesh | Splats, predictor: Predictor, options: RigOptio
     alone, base = standing_alone(character)
     rigs = reframed_rigs(alone, predictor, options, clock)
     reading, result, frame = max(rigs, key=lambda t: t[1].report["confidence"])
-    result = on_base(result, character, base)
+    result = on_base(result, character, base, reading.turn)
     result.report.update(reframed=None if frame == predictor.frame else frame, timings=clock.timings,
                          pedestal=int(base.sum()))
     return reading, result
@@ -232,34 +232,42 @@ def without(character: Mesh | Splats, drop: np.ndarray) -> Mesh | Splats:
     return Mesh.one_part(character.vertices[keep], faces, character.frame, normals=normals)
 
 
-def on_base(result: RiggedCharacter, character: Mesh | Splats, base: np.ndarray) -> RiggedCharacter:
-    """The rig of ``character`` from ``result``, the rig of it `without` its ``base`` (V,) bool: the base's points
-    bound wholly to the root joint, at the bind pose where the root's transform puts them back on the input
-    (``result`` itself where there is no base)."""
+BASE_JOINT = "base"      # the joint a base the character stands on is bound to: a root of its own, which no motion moves
+
+
+def on_base(result: RiggedCharacter, character: Mesh | Splats, base: np.ndarray, turn: np.ndarray) -> RiggedCharacter:
+    """The rig of ``character`` from ``result``, the rig of it `without` its ``base`` (V,) bool (``result`` itself
+    where there is none), read turned by ``turn`` (4, 4; `Reading.turn`): the base's points bound wholly to one more
+    joint, BASE_JOINT, a root beside the hips' tree that stays where the base stands in every pose and motion."""
     if not base.any():
         return result
     rig, rest = result.rig, result.character
-    root = int(np.flatnonzero(rig.parents < 0)[0])
-    S = rig.skinning_transforms(result.pose)[root]                          # (4, 4) bind -> the input's pose (rigid)
+    to_bind = turn if rig.pose is not None else np.eye(4)                   # input frame -> the bind pose's frame
     points = np.empty_like(character.points)
-    points[~base], points[base] = rest.points, transforms.apply(np.linalg.inv(S), character.points[base])
-    weights = np.zeros((len(base), rig.n_joints), rig.weights.dtype)
-    weights[~base], weights[base, root] = rig.weights, 1.0
+    points[~base], points[base] = rest.points, transforms.apply(to_bind, character.points[base])
+    height = float(np.ptp(points[:, 1]))
+    head = np.r_[points[base][:, 0].mean(), rig.heads[:, 1].min(), points[base][:, 2].mean()]  # at the feet's floor:
+    bind = transforms.compose(t=head)                                       # motions are scaled by the lowest joint
+    weights = np.zeros((len(base), rig.n_joints + 1), rig.weights.dtype)
+    weights[~base, :-1], weights[base, -1] = rig.weights, 1.0
+    pose = None if rig.pose is None else np.concatenate([rig.pose, [transforms.rigid_inverse(to_bind) @ bind]])
+    rig = replace(rig, names=rig.names + (BASE_JOINT,), parents=np.r_[rig.parents, -1], bind=np.concatenate([rig.bind, [bind]]),
+                  tails=np.concatenate([rig.tails, [head + [0.0, 0.1 * height, 0.0]]]), weights=weights, pose=pose,
+                  end_names=rig.end_names + ("",) if rig.end_names else ())
+    R = to_bind[:3, :3]
     if isinstance(character, Splats):
         rotations = character.rotations
         if rotations is not None:
             rotations = rotations.copy()
-            rotations[~base] = rest.rotations
-            rotations[base] = quat_multiply(matrix_to_quat(S[:3, :3].T), rotations[base])
+            rotations[~base], rotations[base] = rest.rotations, quat_multiply(matrix_to_quat(R), rotations[base])
         full = replace(character, positions=points, rotations=rotations, normals=None, rig=None)
     else:
         normals = None
         if character.normals is not None and rest.normals is not None:
             normals = np.empty_like(character.normals)
-            normals[~base], normals[base] = rest.normals, character.normals[base] @ S[:3, :3]   # turned back
+            normals[~base], normals[base] = rest.normals, character.normals[base] @ R.T
         full = replace(character, vertices=points, normals=normals, rig=None)
-    return replace(result, character=full, rig=replace(rig, weights=weights),
-                   report={**result.report, "vertices": int(len(base))})
+    return replace(result, character=full, rig=rig, report={**result.report, "vertices": int(len(base))})
 
 
 def reframed_rigs(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),

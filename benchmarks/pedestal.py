@@ -92,6 +92,7 @@ def as_points(mesh: Mesh, truth: np.ndarray, rng: np.random.Generator, scatter: 
 
 def body_error(character, predictor: Predictor, heads: np.ndarray, mask: np.ndarray, height: float) -> float:
     ph, _ = rigging.surest_rig(character, predictor)[1].posed_bones()
+    ph = ph[:len(heads)]                                                    # without the base's own joint
     return float(100 * np.linalg.norm(ph - heads, axis=1)[mask].mean() / height)
 
 

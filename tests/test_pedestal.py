@@ -1,5 +1,5 @@
 """A character standing on a base: the base is found (`geometry.pedestal`), left out of what the network reads, and
-bound to the root in the written file."""
+bound to a joint of its own in the written file, which no motion moves."""
 
 import json
 from pathlib import Path
@@ -92,10 +92,19 @@ def test_a_character_on_a_base_rigs_as_it_would_without_it(on_a_disc, tmp_path):
     base = pedestal(given.vertices, given.faces)
     assert report["pedestal"] == base.sum() > 0 and report["vertices"] == given.n_verts
     rig = got.rig
-    assert np.allclose(rig.weights[base, 0], 1) and rig.names[0] == "mixamorig:Hips"   # the base rides the hips
+    assert np.allclose(rig.weights[base, -1], 1) and rig.names[-1] == "base" and rig.parents[-1] == -1
+    assert not rig.weights[~base, -1].any() and rig.names[0] == "mixamorig:Hips"    # a joint of its own
     opened = rig.deform(got.vertices, rig.default_local())
     assert np.abs(opened - given.vertices).max() < 1e-5 * height              # the file opens as the input stood
-    assert stance_note(report) == f"; its base ({base.sum()} vertices) bound to the hips"
+    assert stance_note(report) == f'; its base ({base.sum()} vertices) bound to a joint of its own, "base", that no motion moves'
+    walked = tmp_path / "walk.glb"
+    assert main(["rig", str(src), "-o", str(walked), "--motion", "walk"]) == 0
+    assert_valid_gltf(walked)
+    moving = read_character(walked)
+    clip = moving.rig.clips[0]
+    frames = moving.rig.deform(moving.vertices, clip.local_matrices()[:: max(1, clip.n_frames // 8)])  # (T, V, 3)
+    assert np.abs(frames[:, base] - given.vertices[base]).max() < 1e-5 * height    # it stays where it stood
+    assert np.ptp(frames[:, ~base, 1], axis=0).max() > 0.02 * height                # while the character walks
 
 
 def test_no_character_of_the_dev_set_has_a_base():
@@ -106,7 +115,7 @@ def test_no_character_of_the_dev_set_has_a_base():
         assert not pedestal(m.vertices, m.faces).any(), path.name
 
 
-def test_splats_on_the_ground_rig_as_the_figure_alone_with_the_ground_on_the_root():
+def test_splats_on_the_ground_rig_as_the_figure_alone_with_the_ground_on_a_joint_of_its_own():
     from animatable.geometry.sampling import sample_surface
     from animatable.io import Frame, Splats
     from animatable.predict import ORIENTERS, Predictor
@@ -124,10 +133,10 @@ def test_splats_on_the_ground_rig_as_the_figure_alone_with_the_ground_on_the_roo
     predictor = Predictor.load(orienter=ORIENTERS["standard"])
     alone = rig_character(splats.subset(~base), predictor)
     rigged = rig_character(splats, predictor)
-    found = rigged.weights[:, 0] == 1
+    found = rigged.weights[:, -1] == 1
     assert rigged.report["pedestal"] >= 0.9 * 3000 and not found[~base & (splats.positions[:, 1] > floor + 0.06 * height)].any()
     assert np.abs(rigged.posed_points() - splats.positions).max() < 1e-5 * height   # opens as the capture stood
-    err = np.linalg.norm(rigged.posed_heads() - alone.posed_heads(), axis=1)
+    err = np.linalg.norm(rigged.posed_heads()[:-1] - alone.posed_heads(), axis=1)
     assert np.median(err) < 0.01 * height and err.max() < 0.04 * height            # as rigged without the ground
 
 

@@ -72,8 +72,9 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
         start = time.perf_counter()
         reading, result = surest_rig(character, predictor)                 # read without a base it stands on
         seconds = time.perf_counter() - start
-        ph, pt = result.posed_bones()
-        W = rolled_up(result.weights, s, mask)
+        K = s.n_bones                                                       # a base's own joint, if any, comes after
+        ph, pt = (b[:K] for b in result.posed_bones())
+        W = rolled_up(result.weights[:, :K], s, mask)
         row = {"character": name, "input": kind, "vertices": mesh.n_verts, "bones": int(mask.sum()), "seconds": seconds,
                **scores(ph, pt, heads, tails, mask, s.fingers, height, scale, "ours"),
                "ours_weight_err": weight_error(W, body.weights)}
@@ -83,8 +84,8 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
             row["ours_deform_pct"] = deformation(truth_rig, ph, pt, W, body, poses, height)
             alone, base = standing_alone(character)
             for source in ("heat", "blend"):                               # the other weight sources, same reading
-                other = on_base(rig_reading(alone, reading, predictor, RigOptions(weights=source)), character, base)
-                other = rolled_up(other.weights, s, mask)
+                other = on_base(rig_reading(alone, reading, predictor, RigOptions(weights=source)), character, base, reading.turn)
+                other = rolled_up(other.weights[:, :K], s, mask)
                 row[f"ours_{source}_weight_err"] = weight_error(other, body.weights)
                 row[f"ours_{source}_deform_pct"] = deformation(truth_rig, ph, pt, other, body, poses, height)
             row["_visual"] = {"vertices": body.vertices, "truth_heads": body.heads, "heads": ph, "mask": mask,

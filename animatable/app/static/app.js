@@ -113,7 +113,7 @@ function showReport(job) {
                'rig it again with “it stands upright in the file” ticked</li>');
   }
   if (job.report.pedestal) {                                // it stood on a base: left out of the reading
-    notes.push(`<li>its base (${job.report.pedestal} vertices) bound to the hips: it rides along as the character moves</li>`);
+    notes.push(`<li>its base (${job.report.pedestal} vertices) bound to a joint of its own, “base”, that no motion moves</li>`);
   }
   $('warnings').innerHTML = notes.join('') ||
     `<li style="color:#484">no warnings (confidence ${job.report.confidence})</li>`;
