@@ -198,7 +198,8 @@ def stance_note(report: dict) -> str:
            (["turned round (it faced away)"] if report.get("turned_around") else []) + \
            ([f"levelled ({report['levelled_deg']:.0f}°)"] if report.get("levelled_deg") else []) + \
            ([f"read again at another size (frame {report['reframed']})"] if report.get("reframed") else []) + \
-           ([f"its base ({report['pedestal']} vertices) bound to a joint of its own, \"base\", that no motion moves"] if report.get("pedestal") else [])
+           ([f"its base ({report['pedestal']} vertices) bound to a joint of its own, \"base\", that no motion moves"]
+            if report.get("pedestal") else [])
     return "".join(f"; {d}" for d in done)
 
 

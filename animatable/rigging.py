@@ -195,7 +195,7 @@ def surest_rig(character: Mesh | Splats, predictor: Predictor, options: RigOptio
                clock: Clock | None = None) -> tuple[Reading, RiggedCharacter]:
     """The reading of a character and its rig; where the T-pose tears the surface, the surest of `reframed_rigs`
     (the rig the mirror passes agree on best: its confidence). A base it stands on is left out of the reading and
-    bound to the root (`base_of`, `on_base`; the report's ``pedestal``: how many of its points)."""
+    bound to a joint of its own (`standing_alone`, `on_base`; the report's ``pedestal``: how many of its points)."""
     clock = clock or Clock()
     alone, base = standing_alone(character)
     rigs = reframed_rigs(alone, predictor, options, clock)
@@ -232,7 +232,7 @@ def without(character: Mesh | Splats, drop: np.ndarray) -> Mesh | Splats:
     return Mesh.one_part(character.vertices[keep], faces, character.frame, normals=normals)
 
 
-BASE_JOINT = "base"      # the joint a base the character stands on is bound to: a root of its own, which no motion moves
+BASE_JOINT = "base"     # the joint a base the character stands on is bound to: a root of its own, no motion moves it
 
 
 def on_base(result: RiggedCharacter, character: Mesh | Splats, base: np.ndarray, turn: np.ndarray) -> RiggedCharacter:
@@ -251,9 +251,9 @@ def on_base(result: RiggedCharacter, character: Mesh | Splats, base: np.ndarray,
     weights = np.zeros((len(base), rig.n_joints + 1), rig.weights.dtype)
     weights[~base, :-1], weights[base, -1] = rig.weights, 1.0
     pose = None if rig.pose is None else np.concatenate([rig.pose, [transforms.rigid_inverse(to_bind) @ bind]])
-    rig = replace(rig, names=rig.names + (BASE_JOINT,), parents=np.r_[rig.parents, -1], bind=np.concatenate([rig.bind, [bind]]),
-                  tails=np.concatenate([rig.tails, [head + [0.0, 0.1 * height, 0.0]]]), weights=weights, pose=pose,
-                  end_names=rig.end_names + ("",) if rig.end_names else ())
+    rig = replace(rig, names=rig.names + (BASE_JOINT,), parents=np.r_[rig.parents, -1],
+                  bind=np.concatenate([rig.bind, [bind]]), tails=np.concatenate([rig.tails, [head + [0, 0.1 * height, 0]]]),
+                  weights=weights, pose=pose, end_names=rig.end_names + ("",) if rig.end_names else ())
     R = to_bind[:3, :3]
     if isinstance(character, Splats):
         rotations = character.rotations

@@ -84,7 +84,8 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
             row["ours_deform_pct"] = deformation(truth_rig, ph, pt, W, body, poses, height)
             alone, base = standing_alone(character)
             for source in ("heat", "blend"):                               # the other weight sources, same reading
-                other = on_base(rig_reading(alone, reading, predictor, RigOptions(weights=source)), character, base, reading.turn)
+                other = rig_reading(alone, reading, predictor, RigOptions(weights=source))
+                other = on_base(other, character, base, reading.turn)
                 other = rolled_up(other.weights[:, :K], s, mask)
                 row[f"ours_{source}_weight_err"] = weight_error(other, body.weights)
                 row[f"ours_{source}_deform_pct"] = deformation(truth_rig, ph, pt, other, body, poses, height)
