@@ -81,10 +81,14 @@ def one_surface(mesh: Mesh, truth: np.ndarray) -> tuple[Mesh, np.ndarray]:
 
 
 def as_points(mesh: Mesh, truth: np.ndarray, rng: np.random.Generator, scatter: bool) -> tuple[Splats, np.ndarray]:
-    """A point capture of the mesh: SPLATS area-uniform surface samples, the base's scattered up and down by
-    GROUND_NOISE of the height where ``scatter`` (a captured floor), and (SPLATS,) bool, those of the base."""
-    points, face, _ = sample_surface(mesh.vertices, mesh.faces, SPLATS, rng)
-    base = truth[mesh.faces[face, 0]]
+    """A point capture of the mesh: SPLATS area-uniform samples of the character and half as many of its base (the
+    character as densely sampled with a base as without), the base's scattered up and down by GROUND_NOISE of the
+    height where ``scatter`` (a captured floor); and (N,) bool, those of the base."""
+    on = truth[mesh.faces].all(1)                                           # (F,) the base's faces
+    parts = [sample_surface(mesh.vertices, mesh.faces[keep], n, rng)[0]
+             for keep, n in ((~on, SPLATS), (on, SPLATS // 2)) if keep.any()]
+    points = np.vstack(parts)
+    base = np.arange(len(points)) >= SPLATS
     if scatter:
         points[base, 1] += rng.normal(0, GROUND_NOISE * np.ptp(points[:, 1]), base.sum())
     return Splats(points, replace(mesh.frame, format="points-ply")), base
@@ -181,8 +185,9 @@ def main():
              "with its top 0.015 of the height above the feet's floor (feet sunk in), a ground quad (3 × 3 heights); "
              f"then the character alone and on the disc remeshed as one closed surface (marching cubes, voxels {PITCH:g} "
              "of the height, grown half a voxel: the feet fuse into the base, as in a generated mesh; the base's "
-             f"vertices there are those nearest the disc); then as point captures ({SPLATS:,} surface samples, no "
-             f"normals, rigged as a point cloud; the ground's scattered by {GROUND_NOISE:g} of the height). "
+             f"vertices there are those nearest the disc); then as point captures ({SPLATS:,} surface samples of the "
+             f"character and {SPLATS // 2:,} of the base, no normals, rigged as a point cloud; the ground's scattered "
+             f"by {GROUND_NOISE:g} of the height). "
              "Body-joint error, % of the character's height, rigged as `animatable rig` rigs them with the base found "
              "(`rigging.base_of`: `geometry.pedestal` on meshes, `geometry.point_pedestal` on points) and with that "
              "step turned off; the share of the base's vertices found; the character's vertices taken for the base "

@@ -98,6 +98,7 @@ def welded_pieces(vertices: np.ndarray, faces: np.ndarray, height: float) -> np.
 CELL = 0.02         # splats and point clouds: the ground seen from above on a grid of this share of the height
 NOISE = 0.015       # a capture's ground scatters up to this share of the height above its top, away from the feet
 FEET = 0.06         # what stands on the ground up to this share of the height above it (and above NOISE) is its feet
+FEET_MARGIN = 1     # the ground under the feet is kept this many squares beyond their footprint (soles jut out)
 
 
 def point_pedestal(points: np.ndarray) -> np.ndarray:
@@ -126,7 +127,7 @@ def point_pedestal(points: np.ndarray) -> np.ndarray:
         return none
     top = y.min() + (np.flatnonzero(flat)[-1] + 2) * LEVEL * height
     feet = (y > top + NOISE * height) & (y <= top + FEET * height)         # above the ground's scatter
-    under_feet = np.isin(cell, grown(cell[feet])) & (y >= top - 2 * NOISE * height)
+    under_feet = np.isin(cell, grown(cell[feet], FEET_MARGIN)) & (y >= top - 2 * NOISE * height)
     return (y <= top + NOISE * height) & ~under_feet
 
 
@@ -136,7 +137,7 @@ def footprint_cells(points: np.ndarray, size: float) -> np.ndarray:
     return g[:, 0] << 32 | g[:, 1]
 
 
-def grown(cells: np.ndarray, r: int = 1) -> np.ndarray:
+def grown(cells: np.ndarray, r: int) -> np.ndarray:
     """The `footprint_cells` ``cells`` and their neighbours up to ``r`` squares away, each once."""
     step = np.array([(dx << 32) + dz for dx in range(-r, r + 1) for dz in range(-r, r + 1)], np.int64)
     return np.unique(np.unique(cells)[:, None] + step)
