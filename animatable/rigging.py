@@ -195,9 +195,12 @@ def surest_rig(character: Mesh | Splats, predictor: Predictor, options: RigOptio
                clock: Clock | None = None) -> tuple[Reading, RiggedCharacter]:
     """The reading of a character and its rig; where the T-pose tears the surface, the surest of `reframed_rigs`
     (the rig the mirror passes agree on best: its confidence). A base it stands on is left out of the reading and
-    bound to a joint of its own (`standing_alone`, `on_base`; the report's ``pedestal``: how many of its points)."""
+    bound to a joint of its own (`standing_alone`, `on_base`; the report's ``pedestal``: how many of its points),
+    and says the character stands upright as the file has it (`RigOptions.upright`: only its facing is checked)."""
     clock = clock or Clock()
     alone, base = standing_alone(character)
+    if base.any():                          # a figure standing on a base stands upright: no search for which way is up
+        options = replace(options, upright=True)
     rigs = reframed_rigs(alone, predictor, options, clock)
     reading, result, frame = max(rigs, key=lambda t: t[1].report["confidence"])
     result = on_base(result, character, base, reading.turn)

@@ -11,7 +11,7 @@ import trimesh
 from animatable.cli import main, stance_note
 from animatable.geometry.pedestal import pedestal
 from animatable.io import read_character
-from conftest import assert_valid_gltf, sample_on_a_disc, shared_glob
+from conftest import SHARED, assert_valid_gltf, sample_on_a_disc, shared_glob
 
 SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"
 
@@ -160,3 +160,21 @@ def test_a_floor_wider_than_the_figure_is_tall_does_not_turn_a_file_z_up(tmp_pat
     stl = tmp_path / "on_a_quad.stl"
     trimesh.Trimesh(v, f, process=False).export(stl)
     assert read_character(stl).frame.up == "Y"
+
+
+def test_a_figure_lying_down_or_upside_down_has_no_base():
+    """Its back, front or flat head-top must not read as a floor: none of the 23 other quarter turns of the sample
+    (and of the dev set's humanoids, where present) has a base, as a mesh or as points."""
+    from scipy.spatial.transform import Rotation
+
+    from animatable.geometry.pedestal import point_pedestal
+    from animatable.geometry.sampling import sample_surface
+
+    paths = [SAMPLE] + sorted(SHARED.glob("characters/humanoid/*.glb"))     # none where the dev set is absent
+    turns = [R for R in Rotation.create_group("O").as_matrix() if not np.allclose(R, np.eye(3))]
+    for path in paths:
+        m = read_character(path)
+        points = sample_surface(m.vertices, m.faces, 20000, np.random.default_rng(0))[0]
+        for R in turns:
+            assert not pedestal(m.vertices @ R.T, m.faces).any(), (path.name, R.round())
+            assert not point_pedestal(points @ R.T).any(), (path.name, R.round())

@@ -18,6 +18,8 @@ FLAT = 0.95         # faces whose normal's y is above this face straight up
 LEVEL = 0.005       # the top's height is read in bins of this share of the height; within it of the top is on it
 TOP_PIECE = 0.1     # a piece holding less of the top's area than this is not part of it
 UNDER = 0.03        # the top reaches within this share of the height of the point under the character's middle
+STANDS = 0.4        # what stands on a base is at least this many times as tall as it is wide (a T-pose: ~1); a
+                    # figure lying down is not (its back would read as a floor under it)
 WELD = 1e-6         # vertices this close (share of the height) are one for finding connected pieces (flat shading
                     # and UV seams split a surface into faces that share no vertex)
 
@@ -70,7 +72,10 @@ def top_level(vertices: np.ndarray, faces: np.ndarray, height: float) -> tuple[f
         return None, on_top
     at = (level == j) | (level == j + 1)
     top = floor + float(np.average(rise[low[at]], weights=areas[at]))
-    middle = np.median(vertices[vertices[:, 1] > top + LEVEL * height][:, [0, 2]], axis=0)  # under the body's middle
+    above = vertices[vertices[:, 1] > top + LEVEL * height]
+    if not standing(above, top):
+        return None, on_top
+    middle = np.median(above[:, [0, 2]], axis=0)                            # (2,) under the body's middle
     tri = vertices[faces[low[at]]][:, :, [0, 2]]                            # (T, 3, 2) the top seen from above
     if not (covers(tri, middle).any() or np.linalg.norm(tri - middle, axis=2).min() <= UNDER * height):
         return None, on_top                                                 # flat tops of two feet, not a base
@@ -98,6 +103,7 @@ def welded_pieces(vertices: np.ndarray, faces: np.ndarray, height: float) -> np.
 CELL = 0.02         # splats and point clouds: the ground seen from above on a grid of this share of the height
 NOISE = 0.015       # a capture's ground scatters up to this share of the height above its top, away from the feet
 FEET = 0.06         # what stands on the ground up to this share of the height above it (and above NOISE) is its feet
+WIDER = 1.2         # and the ground's top reaches this many times as wide (a head's flat top is as wide as the head)
 FEET_MARGIN = 1     # the ground under the feet is kept this many squares beyond their footprint (soles jut out)
 
 
@@ -126,9 +132,26 @@ def point_pedestal(points: np.ndarray) -> np.ndarray:
     if not flat.any():
         return none
     top = y.min() + (np.flatnonzero(flat)[-1] + 2) * LEVEL * height
+    if not standing(points[y > top + NOISE * height], top):
+        return none
     feet = (y > top + NOISE * height) & (y <= top + FEET * height)         # above the ground's scatter
+    layer = (y >= top - 2 * NOISE * height) & (y <= top + NOISE * height)
+    if not feet.any() or span(points[layer]) < WIDER * span(points[feet]):
+        return none                                                         # the flat top of a head stood on
     under_feet = np.isin(cell, grown(cell[feet], FEET_MARGIN)) & (y >= top - 2 * NOISE * height)
     return (y <= top + NOISE * height) & ~under_feet
+
+
+def span(points: np.ndarray) -> float:
+    """The wider of the points' (N, 3) X and Z spans, from the 2nd to the 98th percentile (strays left out)."""
+    lo, hi = np.percentile(points[:, [0, 2]], [2, 98], axis=0)
+    return float((hi - lo).max())
+
+
+def standing(points: np.ndarray, top: float) -> bool:
+    """Whether the points (N, 3) above a base's top, at height ``top``, stand up on it: reaching at least STANDS
+    times as high above it as they reach wide along X or Z (`span`)."""
+    return len(points) > 0 and points[:, 1].max() - top >= STANDS * span(points)
 
 
 def footprint_cells(points: np.ndarray, size: float) -> np.ndarray:
