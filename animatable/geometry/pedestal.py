@@ -1,7 +1,8 @@
 """The base a character stands on — a plinth, a disc, a ground quad, a capture's floor — found by its top: on a
 mesh a wide, flat, upward-facing surface near the bottom that runs under the character's middle (`pedestal`), on
-splats and point clouds a wide thin layer there (`point_pedestal`). The rig reads the character without it and binds
-it to the root, so it rides along instead of tearing with the feet (`rigging.surest_rig`)."""
+splats and point clouds a wide thin layer there (`point_pedestal`); in both, what stands on it must stand (a figure
+lying down has no base). The rig reads the character without it and binds it to a joint of its own, which no motion
+moves (`rigging.surest_rig`)."""
 
 from __future__ import annotations
 
@@ -110,9 +111,10 @@ FEET_MARGIN = 1     # the ground under the feet is kept this many squares beyond
 def point_pedestal(points: np.ndarray) -> np.ndarray:
     """(N,) bool, the ground or base under a Y-up splat capture or point cloud (none found: all False). Its top is
     the highest thin layer in the bottom MAX_HEIGHT whose footprint covers TOP_AREA · height² and comes within UNDER
-    of the point under the body's middle (a wall's ring or two soles do not); the base is what lies under that
-    top or scatters up to NOISE above it, less what lies within 2 · NOISE under it below the footprint of what stands on
-    it (seen between NOISE and FEET above the top, grown by two squares): the soles."""
+    of the point under the body's middle (a wall's ring or two soles do not), where what is above it is `standing`
+    and the layer reaches WIDER than the feet (what stands between NOISE and FEET above the top). The base is what
+    lies under that top or scatters up to NOISE above it, less the soles: what lies within 2 · NOISE under the top
+    over the feet's footprint grown by FEET_MARGIN squares."""
     y = points[:, 1]
     height = float(np.ptp(y)) if len(y) else 0.0
     none = np.zeros(len(points), bool)
@@ -122,7 +124,7 @@ def point_pedestal(points: np.ndarray) -> np.ndarray:
     n = int(MAX_HEIGHT / LEVEL)
     low = level < n
     cell = footprint_cells(points, CELL * height)
-    levels, cells = np.unique(np.stack([level[low], cell[low]]), axis=1)
+    levels = np.unique(np.stack([level[low], cell[low]]), axis=1)[0]       # each (level, square) once
     area = np.bincount(levels, minlength=n) * CELL ** 2                     # (n,) footprint per level, height²
     middle = np.median(points[~low][:, [0, 2]], axis=0)                     # (2,) under the body's middle
     near = np.full(n, np.inf)
