@@ -9,7 +9,7 @@ import pytest
 import trimesh
 
 from animatable.cli import main, stance_note
-from animatable.geometry.pedestal import pedestal
+from animatable.geometry.pedestal import TOP_AREA, pedestal
 from animatable.io import read_character
 from conftest import SHARED, assert_valid_gltf, sample_on_a_disc, shared_glob
 
@@ -36,11 +36,12 @@ def joined(*meshes: trimesh.Trimesh) -> tuple[np.ndarray, np.ndarray, list[np.nd
     return np.vstack(v), np.vstack(f), rows
 
 
-def figure_boxes(foot_top: float = 0.05) -> list[trimesh.Trimesh]:
-    """A 1.8 tall box figure: two flat-topped feet 0.3 apart, two legs, a torso, a head."""
-    return [box([0.12, foot_top, 0.25], [x, foot_top / 2, 0.04]) for x in (-0.15, 0.15)] + \
-           [box([0.1, 0.8, 0.1], [x, foot_top + 0.4, 0]) for x in (-0.15, 0.15)] + \
-           [box([0.45, 0.7, 0.25], [0, 1.2, 0]), box([0.25, 0.25, 0.25], [0, 1.68, 0])]
+def figure_boxes(foot=(0.12, 0.05, 0.25), apart: float = 0.3) -> list[trimesh.Trimesh]:
+    """A box figure about 1.8 tall: two flat-topped feet (width, height, depth) ``apart``, legs, a torso, a head."""
+    w, top, d = foot
+    return [box([w, top, d], [x, top / 2, 0.04]) for x in (-apart / 2, apart / 2)] + \
+           [box([0.1, 0.8, 0.1], [x, top + 0.4, 0]) for x in (-0.15, 0.15)] + \
+           [box([0.45, 0.7, 0.25], [0, top + 1.15, 0]), box([0.25, 0.25, 0.25], [0, top + 1.63, 0])]
 
 
 def test_a_disc_or_a_ground_quad_is_found_whole_and_nothing_of_the_figure_with_it():
@@ -52,8 +53,10 @@ def test_a_disc_or_a_ground_quad_is_found_whole_and_nothing_of_the_figure_with_i
 
 
 def test_no_base_on_flat_topped_feet_or_a_plain_figure():
-    v, f, _ = joined(*figure_boxes(foot_top=0.12))        # big flat-topped feet (0.06 of the height squared): no middle
-    assert not pedestal(v, f).any()
+    v, f, _ = joined(*figure_boxes(foot=(0.25, 0.12, 0.45), apart=0.4))   # big flat-topped feet, a gap between them
+    height = np.ptp(v[:, 1])
+    assert 2 * 0.25 * 0.45 > TOP_AREA * height ** 2                          # wide enough for a base's top ...
+    assert not pedestal(v, f).any()                                         # ... but not under the body's middle
     v, f, _ = joined(box([0.5, 1.0, 0.4], [0, 0.5, 0]))    # a plain box: its top is the top, not near the bottom
     assert not pedestal(v, f).any()
 
