@@ -1,6 +1,7 @@
 """The web app in a real browser (Playwright + Debian's headless Chromium): upload the sample, see 52 bones, heat
 maps that change with the bone, a motion whose frames advance, a download that passes the glTF validator, and the
-note a character the rig stood up gets (gone with "it stands upright in the file" ticked)."""
+note a character the rig stood up gets (gone with "it stands upright in the file" ticked), and the note and the extra
+joint of a character standing on a base."""
 
 import json
 import os
@@ -13,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import assert_valid_gltf, lying_sample
+from conftest import assert_valid_gltf, lying_sample, sample_on_a_disc
 
 ROOT = Path(__file__).resolve().parent.parent
 SCRIPT = ROOT / "tests" / "browser" / "viewer.mjs"
@@ -51,7 +52,9 @@ def test_viewer_rigs_shows_heat_maps_plays_and_downloads(server, tmp_path):
     if not (NODE_MODULES / "playwright-core").is_dir() or not Path(CHROMIUM).exists() or not shutil.which("node"):
         pytest.skip("needs node, playwright-core (make test installs it) and Debian's chromium")
     lying = lying_sample(tmp_path / "lying.glb")                              # the rig stands it up
-    out = subprocess.run(["node", str(SCRIPT), server, str(ROOT / "samples" / "mannequin.glb"), str(tmp_path), str(lying)],
+    disc = sample_on_a_disc(tmp_path / "disc.glb")                           # the rig finds its base
+    out = subprocess.run(["node", str(SCRIPT), server, str(ROOT / "samples" / "mannequin.glb"), str(tmp_path), str(lying),
+                          str(disc)],
                          capture_output=True, text=True, timeout=400, env={**os.environ, "NODE_PATH": str(NODE_MODULES),
                                                                              "CHROMIUM": CHROMIUM})
     seen = json.loads(out.stdout.strip().splitlines()[-1]) if out.stdout.strip() else {}
@@ -64,6 +67,8 @@ def test_viewer_rigs_shows_heat_maps_plays_and_downloads(server, tmp_path):
     assert_valid_gltf(tmp_path / "download.glb")
     stood = lambda notes: any(n.startswith("stood up") for n in notes)
     assert not stood(seen["notes"]) and stood(seen["lyingNotes"]) and not stood(seen["uprightNotes"])  # the way back
+    on_base = lambda notes: any(n.startswith("its base") for n in notes)
+    assert not on_base(seen["notes"]) and on_base(seen["discNotes"]) and seen["discBones"] == 53  # + its own joint
     assert (tmp_path / "screenshot.png").stat().st_size > 20_000
     shots = ROOT / "out" / "browser"
     shots.mkdir(parents=True, exist_ok=True)

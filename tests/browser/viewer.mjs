@@ -1,11 +1,12 @@
 // Drives the web app in Debian's headless Chromium: upload, wait for the rig, pick bones, play a motion, download.
-// node viewer.mjs URL SAMPLE OUTDIR LYING -> prints one JSON line of what it saw; writes OUTDIR/screenshot.png, download.glb
-// (LYING: the sample on its back, uploaded last, once as it comes and once with "it stands upright" ticked)
+// node viewer.mjs URL SAMPLE OUTDIR LYING DISC -> prints one JSON line of what it saw; writes OUTDIR/screenshot.png, download.glb
+// (LYING: the sample on its back, uploaded once as it comes and once with "it stands upright" ticked; DISC: the sample
+// on a disc, uploaded last)
 import { createRequire } from 'node:module';
 
 const { chromium } = createRequire(`${process.env.NODE_PATH}/`)('playwright-core');  // ESM ignores NODE_PATH
 
-const [url, sample, outdir, lying] = process.argv.slice(2);
+const [url, sample, outdir, lying, disc] = process.argv.slice(2);
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
   args: ['--no-sandbox', '--disable-gpu', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
@@ -60,6 +61,16 @@ try {
     await page.waitForFunction(() => ['done', 'failed'].includes(window.appState.status), null, { timeout: 180000 });
     seen[key] = await page.$$eval('#warnings li', (li) => li.map((x) => x.textContent));
   }
+  await page.evaluate(() => { window.appState.status = 'uploading'; window.appState.bones = 0; });
+  await page.setInputFiles('#file', disc);
+  await page.setChecked('input[name=upright]', false);
+  await page.click('#rig');
+  await page.waitForFunction(() => ['done', 'failed'].includes(window.appState.status) && (window.appState.bones > 0 || window.appState.status === 'failed'),
+                             null, { timeout: 180000 });
+  seen.discNotes = await page.$$eval('#warnings li', (li) => li.map((x) => x.textContent));
+  // the previous character's skeleton may still be counted for a moment while the new one loads
+  await page.waitForFunction(() => window.appState.bones === 53, null, { timeout: 30000 }).catch(() => {});
+  seen.discBones = await page.evaluate(() => window.appState.bones);
 } finally {
   seen.errors = errors;
   console.log(JSON.stringify(seen));
