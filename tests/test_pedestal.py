@@ -145,7 +145,7 @@ def test_splats_on_the_ground_rig_as_the_figure_alone_with_the_ground_on_a_joint
 
 def test_a_floor_wider_than_the_figure_is_tall_does_not_turn_a_file_z_up(tmp_path):
     """STL and PLY carry no up axis, and the extents rule (taller along Z than Y: Z-up) reads a figure standing on a
-    floor wider than it is tall as lying; the floor says which way is up."""
+    floor wider than it is tall as lying (and one in a Z-up file as standing in Y); the floor says which way is up."""
     from animatable.geometry.sampling import sample_surface
     from test_splats import write_splat_ply
 
@@ -155,7 +155,9 @@ def test_a_floor_wider_than_the_figure_is_tall_does_not_turn_a_file_z_up(tmp_pat
     height, floor = np.ptp(figure[:, 1]), figure[:, 1].min()
     ground = np.c_[rng.uniform(-0.8, 0.8, 4000) * height, rng.normal(floor, 0.003 * height, 4000),
                    rng.uniform(-0.8, 0.8, 4000) * height]
-    assert read_character(write_splat_ply(tmp_path / "on_a_floor.ply", xyz=np.vstack([figure, ground]))).frame.up == "Y"
+    on_a_floor = np.vstack([figure, ground])
+    assert read_character(write_splat_ply(tmp_path / "on_a_floor.ply", xyz=on_a_floor)).frame.up == "Y"
+    assert read_character(write_splat_ply(tmp_path / "z.ply", xyz=on_a_floor, z_up=True)).frame.up == "Z"  # either way
     out = tmp_path / "rigged.ply"
     assert main(["rig", str(tmp_path / "on_a_floor.ply"), "-o", str(out), "--report", str(tmp_path / "r.json")]) == 0
     assert json.loads((tmp_path / "r.json").read_text())["pedestal"] >= 3800

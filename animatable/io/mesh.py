@@ -193,14 +193,18 @@ def _looks_z_up(geoms) -> bool:
 
 
 def guessed_up(points: np.ndarray, faces: np.ndarray | None = None) -> str:
-    """The up axis, "Y" or "Z", of a file that carries none (STL, PLY): Y where a ground or base lies across Y
-    (`geometry.pedestal`; a capture's floor is often wider than the figure is tall), else Z where the points reach
-    over 1.1 times as far along Z as along Y (a humanoid stands taller than it is deep)."""
+    """The up axis, "Y" or "Z", of a file that carries none (STL, PLY): the axis a ground or base lies across with
+    a figure standing on it (`geometry.pedestal`; a capture's floor is often wider than the figure is tall), Y
+    first; else Z where the points reach over 1.1 times as far along Z as along Y (a humanoid stands taller than it
+    is deep)."""
     from ..geometry.pedestal import pedestal, point_pedestal
 
-    ground = pedestal(points, faces) if faces is not None and len(faces) else point_pedestal(points)
+    for up in ("Y", "Z"):
+        p = points @ axis_to_y_up(up)[:3, :3].T
+        if (pedestal(p, faces) if faces is not None and len(faces) else point_pedestal(p)).any():
+            return up
     ext = np.ptp(points, axis=0)
-    return "Y" if ground.any() or ext[2] <= 1.1 * ext[1] else "Z"
+    return "Z" if ext[2] > 1.1 * ext[1] else "Y"
 
 
 def _material_from_trimesh(mat) -> Material | None:
