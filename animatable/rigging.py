@@ -16,6 +16,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from .geometry import kinematics, transforms
+from .geometry.clusters import kept_faces
 from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
 from .geometry.pedestal import pedestal, point_pedestal
 from .geometry.sampling import face_normals, sample_surface
@@ -228,11 +229,8 @@ def without(character: Mesh | Splats, drop: np.ndarray) -> Mesh | Splats:
     network's view of a character without its base; the rig puts the base back (`on_base`)."""
     if isinstance(character, Splats):
         return character.subset(~drop)
-    keep = np.flatnonzero(~drop)
-    index = np.cumsum(~drop) - 1                                            # old vertex -> new
-    faces = index[character.faces[~drop[character.faces].any(1)]] if len(character.faces) else character.faces
-    normals = None if character.normals is None else character.normals[keep]
-    return Mesh.one_part(character.vertices[keep], faces, character.frame, normals=normals)
+    normals = None if character.normals is None else character.normals[~drop]
+    return Mesh.one_part(character.vertices[~drop], kept_faces(character.faces, ~drop), character.frame, normals=normals)
 
 
 BASE_JOINT = "base"     # the joint a base the character stands on is bound to: a root of its own, no motion moves it

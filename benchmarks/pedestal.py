@@ -50,7 +50,7 @@ def base_mesh(kind: str, vertices: np.ndarray) -> trimesh.Trimesh:
     return base.apply_translation([x, top - thick / 2, z])
 
 
-def on_base(mesh: Mesh, kind: str) -> tuple[Mesh, np.ndarray]:
+def with_base(mesh: Mesh, kind: str) -> tuple[Mesh, np.ndarray]:
     """The mesh with a base of ``kind`` added as one more piece, and (V',) bool, the base's vertices."""
     base = base_mesh(kind, mesh.vertices)
     v = np.vstack([mesh.vertices, base.vertices])
@@ -108,7 +108,7 @@ def inputs_on_bases(plain: Mesh, rng: np.random.Generator):
     """(row name, character, (V,) bool its base) of one input: the mesh as it is, on each base, remeshed as one
     surface alone and on the disc, and as point captures alone and on the disc and the ground quad."""
     none = np.zeros(plain.n_verts, bool)
-    meshes = {"none": (plain, none), **{kind: on_base(plain, kind) for kind in BASES}}
+    meshes = {"none": (plain, none), **{kind: with_base(plain, kind) for kind in BASES}}
     yield from ((kind, *meshes[kind]) for kind in ("none",) + BASES)
     yield FUSED[0], *one_surface(plain, none)
     yield FUSED[1], *one_surface(*meshes["disc"])
@@ -126,7 +126,7 @@ def timings(faces: int = 1_000_000) -> list[str]:
     while len(big.faces) < faces:
         big = big.subdivide()
     plain = Mesh.one_part(np.asarray(big.vertices), np.asarray(big.faces), sample.frame)
-    boxed = on_base(plain, "plinth")[0]
+    boxed = with_base(plain, "plinth")[0]
     lines = []
     for name, mesh in (("alone", plain), ("on a plinth", boxed)):
         for _ in range(2):

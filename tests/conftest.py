@@ -82,18 +82,25 @@ def skeleton():
     return load_skeleton("standard")
 
 
+def disc(radius: float, thick: float, top: float, sections: int = 32):
+    """A flat trimesh cylinder, axis +Y, centred on the Y axis, its top at height ``top``."""
+    import numpy as np
+    import trimesh
+
+    c = trimesh.creation.cylinder(radius=radius, height=thick, sections=sections)
+    c.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
+    return c.apply_translation([0, top - thick / 2, 0])
+
+
 def sample_on_a_disc(out: Path) -> Path:
     """The bundled sample standing on a disc (radius 0.35 of its height, 0.05 thick: one more mesh in the file),
     written as a GLB at ``out``."""
-    import numpy as np
     import trimesh
 
     scene = trimesh.load(ROOT / "samples" / "mannequin.glb", force="scene")
     lo, hi = scene.bounds
     height = hi[1] - lo[1]
-    base = trimesh.creation.cylinder(radius=0.35 * height, height=0.05 * height, sections=32)
-    base.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
-    base.apply_translation([(lo[0] + hi[0]) / 2, lo[1] - 0.025 * height, (lo[2] + hi[2]) / 2])
+    base = disc(0.35 * height, 0.05 * height, lo[1]).apply_translation([(lo[0] + hi[0]) / 2, 0, (lo[2] + hi[2]) / 2])
     scene.add_geometry(base, node_name="base", geom_name="base")
     scene.export(out)
     return out

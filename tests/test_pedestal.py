@@ -11,16 +11,9 @@ import trimesh
 from animatable.cli import main, stance_note
 from animatable.geometry.pedestal import TOP_AREA, pedestal
 from animatable.io import read_character
-from conftest import SHARED, assert_valid_gltf, sample_on_a_disc, shared_glob
+from conftest import SHARED, assert_valid_gltf, disc, sample_on_a_disc, shared_glob
 
 SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"
-
-
-def disc(radius: float, thick: float, top: float, sections: int = 32) -> trimesh.Trimesh:
-    """A flat cylinder, axis +Y, its top at height ``top``."""
-    c = trimesh.creation.cylinder(radius=radius, height=thick, sections=sections)
-    c.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [1, 0, 0]))
-    return c.apply_translation([0, top - thick / 2, 0])
 
 
 def box(size, centre) -> trimesh.Trimesh:

@@ -9,6 +9,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ..geometry.clusters import kept_faces
 from .bodies import Body
 
 # Each part: the bones it starts at (one per side); a part is the bones below them with the vertices they move most.
@@ -57,12 +58,6 @@ def grafted(body: Body, mask: np.ndarray, donor: Body, donor_mask: np.ndarray, p
         new_mask[b] = donor_mask[b]
     info = {**body.info, "grafted": [*body.info.get("grafted", []), (part, donor.info.get("source"), round(scale, 3))]}
     return replace(body, vertices=vertices, faces=faces, weights=weights, heads=heads, tails=tails, info=info), new_mask
-
-
-def kept_faces(faces: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """The faces (F', 3) whose three vertices ``keep`` (V,) marks, indexed into the kept vertices."""
-    index = np.cumsum(keep) - 1
-    return index[faces[keep[faces].all(1)]]
 
 
 def kitbashed(items: list[tuple[Body, np.ndarray]], rng: np.random.Generator) -> tuple[Body, np.ndarray]:

@@ -1,4 +1,5 @@
-"""Vertex clustering on a regular grid: the cheap decimation behind huge-mesh proxies and mesh-variety data."""
+"""Vertex clustering on a regular grid: the cheap decimation behind huge-mesh proxies and mesh-variety data; and the
+faces left when vertices are dropped."""
 
 from __future__ import annotations
 
@@ -22,6 +23,12 @@ def cluster_means(values: np.ndarray, cluster: np.ndarray, counts: np.ndarray) -
     """(C, D) mean of per-point values (N, D) over each cluster."""
     sums = [np.bincount(cluster, values[:, d], minlength=len(counts)) for d in range(values.shape[1])]
     return np.stack(sums, 1) / counts[:, None]
+
+
+def kept_faces(faces: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """The faces (F', 3) whose three vertices ``keep`` (V,) marks, indexed into the kept vertices."""
+    index = np.cumsum(keep) - 1
+    return index[faces[keep[faces].all(1)]]
 
 
 def nondegenerate(faces: np.ndarray) -> np.ndarray:

@@ -137,11 +137,11 @@ def point_pedestal(points: np.ndarray) -> np.ndarray:
     if not standing(points[y > top + NOISE * height], top):
         return none
     feet = (y > top + NOISE * height) & (y <= top + FEET * height)         # above the ground's scatter
-    layer = (y >= top - 2 * NOISE * height) & (y <= top + NOISE * height)
-    if not feet.any() or span(points[layer]) < WIDER * span(points[feet]):
+    at_top = (y >= top - 2 * NOISE * height) & (y <= top + NOISE * height)
+    if not feet.any() or span(points[at_top]) < WIDER * span(points[feet]):
         return none                                                         # the flat top of a head stood on
-    under_feet = np.isin(cell, grown(cell[feet], FEET_MARGIN)) & (y >= top - 2 * NOISE * height)
-    return (y <= top + NOISE * height) & ~under_feet
+    soles = at_top & np.isin(cell, grown(cell[feet], FEET_MARGIN))
+    return (y <= top + NOISE * height) & ~soles
 
 
 def span(points: np.ndarray) -> float:
