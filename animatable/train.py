@@ -81,6 +81,7 @@ class TrainConfig:
     segmented: float = 0.0          # share cut into rigid pieces with gaps at the joints (robots, modular characters)
     joint_shift: float = 0.0        # share whose elbows, knees and spine joints move along them (data.bodies.JOINT_SHIFTS)
     long_arms: float = 0.0          # share given long arms and big hands (data.bodies.long_armed)
+    stance: float = 0.0             # share of posed samples in a standing stance, A-pose to arms down (data.poses.stance_pose)
     frame: float = 1.0              # the model's unit-frame shrink at inference (model.config.ModelConfig.frame)
     frame_jitter: float = 0.0       # training draws each sample's shrink from frame ± frame_jitter, so the network
                                     # reads a body's size from its shape rather than from the box it fills
@@ -152,7 +153,7 @@ def batches(cfg: TrainConfig, model_cfg: ModelConfig, rank: int = 0, world: int 
     sample_cfg = SampleConfig(n_points=model_cfg.n_points, n_queries=cfg.n_queries, extra_bones=cfg.extra_bones,
                               chibi=cfg.chibi, short_legged=cfg.short_legged,
                               animal_parts=cfg.animal_parts, segmented=cfg.segmented, joint_shift=cfg.joint_shift,
-                              long_arms=cfg.long_arms, pool=pool_size(model_cfg))
+                              long_arms=cfg.long_arms, stance=cfg.stance, pool=pool_size(model_cfg))
     hands = load_skeleton("ears-tail" if cfg.extra_bones else "standard").hands
     dataset = (OnTheFlyDataset(cfg.seed, sample_cfg, rank, world, cfg.real_train, cfg.real_share, cfg.holdout,
                                cfg.real_stylise, cfg.real_kitbash)

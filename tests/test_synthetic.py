@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from animatable.data.bodies import Body, random_bone_scales, stylised
-from animatable.data.poses import joint_limits, mirrored_pose, random_pose
+from animatable.data.poses import STANCE_ARMS, arm_bones, joint_limits, lowered_arms, mirrored_pose, random_pose, stance_pose
 from animatable.data.synthetic import SampleConfig, pose_transforms, posed_sample
 from animatable.geometry import transforms
 from animatable.geometry.dual_quaternions import dq_to_matrix
@@ -150,6 +150,49 @@ def test_limits_are_mirrored_and_poses_stay_inside():
     assert np.allclose(lim[right, 0], lim[left, 0]) and np.allclose(lim[right, 1:], -lim[left, 1:, ::-1])
     rest = random_pose(s, np.random.default_rng(0), intensity=0.0)
     assert np.allclose(rest, np.eye(3))
+
+
+def arm_angles(body, R):
+    """Degrees (below horizontal, forward) of each upper arm (left, right) of ``body`` posed by R."""
+    heads = transforms.apply(pose_transforms(body, R), body.heads[:, None])[:, 0]
+    out = []
+    for sign, arm, fore in arm_bones(body.skeleton):
+        d = heads[fore] - heads[arm]
+        out.append((np.degrees(np.arctan2(-d[1], sign * d[0])), np.degrees(np.arcsin(d[2] / np.linalg.norm(d)))))
+    return np.array(out)
+
+
+def test_arms_hang_as_asked_from_a_t_pose_or_an_a_pose(body):
+    rest = arm_angles(body, np.tile(np.eye(3), (body.skeleton.n_bones, 1, 1)))
+    hung = arm_angles(body, lowered_arms(body.skeleton, body.heads, (45.0, 70.0)))
+    assert np.allclose(hung[:, 0], [45.0, 70.0]) and np.allclose(hung[:, 1], rest[:, 1])  # in the frontal plane
+    swung = arm_angles(body, lowered_arms(body.skeleton, body.heads, (45.0, 70.0), (10.0, 0.0)))
+    assert np.allclose(swung[1], hung[1])                                  # the left one then turned about the X axis
+    down = np.radians(hung[0, 0])
+    d = np.array([np.cos(down), -np.sin(down), np.tan(np.radians(rest[0, 1]))])
+    t = np.radians(10.0)
+    turned = np.array([d[0], d[1] * np.cos(t) + d[2] * np.sin(t), -d[1] * np.sin(t) + d[2] * np.cos(t)])
+    assert np.isclose(swung[0, 1], np.degrees(np.arcsin(turned[2] / np.linalg.norm(turned))))
+    # the same stance from a rest already in an A-pose (arms 30° down): measured from where the arms point
+    a_posed = transforms.apply(pose_transforms(body, lowered_arms(body.skeleton, body.heads, (30.0, 30.0))),
+                               body.heads[:, None])[:, 0]
+    again = lowered_arms(body.skeleton, a_posed, (45.0, 70.0))
+    sign, arm, fore = arm_bones(body.skeleton)[1]
+    d = a_posed[fore] - a_posed[arm]
+    d = again[arm] @ d
+    assert np.isclose(np.degrees(np.arctan2(-d[1], -d[0])), 70.0)
+
+
+def test_stances_hang_both_arms_alike_and_barely_move_the_rest(body):
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        R = stance_pose(body.skeleton, body.heads, rng)
+        (left, _), (right, _) = arm_angles(body, R)
+        assert STANCE_ARMS[0] - 8 < left < STANCE_ARMS[1] + 8 and abs(left - right) < 5 + 8   # shoulders move them a little
+        legs = [body.skeleton.index(f"mixamorig:{s}UpLeg") for s in ("Left", "Right")]
+        assert all(np.degrees(np.arccos((np.trace(R[k]) - 1) / 2)) < 20 for k in legs)  # 0.15 of the limits
+    sample = check_ground_truth(body, stance_pose(body.skeleton, body.heads, rng), rng)
+    assert sample["heads"].shape == body.heads.shape
 
 
 def test_tilts_are_rotations_up_to_their_angle_about_every_axis():

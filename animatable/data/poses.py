@@ -25,6 +25,8 @@ LIMITS = {  # bare bone name -> ((x lo, hi), (y lo, hi), (z lo, hi)) in degrees,
     "Foot": ((-30, 40), (-15, 15), (-15, 15)), "ToeBase": ((-10, 40), (0, 0), (0, 0)),
 }
 FINGER = {"1": ((0, 0), (-12, 12), (-90, 10)), "2": ((0, 0), (0, 0), (-100, 5)), "3": ((0, 0), (0, 0), (-80, 5))}
+STANCE_ARMS = (20.0, 80.0)  # degrees below horizontal the upper arms hang in a standing stance: A-pose to arms down
+STANCE_REST = 0.15          # every other joint's share of its limits in a standing stance
 
 
 def joint_limits(skeleton: Skeleton) -> np.ndarray:
@@ -56,6 +58,42 @@ def random_pose(skeleton: Skeleton, rng: np.random.Generator, intensity: float |
     R = euler_to_matrix(angles, "XYZ")
     if global_rotation:
         R[0] = random_rotation(rng) @ R[0]
+    return R
+
+
+def arm_bones(skeleton: Skeleton) -> list[tuple[float, int, int]]:
+    """(side sign, upper arm, forearm) for the left (+1: it points +X in a T-pose) and right (-1) arms."""
+    prefix = skeleton.names[0].rsplit(":", 1)[0] + ":" if ":" in skeleton.names[0] else ""
+    return [(sign, skeleton.index(f"{prefix}{side}Arm"), skeleton.index(f"{prefix}{side}ForeArm"))
+            for side, sign in (("Left", 1.0), ("Right", -1.0))]
+
+
+def lowered_arms(skeleton: Skeleton, heads: np.ndarray, below: tuple[float, float],
+                 forward: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """(K, 3, 3) local rotations that hang the upper arms of a body with rest heads ``heads`` (K, 3) ``below``
+    degrees under horizontal in the frontal plane (left, right), then swing them ``forward`` degrees; the identity
+    elsewhere. Measured from where each arm points at rest, so an A-posed rest reaches the same stance."""
+    R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
+    for (sign, arm, fore), down, ahead in zip(arm_bones(skeleton), below, forward):
+        d = heads[fore] - heads[arm]
+        now = np.degrees(np.arctan2(-d[1], sign * d[0]))                   # how far below horizontal it is at rest
+        R[arm] = euler_to_matrix(np.radians([-ahead, -sign * (down - now), 0.0]), "XZY")  # lowered, then swung
+    return R
+
+
+def stance_pose(skeleton: Skeleton, heads: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """(K, 3, 3) local rotations of a standing stance, as characters are modelled, generated and scanned: the upper
+    arms of a body with rest heads ``heads`` (K, 3) lowered to an angle drawn from STANCE_ARMS below horizontal (each
+    side within 2.5° of it) and swung -5 to 15° forward (`lowered_arms`), elbows bent forward up to 25°; every other
+    joint a random pose at STANCE_REST of its limits."""
+    R = random_pose(skeleton, rng, intensity=STANCE_REST)
+    hang = rng.uniform(*STANCE_ARMS)
+    below, forward, bend = np.array([[hang + rng.uniform(-2.5, 2.5), rng.uniform(-5.0, 15.0), rng.uniform(0.0, 25.0)]
+                                     for _ in range(2)]).T               # (2,) each: left, right
+    arms = lowered_arms(skeleton, heads, below, forward)
+    for (sign, arm, fore), angle in zip(arm_bones(skeleton), bend):
+        R[arm] = arms[arm]
+        R[fore] = euler_to_matrix(np.radians([0.0, -sign * angle, 0.0]), "XYZ")
     return R
 
 

@@ -14,7 +14,7 @@ from ..geometry.skinning import linear_blend
 from ..skeleton import load_skeleton
 from .accessories import animal_parts, chain_tubes, dressed, mittens, segmented
 from .bodies import Body, long_armed, on_the_floor, random_bone_scales, rest_local, shifted_joints, stylised
-from .poses import PoseLibrary, random_pose
+from .poses import PoseLibrary, random_pose, stance_pose
 
 
 @dataclass(frozen=True)
@@ -22,6 +22,8 @@ class SampleConfig:
     n_points: int = 8192            # N surface samples fed to the encoder
     n_queries: int = 4096           # Q vertices with ground-truth weights
     rest_fraction: float = 0.2      # share of samples left in the T-pose
+    stance: float = 0.0             # share of the other samples in a standing stance (data.poses.stance_pose: A-pose
+                                    # to arms down)
     global_rotation: bool = False   # arbitrary whole-body rotation (the coarse stage's data)
     stylise: float = 1.0            # strength of random cartoon proportions (0: realistic bodies only)
     accessories: float = 0.5        # chance scale for clothes, hair, hats, props, eyeballs and mesh variety
@@ -80,7 +82,8 @@ def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: Sa
 
 def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = SampleConfig(),
                   mask: np.ndarray | None = None, library: PoseLibrary | None = None) -> dict:
-    """A random cartoon version of ``body`` in a random pose (or the T-pose for ``rest_fraction`` of samples)."""
+    """A random cartoon version of ``body`` in a random pose (the T-pose for ``rest_fraction`` of samples, a standing
+    stance for ``stance`` of the others)."""
     skeleton = body.skeleton
     u = rng.random() if config.chibi or config.short_legged else 1.0
     if u < config.chibi + config.short_legged:
@@ -107,6 +110,8 @@ def random_sample(body: Body, rng: np.random.Generator, config: SampleConfig = S
         skeleton = body.skeleton
     if rng.random() < config.rest_fraction:
         R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
+    elif config.stance and rng.random() < config.stance:
+        R = stance_pose(skeleton, body.heads, rng)
     elif library is not None and len(library) and rng.random() < config.motion_fraction:
         R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
         R[: library.rotations.shape[1]] = library.draw(rng)                 # extra bones (ears, tail) stay straight

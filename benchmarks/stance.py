@@ -1,0 +1,86 @@
+"""Characters modelled in a standing stance rather than a T-pose: the dev set's real humanoids with their upper arms
+hung at fixed angles below horizontal in the frontal plane (0° a T-pose, 45° an A-pose, 75° arms down at the sides;
+`data.poses.lowered_arms`, measured from where each arm points at rest; every other joint as rigged), each rigged as
+`animatable rig` does (`rigging.surest_rig`). Per set of weights and angle: body bone-head error and the arms'
+(upper arm, forearm and hand heads), % of height, and the learned weights' error against the artist's.
+
+    .venv/bin/python benchmarks/stance.py --weights animatable/weights/fine_cpu.pt [more weights] [--angles 0,20,45,60,75]
+"""
+
+import argparse
+import platform
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from animatable.data.poses import lowered_arms
+from animatable.data.synthetic import pose_transforms
+from animatable.eval.metrics import weight_error
+from animatable.eval.real import rolled_up
+from animatable.geometry import transforms
+from animatable.geometry.skinning import linear_blend
+from animatable.predict import ORIENTERS, WEIGHTS, Predictor
+from animatable.rigging import surest_rig
+from tables import DEV_SET, TRAINED_NOTE, dev_bodies, mean_groups, results_name, write_results
+
+ARMS = ("Arm", "ForeArm", "Hand")
+
+
+def stance_row(mesh, body, mask, angle: float, predictor: Predictor) -> dict:
+    """Errors of the rig of ``mesh`` (a dev character with its standard body and bone mask) posed with its arms hung
+    ``angle`` degrees below horizontal."""
+    sk = predictor.skeleton
+    M = pose_transforms(body, lowered_arms(sk, body.heads, (angle, angle)))
+    character = replace(mesh, rig=None, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
+    _, result = surest_rig(character, predictor)
+    K = sk.n_bones                                                          # a base's own joint, if any, comes after
+    err = 100 * np.linalg.norm(result.posed_bones()[0][:K] - transforms.apply(M, body.heads[:, None])[:, 0], axis=1)
+    err /= np.ptp(body.vertices[:, 1])
+    arms = [sk.index(f"mixamorig:{side}{bone}") for side in ("Left", "Right") for bone in ARMS]
+    return {"body": float(err[mask & ~sk.fingers].mean()), "arms": float(err[arms].mean()),
+            "weights": weight_error(rolled_up(result.weights[:, :K], sk, mask), body.weights)}
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--weights", type=Path, nargs="+", required=True)
+    parser.add_argument("--angles", default="0,20,45,60,75", help="arm angles below horizontal, degrees")
+    parser.add_argument("--data", type=Path, default=DEV_SET)
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    angles = [float(a) for a in args.angles.split(",")]
+    predictors = {w: Predictor.load(w, orienter=ORIENTERS["standard"]) for w in args.weights}
+    trained = set().union(*(p.model.trained_on for p in predictors.values()))
+    rows = []                                                               # (weights, character, angle, row)
+    for path, mesh, body, mask in dev_bodies(args.data, next(iter(predictors.values())).skeleton):
+        for w, predictor in predictors.items():
+            for angle in angles:
+                rows.append((w, path.stem, angle, stance_row(mesh, body, mask, angle, predictor)))
+                print(path.stem, w.stem, angle, rows[-1][3], flush=True)
+    command = (f"`.venv/bin/python benchmarks/stance.py --weights {' '.join(map(str, args.weights))} --angles {args.angles}`")
+    lines = [f"# Standing stances\n\nMachine: {platform.machine()}, 2 CPU cores, no GPU. Command: {command}. The dev set's "
+             f"humanoids with their upper arms hung at each angle below horizontal (0° a T-pose, 45° an A-pose, 75° arms "
+             "down), rigged as `animatable rig` does: body bone-head error / the arms' (upper arm, forearm, hand), % of "
+             "height; then the learned weights' error." + (TRAINED_NOTE if trained else "") + "\n",
+             "| weights | characters | " + " | ".join(f"{a:g}°" for a in angles) + " |", "|---|---|" + "---|" * len(angles)]
+    mean = lambda w, a, key, keep: np.mean([r[key] for ww, c, aa, r in rows if ww == w and aa == a and keep(c)])
+    for w in args.weights:
+        for label, keep in mean_groups(trained):
+            lines.append(f"| {w.stem} | {label} | " + " | ".join(
+                f"{mean(w, a, 'body', keep):.2f} / {mean(w, a, 'arms', keep):.2f}" for a in angles) + " |")
+        for label, keep in mean_groups(trained):
+            lines.append(f"| {w.stem} | {label}, weight error | " + " | ".join(
+                f"{mean(w, a, 'weights', keep):.3f}" for a in angles) + " |")
+    lines += ["", "| character | weights | " + " | ".join(f"{a:g}°" for a in angles) + " |", "|---|---|" + "---|" * len(angles)]
+    for name in sorted({c for _, c, _, _ in rows}):
+        for w in args.weights:
+            lines.append(f"| {name}{' †' if name in trained else ''} | {w.stem} | " + " | ".join(
+                f"{mean(w, a, 'body', lambda c: c == name):.1f} / {mean(w, a, 'arms', lambda c: c == name):.1f}" for a in angles) + " |")
+    write_results(results_name("stance", args.weights[0], WEIGHTS) if len(args.weights) == 1
+                  else "stance_" + "_".join(w.stem for w in args.weights), lines)
+
+
+if __name__ == "__main__":
+    main()
