@@ -39,6 +39,11 @@ SHIPPED = {"standard": WEIGHTS, "ears-tail": Path(__file__).parent / "weights" /
 # characters the wrong way round (MODEL_CARD.md). So the fine stage that rigs can change while this one stays; a
 # skeleton missing here settles orientation with its own rigger.
 ORIENTERS = {"standard": Path(__file__).parent / "weights" / "orient_cpu.pt"}
+# The network that reads characters standing with their arms down (A-pose to arms at the sides), by skeleton: the
+# fine stage fine-tuned with a share of such stances (`data.poses.stance_pose`) reads them far better but T-posed ones
+# a little worse (MODEL_CARD.md), so it reads only characters the fine stage reads with their arms down
+# (`rigging.arms_down_reading`).
+ARMS_DOWN = {"standard": Path(__file__).parent / "weights" / "arms_down_cpu.pt"}
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 # Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine
 # and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over; the
@@ -82,21 +87,25 @@ class Prediction:
 class Predictor:
     """A trained Rigger, loaded once, applied to one character at a time."""
 
-    def __init__(self, model: Rigger, orienter: "Predictor | None" = None, shrink: float | None = None):
+    def __init__(self, model: Rigger, orienter: "Predictor | None" = None, shrink: float | None = None,
+                 arms_down: "Predictor | None" = None):
         self.model, self.skeleton = model, model.skeleton
         self.shrink = shrink                                                        # None: the weights' own frame
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
         self.read_off = read_off_shares(self.skeleton)                            # (K,) in [0, 1]
         self.orienter = orienter or self                                           # settles up and facing (ORIENTERS)
+        self.arms_down = arms_down                                                 # reads arms down (ARMS_DOWN)
 
     @classmethod
     def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None,
-             orienter: str | Path | None = None) -> "Predictor":
+             orienter: str | Path | None = None, arms_down: str | Path | None = None) -> "Predictor":
         """The network in ``weights``; the turn search and the facing check read the one in ``orienter`` (the
-        same network where None, or where it is the same file)."""
+        same network where None, or where it is the same file), and characters with their arms down are read
+        again by the one in ``arms_down`` (not where None)."""
         skeleton = skeleton or load_skeleton("standard")
         other = orienter is not None and Path(orienter).resolve() != Path(weights).resolve()
-        return cls(load_rigger(weights, skeleton), cls(load_rigger(orienter, skeleton)) if other else None)
+        return cls(load_rigger(weights, skeleton), cls(load_rigger(orienter, skeleton)) if other else None,
+                   arms_down=cls(load_rigger(arms_down, skeleton)) if arms_down is not None else None)
 
     @property
     def n_points(self) -> int:
@@ -111,6 +120,7 @@ class Predictor:
         """The same network (and orienter) reading its input shrunk by ``frame`` instead."""
         other = copy.copy(self)
         other.shrink, other.orienter = frame, other if self.orienter is self else self.orienter
+        other.arms_down = None if self.arms_down is None else self.arms_down.at_frame(frame)
         return other
 
     @torch.no_grad()
@@ -259,7 +269,7 @@ class Predictors:
                 raise InputError(f"{key}: no shipped weights for this skeleton ({weights.name}); use --skeleton standard "
                                  f"(or `animatable skin --skeleton {key}` for heat weights on a template)")
             try:
-                self.loaded[key] = Predictor.load(weights, load_skeleton(skeleton), ORIENTERS.get(key))
+                self.loaded[key] = Predictor.load(weights, load_skeleton(skeleton), ORIENTERS.get(key), ARMS_DOWN.get(key))
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]

@@ -21,7 +21,7 @@ from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
 from animatable.geometry import transforms
 from animatable.geometry.skinning import linear_blend
-from animatable.predict import ORIENTERS, WEIGHTS, Predictor
+from animatable.predict import ARMS_DOWN, ORIENTERS, WEIGHTS, Predictor
 from animatable.rigging import surest_rig
 from tables import DEV_SET, TRAINED_NOTE, dev_bodies, mean_groups, results_name, write_results
 
@@ -40,18 +40,22 @@ def stance_row(mesh, body, mask, angle: float, predictor: Predictor) -> dict:
     err /= np.ptp(body.vertices[:, 1])
     arms = [sk.index(f"mixamorig:{side}{bone}") for side in ("Left", "Right") for bone in ARMS]
     return {"body": float(err[mask & ~sk.fingers].mean()), "arms": float(err[arms].mean()),
-            "weights": weight_error(rolled_up(result.weights[:, :K], sk, mask), body.weights)}
+            "weights": weight_error(rolled_up(result.weights[:, :K], sk, mask), body.weights),
+            "arms_down": float(result.report["arms_down"])}
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--weights", type=Path, nargs="+", required=True)
     parser.add_argument("--angles", default="0,20,45,60,75", help="arm angles below horizontal, degrees")
+    parser.add_argument("--arms-down", type=Path, default=ARMS_DOWN["standard"],
+                        help="the network that reads characters with their arms down again ('none': no second reading)")
     parser.add_argument("--data", type=Path, default=DEV_SET)
     args = parser.parse_args()
     torch.set_num_threads(2)
     angles = [float(a) for a in args.angles.split(",")]
-    predictors = {w: Predictor.load(w, orienter=ORIENTERS["standard"]) for w in args.weights}
+    arms_down = None if str(args.arms_down) == "none" else args.arms_down
+    predictors = {w: Predictor.load(w, orienter=ORIENTERS["standard"], arms_down=arms_down) for w in args.weights}
     trained = set().union(*(p.model.trained_on for p in predictors.values()))
     rows = []                                                               # (weights, character, angle, row)
     for path, mesh, body, mask in dev_bodies(args.data, next(iter(predictors.values())).skeleton):
@@ -59,17 +63,21 @@ def main():
             for angle in angles:
                 rows.append((w, path.stem, angle, stance_row(mesh, body, mask, angle, predictor)))
                 print(path.stem, w.stem, angle, rows[-1][3], flush=True)
-    command = (f"`.venv/bin/python benchmarks/stance.py --weights {' '.join(map(str, args.weights))} --angles {args.angles}`")
+    command = (f"`.venv/bin/python benchmarks/stance.py --weights {' '.join(map(str, args.weights))} --angles {args.angles} "
+               f"--arms-down {args.arms_down}`")
     lines = [f"# Standing stances\n\nMachine: {platform.machine()}, 2 CPU cores, no GPU. Command: {command}. The dev set's "
              f"humanoids with their upper arms hung at each angle below horizontal (0° a T-pose, 45° an A-pose, 75° arms "
-             "down), rigged as `animatable rig` does: body bone-head error / the arms' (upper arm, forearm, hand), % of "
-             "height; then the learned weights' error." + (TRAINED_NOTE if trained else "") + "\n",
+             f"down), rigged as `animatable rig` does (the arms-down network: {args.arms_down.name if arms_down else 'none'}): body bone-head error / "
+             "the arms' (upper arm, forearm, hand), % of height; then the learned weights' error." + (TRAINED_NOTE if trained else "") + "\n",
              "| weights | characters | " + " | ".join(f"{a:g}°" for a in angles) + " |", "|---|---|" + "---|" * len(angles)]
     mean = lambda w, a, key, keep: np.mean([r[key] for ww, c, aa, r in rows if ww == w and aa == a and keep(c)])
     for w in args.weights:
         for label, keep in mean_groups(trained):
             lines.append(f"| {w.stem} | {label} | " + " | ".join(
                 f"{mean(w, a, 'body', keep):.2f} / {mean(w, a, 'arms', keep):.2f}" for a in angles) + " |")
+        for label, keep in mean_groups(trained):
+            lines.append(f"| {w.stem} | {label}, read by the arms-down network | " + " | ".join(
+                f"{mean(w, a, 'arms_down', keep):.0%}" for a in angles) + " |")
         for label, keep in mean_groups(trained):
             lines.append(f"| {w.stem} | {label}, weight error | " + " | ".join(
                 f"{mean(w, a, 'weights', keep):.3f}" for a in angles) + " |")
@@ -78,8 +86,9 @@ def main():
         for w in args.weights:
             lines.append(f"| {name}{' †' if name in trained else ''} | {w.stem} | " + " | ".join(
                 f"{mean(w, a, 'body', lambda c: c == name):.1f} / {mean(w, a, 'arms', lambda c: c == name):.1f}" for a in angles) + " |")
-    write_results(results_name("stance", args.weights[0], WEIGHTS) if len(args.weights) == 1
-                  else "stance_" + "_".join(w.stem for w in args.weights), lines)
+    name = (results_name("stance", args.weights[0], WEIGHTS) if len(args.weights) == 1
+            else "stance_" + "_".join(w.stem for w in args.weights))
+    write_results(name + ("_alone" if arms_down is None else ""), lines)
 
 
 if __name__ == "__main__":

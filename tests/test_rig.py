@@ -1250,3 +1250,64 @@ def test_the_rig_reads_a_mesh_pelvis_inside_and_leaves_splats_as_read():
     assert lifted.heads[s.index("mixamorig:Hips"), 1] >= 1.0 and lifted.tails is pred.tails
     splats = Reading(Splats(positions=V, frame=Frame("box", "ply", unit="m")), V, V, pred)
     assert with_joints_inside(splats, predictor) is splats
+
+
+def test_arms_read_hanging_or_uncertain_are_read_again_by_the_arms_down_network(capsule):
+    from animatable.data.poses import lowered_arms
+    from animatable.data.synthetic import pose_transforms
+    from animatable.data.bodies import Body
+    from animatable.orientation import Reading
+    from animatable.predict import Prediction
+    from animatable.rigging import ARMS_DOWN_FROM, arms_down_reading, arms_hang
+
+    mesh, rig = capsule
+    sk = load_skeleton("standard")
+    body = Body(vertices=mesh.vertices, faces=mesh.faces, weights=rig.weights, heads=rig.heads, tails=rig.tails,
+                skeleton=sk, info={})
+    hung = lambda angle: transforms.apply(pose_transforms(body, lowered_arms(sk, body.heads, (angle, angle))),
+                                          body.heads[:, None])[:, 0]
+    assert abs(arms_hang(hung(0.0), sk)) < 1e-6 and np.isclose(arms_hang(hung(60.0), sk), 60.0)
+    samples = mesh.vertices[::4]
+
+    class StandIn:                                                          # answers with fixed heads, counts calls
+        def __init__(self, heads, spread=0.0):
+            self.calls, self.skeleton = 0, sk
+            self.pred = Prediction(heads, heads, np.tile(np.eye(3), (sk.n_bones, 1, 1)), None, np.full(sk.n_bones, spread))
+
+        def __call__(self, *args, **kwargs):
+            self.calls += 1
+            return self.pred
+
+    def read(angle, spread=0.0):
+        first, second = StandIn(hung(angle), spread), StandIn(hung(angle) + 0.01)
+        first.arms_down = second
+        reading = Reading(mesh, samples, np.zeros_like(samples), first.pred)
+        return arms_down_reading(reading, first), second.calls
+
+    for angle, spread, again in ((0.0, 0.0, False), (ARMS_DOWN_FROM - 5, 0.0, False), (ARMS_DOWN_FROM + 5, 0.0, True),
+                                 (0.0, 0.5, True)):                         # sure and level; hanging; unsure arms
+        done, calls = read(angle, spread)
+        assert done.arms_down == again and calls == int(again)
+        assert np.allclose(done.pred.heads, hung(angle) + (0.01 if again else 0.0))
+
+
+def test_dev_humanoids_with_their_arms_down_are_read_by_the_arms_down_network():
+    """The shipped fine stage reads the m2m humans' arms hanging 75° at 8.9-9.3 % of the height, their
+    arms-down reading at 1.3-2.5 (benchmarks/stance.py)."""
+    from conftest import shared_glob
+    from animatable.data.poses import lowered_arms
+    from animatable.data.real import standard_body
+    from animatable.data.synthetic import pose_transforms
+    from animatable.geometry.skinning import linear_blend
+
+    sk = load_skeleton("standard")
+    arms = [sk.index(f"mixamorig:{side}{b}") for side in ("Left", "Right") for b in ("Arm", "ForeArm", "Hand")]
+    for path in shared_glob("characters/humanoid/m2m_human_*.glb"):
+        mesh = read_character(path)
+        body, _ = standard_body(mesh, sk)
+        M = pose_transforms(body, lowered_arms(sk, body.heads, (75.0, 75.0)))
+        down = replace(mesh, rig=None, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
+        rigged = animatable.rig(down)
+        truth = transforms.apply(M, body.heads[:, None])[:, 0]
+        err = np.linalg.norm(rigged.posed_heads()[arms] - truth[arms], axis=1).mean() / np.ptp(body.vertices[:, 1])
+        assert rigged.report["arms_down"] and err < 0.05, (path.name, err)
