@@ -21,7 +21,7 @@ from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
 from .geometry.pedestal import pedestal, point_pedestal
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, surface_edges, tidy_bones, unposed_points
-from .data.poses import arm_bones
+from .data.poses import arms_below
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
 from .io import Mesh, Splats
 from .orientation import Reading, facing_turn, levelled, settled, turned, with_up
@@ -320,23 +320,16 @@ ARMS_DOWN_FROM = 20.0   # degrees below horizontal: upper arms read hanging this
                         # arms-down network (`Predictor.arms_down`); the dev set in stances (benchmarks/stance.py)
 
 
-def arms_hang(heads: np.ndarray, skeleton: Skeleton) -> float:
-    """Degrees below horizontal the upper arms point in the frontal plane, from head to the forearm's head (mean of
-    both), for bone heads (K, 3) of a character standing on +Y."""
-    return float(np.mean([np.degrees(np.arctan2(heads[arm, 1] - heads[fore, 1], sign * (heads[fore, 0] - heads[arm, 0])))
-                          for sign, arm, fore in arm_bones(skeleton)]))
-
-
 def arms_down_reading(reading: Reading, predictor: Predictor) -> Reading:
     """The reading, read again by the arms-down network (`Predictor.arms_down`, the same samples) where its upper
-    arms hang ARMS_DOWN_FROM or more below horizontal (`arms_hang`) or either arm reads uncertain (REGION_UNSURE):
+    arms hang ARMS_DOWN_FROM or more below horizontal (`data.poses.arms_below`, their mean) or either arm reads uncertain (REGION_UNSURE):
     arms hanging at the sides are what the fine stage misreads most."""
     if predictor.arms_down is None:
         return reading
     pred, skeleton = reading.pred, predictor.skeleton
     regions = region_confidence(bone_confidence(pred.spread, reading.samples), skeleton)
     unsure = min(regions["left arm"], regions["right arm"]) < REGION_UNSURE
-    if arms_hang(pred.heads, skeleton) < ARMS_DOWN_FROM and not unsure:
+    if arms_below(skeleton, pred.heads).mean() < ARMS_DOWN_FROM and not unsure:
         return reading
     pred = predictor.arms_down(reading.samples, reading.normals, reading.character.points, pool=reading.pool)
     return replace(reading, pred=pred, arms_down=True)

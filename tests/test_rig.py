@@ -1258,7 +1258,8 @@ def test_arms_read_hanging_or_uncertain_are_read_again_by_the_arms_down_network(
     from animatable.data.bodies import Body
     from animatable.orientation import Reading
     from animatable.predict import Prediction
-    from animatable.rigging import ARMS_DOWN_FROM, arms_down_reading, arms_hang
+    from animatable.data.poses import arms_below
+    from animatable.rigging import ARMS_DOWN_FROM, arms_down_reading
 
     mesh, rig = capsule
     sk = load_skeleton("standard")
@@ -1266,7 +1267,7 @@ def test_arms_read_hanging_or_uncertain_are_read_again_by_the_arms_down_network(
                 skeleton=sk, info={})
     hung = lambda angle: transforms.apply(pose_transforms(body, lowered_arms(sk, body.heads, (angle, angle))),
                                           body.heads[:, None])[:, 0]
-    assert abs(arms_hang(hung(0.0), sk)) < 1e-6 and np.isclose(arms_hang(hung(60.0), sk), 60.0)
+    assert np.allclose(arms_below(sk, hung(0.0)), 0.0) and np.allclose(arms_below(sk, hung(60.0)), 60.0)
     samples = mesh.vertices[::4]
 
     class StandIn:                                                          # answers with fixed heads, counts calls

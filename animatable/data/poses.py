@@ -68,15 +68,20 @@ def arm_bones(skeleton: Skeleton) -> list[tuple[float, int, int]]:
             for side, sign in (("Left", 1.0), ("Right", -1.0))]
 
 
+def arms_below(skeleton: Skeleton, heads: np.ndarray) -> np.ndarray:
+    """(2,) degrees below horizontal the upper arms (left, right) point in the frontal plane, from head to the
+    forearm's head, for bone heads (K, 3) of a character standing on +Y."""
+    return np.array([np.degrees(np.arctan2(heads[arm, 1] - heads[fore, 1], sign * (heads[fore, 0] - heads[arm, 0])))
+                     for sign, arm, fore in arm_bones(skeleton)])
+
+
 def lowered_arms(skeleton: Skeleton, heads: np.ndarray, below: tuple[float, float],
                  forward: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """(K, 3, 3) local rotations that hang the upper arms of a body with rest heads ``heads`` (K, 3) ``below``
     degrees under horizontal in the frontal plane (left, right), then swing them ``forward`` degrees; the identity
     elsewhere. Measured from where each arm points at rest, so an A-posed rest reaches the same stance."""
     R = np.tile(np.eye(3), (skeleton.n_bones, 1, 1))
-    for (sign, arm, fore), down, ahead in zip(arm_bones(skeleton), below, forward):
-        d = heads[fore] - heads[arm]
-        now = np.degrees(np.arctan2(-d[1], sign * d[0]))                   # how far below horizontal it is at rest
+    for (sign, arm, _), down, ahead, now in zip(arm_bones(skeleton), below, forward, arms_below(skeleton, heads)):
         R[arm] = euler_to_matrix(np.radians([-ahead, -sign * (down - now), 0.0]), "XZY")  # lowered, then swung
     return R
 
