@@ -1296,6 +1296,7 @@ def test_dev_humanoids_with_their_arms_down_are_read_by_the_arms_down_network():
     """The shipped fine stage reads the m2m humans' arms hanging 75° at 8.9-9.3 % of the height, their
     arms-down reading at 1.3-2.5 (benchmarks/stance.py)."""
     from conftest import shared_glob
+    from animatable.cli import stance_note
     from animatable.data.poses import lowered_arms
     from animatable.data.real import standard_body
     from animatable.data.synthetic import pose_transforms
@@ -1312,3 +1313,4 @@ def test_dev_humanoids_with_their_arms_down_are_read_by_the_arms_down_network():
         truth = transforms.apply(M, body.heads[:, None])[:, 0]
         err = np.linalg.norm(rigged.posed_heads()[arms] - truth[arms], axis=1).mean() / np.ptp(body.vertices[:, 1])
         assert rigged.report["arms_down"] and err < 0.05, (path.name, err)
+        assert "read again with its arms down" in stance_note(rigged.report)          # the CLI says so

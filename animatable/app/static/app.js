@@ -112,6 +112,9 @@ function showReport(job) {
     notes.push(`<li>stood up (turned ${Math.round(job.report.turned_deg)}°); if it already stood upright in the file, ` +
                'rig it again with “it stands upright in the file” ticked</li>');
   }
+  if (job.report.arms_down) {                               // arms hanging: read again by the arms-down network
+    notes.push("<li>read again with its arms down, by the network trained on such stances</li>");
+  }
   if (job.report.pedestal) {                                // it stood on a base: left out of the reading
     notes.push(`<li>its base (${job.report.pedestal} vertices) bound to a joint of its own, “base”, that no motion moves</li>`);
   }
