@@ -3,6 +3,9 @@ trained on and the ones never trained on): body and finger joint errors, F1, CD-
 errors and rest recovery, per input kind, from the eval's JSON.
 
     .venv/bin/python benchmarks/eval_groups.py docs/evaluation.json --group NAME [NAME ...]
+
+The table is written to results/eval_groups.md only for the committed eval (docs/evaluation.json); the means of any
+other eval's JSON (a candidate's, a scratch run's) are printed alone, so they never overwrite the cited table.
 """
 
 import argparse
@@ -12,6 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from tables import write_results
+
+COMMITTED = Path(__file__).resolve().parent.parent / "docs" / "evaluation.json"
 
 COLUMNS = {"ours_joint_err_pct": "body joint err %", "ours_finger_err_pct": "finger joint err %", "ours_f1": "F1",
            "ours_cd_j2j": "CD-J2J %", "ours_weight_err": "weight err", "ours_deform_pct": "deformation %",
@@ -38,7 +43,10 @@ def main():
         cells = [np.nanmean([r.get(k, np.nan) for r in sel]) if any(k in r for r in sel) else np.nan for k in COLUMNS]
         lines.append(f"| {kind} | " + " | ".join("" if np.isnan(c) else f"{c:.3f}" if c < 1.5 else f"{c:.2f}"
                                                    for c in cells) + " |")
-    write_results("eval_groups", lines)
+    if args.eval_json.resolve() == COMMITTED:
+        write_results("eval_groups", lines)
+    else:
+        print("\n".join(lines))
 
 
 if __name__ == "__main__":
