@@ -317,13 +317,14 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
 
 
 ARMS_DOWN_FROM = 20.0   # degrees below horizontal: upper arms read hanging this low or lower are read again by the
-                        # arms-down network (`Predictor.arms_down`); the dev set in stances (benchmarks/stance.py)
+                        # arms-down network (`Predictor.arms_down`); T-posed dev characters read at -4 to 4°, arms
+                        # hung 20° at 3-17° (benchmarks/stance.py's inputs; MODEL_CARD.md, the gate: 35° sent fewer)
 
 
 def arms_down_reading(reading: Reading, predictor: Predictor) -> Reading:
     """The reading, read again by the arms-down network (`Predictor.arms_down`, the same samples) where its upper
-    arms hang ARMS_DOWN_FROM or more below horizontal (`data.poses.arms_below`, their mean) or either arm reads uncertain (REGION_UNSURE):
-    arms hanging at the sides are what the fine stage misreads most."""
+    arms hang ARMS_DOWN_FROM or more below horizontal (the mean of `data.poses.arms_below`) or either arm reads
+    uncertain (REGION_UNSURE): the fine stage reads arms hung 75° at -2 to 62°, so the angle alone misses some."""
     if predictor.arms_down is None:
         return reading
     pred, skeleton = reading.pred, predictor.skeleton

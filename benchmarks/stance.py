@@ -16,11 +16,10 @@ import numpy as np
 import torch
 
 from animatable.data.poses import lowered_arms
-from animatable.data.synthetic import pose_transforms
+from animatable.eval.evaluate import posed_as
 from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
 from animatable.geometry import transforms
-from animatable.geometry.skinning import linear_blend
 from animatable.predict import ARMS_DOWN, ORIENTERS, WEIGHTS, Predictor
 from animatable.rigging import surest_rig
 from tables import DEV_SET, TRAINED_NOTE, dev_bodies, mean_groups, results_name, write_results
@@ -32,8 +31,7 @@ def stance_row(mesh, body, mask, angle: float, predictor: Predictor) -> dict:
     """Errors of the rig of ``mesh`` (a dev character with its standard body and bone mask) posed with its arms hung
     ``angle`` degrees below horizontal."""
     sk = predictor.skeleton
-    M = pose_transforms(body, lowered_arms(sk, body.heads, (angle, angle)))
-    character = replace(mesh, rig=None, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
+    character, M = posed_as(replace(mesh, rig=None), body, lowered_arms(sk, body.heads, (angle, angle)))
     _, result = surest_rig(character, predictor)
     K = sk.n_bones                                                          # a base's own joint, if any, comes after
     err = 100 * np.linalg.norm(result.posed_bones()[0][:K] - transforms.apply(M, body.heads[:, None])[:, 0], axis=1)

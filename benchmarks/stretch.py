@@ -14,8 +14,7 @@ import numpy as np
 import torch
 
 from animatable.data.poses import random_pose
-from animatable.data.synthetic import pose_transforms
-from animatable.geometry.skinning import linear_blend
+from animatable.eval.evaluate import posed_as
 from animatable.predict import Predictors
 from animatable.rigging import STRETCHED, RigOptions, rig_character
 from tables import DEV_SET, dev_bodies, write_results
@@ -34,8 +33,7 @@ def main():
              "| character | rest input | posed input |", "|---|---|---|"]
     for path, mesh, body, _ in dev_bodies(args.data, predictor.skeleton):
         bare = replace(mesh, rig=None)
-        M = pose_transforms(body, random_pose(body.skeleton, rng, intensity=0.5))
-        posed = replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
+        posed, _ = posed_as(bare, body, random_pose(body.skeleton, rng, intensity=0.5))
         stretched = [rig_character(c, predictor, RigOptions()).report["stretched"] for c in (bare, posed)]
         lines.append(f"| {path.stem} | {stretched[0]:.3f} | {stretched[1]:.3f} |")
         print(lines[-1], flush=True)

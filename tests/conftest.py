@@ -76,6 +76,17 @@ def capsule():
 
 
 @pytest.fixture(scope="session")
+def capsule_body(capsule):
+    """The capsule humanoid as a `data.bodies.Body`: its mesh, skin weights and bones on the standard skeleton."""
+    from animatable.data.bodies import Body
+    from animatable.skeleton import load_skeleton
+
+    mesh, rig = capsule
+    return Body(vertices=mesh.vertices, faces=mesh.faces, weights=rig.weights, heads=rig.heads, tails=rig.tails,
+                skeleton=load_skeleton("standard"), info={})
+
+
+@pytest.fixture(scope="session")
 def skeleton():
     from animatable.skeleton import load_skeleton
 

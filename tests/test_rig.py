@@ -1252,19 +1252,16 @@ def test_the_rig_reads_a_mesh_pelvis_inside_and_leaves_splats_as_read():
     assert with_joints_inside(splats, predictor) is splats
 
 
-def test_arms_read_hanging_or_uncertain_are_read_again_by_the_arms_down_network(capsule):
+def test_arms_read_hanging_or_uncertain_are_read_again_by_the_arms_down_network(capsule, capsule_body):
     from animatable.data.poses import lowered_arms
     from animatable.data.synthetic import pose_transforms
-    from animatable.data.bodies import Body
     from animatable.orientation import Reading
     from animatable.predict import Prediction
     from animatable.data.poses import arms_below
     from animatable.rigging import ARMS_DOWN_FROM, arms_down_reading
 
-    mesh, rig = capsule
-    sk = load_skeleton("standard")
-    body = Body(vertices=mesh.vertices, faces=mesh.faces, weights=rig.weights, heads=rig.heads, tails=rig.tails,
-                skeleton=sk, info={})
+    mesh, body = capsule[0], capsule_body
+    sk = body.skeleton
     hung = lambda angle: transforms.apply(pose_transforms(body, lowered_arms(sk, body.heads, (angle, angle))),
                                           body.heads[:, None])[:, 0]
     assert np.allclose(arms_below(sk, hung(0.0)), 0.0) and np.allclose(arms_below(sk, hung(60.0)), 60.0)
@@ -1299,16 +1296,14 @@ def test_dev_humanoids_with_their_arms_down_are_read_by_the_arms_down_network():
     from animatable.cli import stance_note
     from animatable.data.poses import lowered_arms
     from animatable.data.real import standard_body
-    from animatable.data.synthetic import pose_transforms
-    from animatable.geometry.skinning import linear_blend
+    from animatable.eval.evaluate import posed_as
 
     sk = load_skeleton("standard")
     arms = [sk.index(f"mixamorig:{side}{b}") for side in ("Left", "Right") for b in ("Arm", "ForeArm", "Hand")]
     for path in shared_glob("characters/humanoid/m2m_human_*.glb"):
         mesh = read_character(path)
         body, _ = standard_body(mesh, sk)
-        M = pose_transforms(body, lowered_arms(sk, body.heads, (75.0, 75.0)))
-        down = replace(mesh, rig=None, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None)
+        down, M = posed_as(replace(mesh, rig=None), body, lowered_arms(sk, body.heads, (75.0, 75.0)))
         rigged = animatable.rig(down)
         truth = transforms.apply(M, body.heads[:, None])[:, 0]
         err = np.linalg.norm(rigged.posed_heads()[arms] - truth[arms], axis=1).mean() / np.ptp(body.vertices[:, 1])

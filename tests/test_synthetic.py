@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from animatable.data.bodies import Body, random_bone_scales, stylised
+from animatable.data.bodies import random_bone_scales, stylised
 from animatable.data.poses import STANCE_ARMS, arm_bones, joint_limits, lowered_arms, mirrored_pose, random_pose, stance_pose
 from animatable.data.synthetic import SampleConfig, pose_transforms, posed_sample
 from animatable.geometry import transforms
@@ -15,11 +15,8 @@ from animatable.model.config import ModelConfig
 
 
 @pytest.fixture(scope="module")
-def body(capsule):
-    mesh, rig = capsule
-    from animatable.skeleton import load_skeleton
-    return Body(vertices=mesh.vertices, faces=mesh.faces, weights=rig.weights, heads=rig.heads, tails=rig.tails,
-                skeleton=load_skeleton("standard"), info={})
+def body(capsule_body):
+    return capsule_body
 
 
 def check_ground_truth(body, R, rng):

@@ -117,7 +117,13 @@ def eval_inputs(bare: Mesh, body, rng: np.random.Generator) -> tuple[dict, np.nd
 def posed_input(bare: Mesh, body, rng: np.random.Generator) -> tuple[Mesh, np.ndarray]:
     """The eval's posed input: the rig-less mesh skinned by its standard body (`data.real.standard_body`) into a
     seeded random pose at POSE_INTENSITY of the joint limits, and the (K, 4, 4) pose transforms."""
-    M = pose_transforms(body, random_pose(body.skeleton, rng, intensity=POSE_INTENSITY))
+    return posed_as(bare, body, random_pose(body.skeleton, rng, intensity=POSE_INTENSITY))
+
+
+def posed_as(bare: Mesh, body, R: np.ndarray) -> tuple[Mesh, np.ndarray]:
+    """The rig-less mesh skinned by its standard body into the pose of local rotations R (K, 3, 3), and the (K, 4, 4)
+    pose transforms."""
+    M = pose_transforms(body, R)
     return replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None), M
 
 
