@@ -62,6 +62,12 @@ READ_OFF_SHARE = {"Arm": 0.5, "UpLeg": 0.5, "Leg": 0.75, "ToeBase": 0.75}
 # is badly wrong, more often the network's (the dev set's cyberpunk character: its thighs' heads 10 % of the height
 # off, 3 % read off, 6 % mixed), and the joint goes all the way.
 READ_OFF_AGREE = 0.06
+# The rig puts the spine joints between the hips and the neck on the straight line from its hips joint to its neck
+# joint (`on_spine_line`, after the pelvis is put back inside the mesh), at these shares of the way: the mean of the
+# synthetic training bodies' rigs (anny's Mixamo rig, plain generator; benchmarks/spine_line.py prints it). The
+# network places them about as well on bodies like its training data, but strays off that line, along it and across
+# it, on characters unlike them (benchmarks/results/spine_line.md).
+SPINE_LINE = {"Spine": 0.25, "Spine1": 0.46, "Spine2": 0.70}
 REACH = 0.5                         # a boundary ring's radius may be at most this share of the longer of its two bones
 ENTROPY_QUERIES = 1024              # the turn search scores the weights' entropy at this many samples
 ENTROPY_BATCH = 8                   # turns encoded together
@@ -289,6 +295,18 @@ def joint_shares(shares: np.ndarray, network: np.ndarray, read: np.ndarray, size
     a float or (...,)), else all the way (a share of 0, the network's joint, stays 0)."""
     near = np.linalg.norm(read - network, axis=-1) <= READ_OFF_AGREE * np.asarray(size)[..., None]
     return np.where(near, shares, np.sign(shares))
+
+
+def on_spine_line(heads: np.ndarray, skeleton: Skeleton) -> np.ndarray:
+    """(K, 3) heads with the joints between the hips and the neck (SPINE_LINE) on the straight line from the hips'
+    head to the neck's, each at its share of the way; a skeleton without those bones comes back as it is."""
+    short = [n.split(":")[-1] for n in skeleton.names]
+    if not {"Hips", "Neck", *SPINE_LINE} <= set(short):
+        return heads
+    hips, neck = heads[short.index("Hips")], heads[short.index("Neck")]
+    out = heads.copy()
+    out[[short.index(n) for n in SPINE_LINE]] = hips + np.array(list(SPINE_LINE.values())).reshape(-1, 1) * (neck - hips)
+    return out
 
 
 def decoded_rows(n: int) -> np.ndarray:

@@ -26,7 +26,7 @@ from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_conf
 from .io import Mesh, Splats
 from .orientation import Reading, facing_turn, levelled, settled, turned, with_up
 from .joints_inside import joints_inside
-from .predict import Prediction, Predictor
+from .predict import Prediction, Predictor, on_spine_line
 from .rigs import Rig, rig_from_bones
 from .skeleton import Skeleton
 from .skinning import WEIGHT_SOURCES, blended
@@ -297,7 +297,8 @@ def reframed_rigs(character: Mesh | Splats, predictor: Predictor, options: RigOp
 def character_reading(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
                       clock: Clock | None = None) -> Reading:
     """The network's reading of a character, turned to face +Z and stood up where it came otherwise, its pelvis and
-    fingers inside the mesh (stages sample, network, stand). One reading serves every weight source (`rig_reading`)."""
+    fingers inside the mesh, its spine on the line from the hips to the neck (`predict.on_spine_line`) (stages
+    sample, network, stand). One reading serves every weight source (`rig_reading`)."""
     clock = clock or Clock()
     rng = np.random.default_rng(options.seed)
     turn = facing_turn(character)
@@ -312,6 +313,7 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
     clock.lap("network")
     reading = settled(reading, predictor, search=not (options.upright or options.up))
     reading = with_joints_inside(arms_down_reading(levelled(reading, predictor) or reading, predictor), predictor)
+    reading = replace(reading, pred=replace(reading.pred, heads=on_spine_line(reading.pred.heads, predictor.skeleton)))
     clock.lap("stand")
     return reading
 

@@ -175,6 +175,26 @@ def test_joints_move_their_share_of_the_way_to_those_read_off_the_weights():
     assert np.array_equal(joint_shares(mixed.read_off, a.regressed, far, 2.0), mixed.read_off)
 
 
+def test_spine_joints_lie_on_the_line_from_the_hips_to_the_neck():
+    """Spine, Spine1 and Spine2 go to their SPINE_LINE shares of the way from the hips' head to the neck's and every
+    other head stays; the rig's bones start there, the spine's tails at the next joint up."""
+    from animatable.predict import SPINE_LINE, on_spine_line
+
+    sk = load_skeleton("standard")
+    ix = lambda name: sk.index(f"mixamorig:{name}")
+    spine = [ix(b) for b in SPINE_LINE]
+    heads = sk.heads + np.random.default_rng(0).normal(0, 0.03, sk.heads.shape)  # a spine that wanders off the line
+    moved = on_spine_line(heads, sk)
+    on_line = lambda h: [h[ix("Hips")] + t * (h[ix("Neck")] - h[ix("Hips")]) for t in SPINE_LINE.values()]
+    assert np.allclose(moved[spine], on_line(heads)) and not np.allclose(heads[spine], on_line(heads), atol=1e-3)
+    rest = np.setdiff1d(np.arange(sk.n_bones), spine)
+    assert np.array_equal(moved[rest], heads[rest])
+    assert 0 < SPINE_LINE["Spine"] < SPINE_LINE["Spine1"] < SPINE_LINE["Spine2"] < 1
+    rig = animatable.rig(SAMPLE)
+    assert np.allclose(rig.heads[spine], on_line(rig.heads), atol=1e-6)
+    assert np.allclose(rig.tails[spine], rig.heads[[ix("Spine1"), ix("Spine2"), ix("Neck")]], atol=1e-6)
+
+
 def test_motion_report_and_api(tmp_path, sample_rig):
     _, report = sample_rig
     assert len(report["bones"]) == 52
