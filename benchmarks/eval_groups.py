@@ -38,7 +38,7 @@ def main():
     lines = [f"Command: `.venv/bin/python benchmarks/eval_groups.py {args.eval_json} --group {' '.join(args.group)}` "
              f"(the eval's machine: 2 CPU cores, no GPU). Means over {len(args.group)} characters.", "",
              "| input | " + " | ".join(COLUMNS.values()) + " |", "|---|" + "---|" * len(COLUMNS)]
-    for kind in ("rest", "posed", "turned"):
+    for kind in ("rest", "posed", "turned", "A-pose"):
         sel = [r for r in rows if r["input"] == kind and r["character"] in args.group]
         cells = [np.nanmean([r.get(k, np.nan) for r in sel]) if any(k in r for r in sel) else np.nan for k in COLUMNS]
         lines.append(f"| {kind} | " + " | ".join("" if np.isnan(c) else f"{c:.3f}" if c < 1.5 else f"{c:.2f}"

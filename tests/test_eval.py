@@ -33,6 +33,26 @@ def test_each_character_gets_its_own_reproducible_pose_and_turn():
     assert np.array_equal(whole_body_turn(character_rng("quaternius_knight")), turns[2])
 
 
+def test_the_a_pose_input_hangs_the_arms_and_keeps_the_other_inputs():
+    """The A-pose input is the rest with its upper arms A_POSE below horizontal and nothing else moved; it draws
+    nothing, so the posed and turned inputs are those of an eval without it."""
+    from dataclasses import replace
+
+    from animatable.data.poses import arms_below
+    from animatable.eval.evaluate import A_POSE, eval_inputs, posed_input
+
+    mesh = read_character(SAMPLE)
+    body, _ = standard_body(mesh, load_skeleton("standard"))
+    inputs, _ = eval_inputs(replace(mesh, rig=None), body, character_rng("mannequin"))
+    character, heads, _ = inputs["A-pose"]
+    assert np.allclose(arms_below(body.skeleton, heads), A_POSE, atol=0.5)
+    assert np.allclose(arms_below(body.skeleton, body.heads), 0.0, atol=3.0)     # the sample stands in a T-pose
+    legs = [body.skeleton.index(n) for n in body.skeleton.names if "Leg" in n or "Foot" in n]
+    assert np.allclose(heads[legs], body.heads[legs]) and not np.allclose(character.vertices, mesh.vertices)
+    alone, _ = posed_input(replace(mesh, rig=None), body, character_rng("mannequin"))
+    assert np.array_equal(inputs["posed"][0].vertices, alone.vertices)
+
+
 def test_identical_skeletons_score_zero_and_match_fully(template):
     s, h, t = template
     got = skeleton_scores(h, t, h, t, scale=1.0)
@@ -87,6 +107,8 @@ def test_eval_command_writes_page_json_and_figures(tmp_path):
     rows = json.loads(out.with_suffix(".json").read_text())["rows"]
     rest = next(r for r in rows if r["input"] == "rest")
     assert 0 <= rest["ours_f1"] <= 1 and rest["ours_joint_err_pct"] > 0
+    assert sorted(r["input"] for r in rows) == ["A-pose", "posed", "rest", "turned"]
+    assert "| animatable | A-pose |" in page and "A-posed inputs: body joint error" in page
     assert rest["heat_weight_err"] < rest["template_weight_err"]               # the true skeleton beats the template
     mean = 0.5 * (rest["ours_weight_err"] + rest["ours_heat_weight_err"])       # L1 to the truth: the mean's error is
     assert rest["ours_blend_weight_err"] <= mean + 0.01                         # at most the errors' mean (pruning aside)

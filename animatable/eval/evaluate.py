@@ -1,4 +1,4 @@
-"""`animatable eval`: strip each rigged character's rig, make a rest and a posed input, rig them, and score the result
+"""`animatable eval`: strip each rigged character's rig, make its inputs (rest, posed, turned, A-pose), rig them, and score the result
 against the original rig (skeleton, weights, deformation, pose-to-rest, speed), beside the baselines a user has:
 bone heat and Blender's automatic weights on the true skeleton (weights only), and a template skeleton scaled
 into the bounding box (the floor). Everything is compared on the standard skeleton: the character's joints are
@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..data.poses import random_pose, whole_body_turn
+from ..data.poses import lowered_arms, random_pose, whole_body_turn
 from ..data.real import standard_body
 from ..data.synthetic import pose_transforms
 from ..geometry import transforms
@@ -30,12 +30,14 @@ from .real import rolled_up
 from .skeleton_metrics import skeleton_scores
 
 POSE_INTENSITY = 0.5        # posed inputs: seeded random poses at half the joint limits
+A_POSE = 45.0               # the A-pose input's upper arms hang this many degrees below horizontal, as characters
+                            # are mostly modelled and generated (benchmarks/stance.py's 45° column)
 VISUAL_BONES = ("mixamorig:LeftArm", "mixamorig:RightUpLeg")  # weight heat maps in the visual sheet
 
 
 def evaluate_folder(folder: str | Path, predictor: Predictor, blender: bool = False, seed: int = 0,
                     progress: bool = True) -> list[dict]:
-    """One row per character and input kind ("rest", "posed") for every rigged GLB/VRM in ``folder``."""
+    """One row per character and input kind (`eval_inputs`) for every rigged GLB/VRM in ``folder``."""
     from tqdm import tqdm
 
     paths = sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in (".glb", ".gltf", ".vrm"))
@@ -95,6 +97,7 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
         elif kind == "turned":                                              # the turn search's job
             row["turned_deg"] = result.report["turned_deg"]
         else:                                                               # pose-to-rest: rest from posed vs from rest
+                                                                            # (posed, A-pose)
             row["rest_recovery_pct"] = float(100 * np.linalg.norm(result.character.vertices - rest_result.character.vertices,
                                                                   axis=1).mean() / height)
         rows.append(row)
@@ -103,15 +106,20 @@ def evaluate_character(mesh: Mesh, predictor: Predictor, rng: np.random.Generato
 
 def eval_inputs(bare: Mesh, body, rng: np.random.Generator) -> tuple[dict, np.ndarray]:
     """The eval's inputs of one rig-less character with its standard body, by kind — "rest" (as it comes), "posed"
-    (`posed_input`), "turned" (that pose turned one of the ways files come, `data.poses.whole_body_turn`) — each
-    (character, true heads (K, 3), true tails (K, 3)); and the turn (3, 3) that made "turned" from "posed"."""
+    (`posed_input`), "turned" (that pose turned one of the ways files come, `data.poses.whole_body_turn`), "A-pose"
+    (the rest with its upper arms hung A_POSE below horizontal, `data.poses.lowered_arms`; no draw, so the others'
+    stay as they were) — each (character, true heads (K, 3), true tails (K, 3)); and the turn (3, 3) that made
+    "turned" from "posed"."""
+    moved = lambda M: (transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0])
     posed, M = posed_input(bare, body, rng)
-    posed_heads, posed_tails = transforms.apply(M, body.heads[:, None])[:, 0], transforms.apply(M, body.tails[:, None])[:, 0]
+    posed_heads, posed_tails = moved(M)
     R = whole_body_turn(rng)
     T = transforms.about(R, posed.vertices.mean(0))
+    a_pose, A = posed_as(bare, body, lowered_arms(body.skeleton, body.heads, (A_POSE, A_POSE)))
     return {"rest": (bare, body.heads, body.tails), "posed": (posed, posed_heads, posed_tails),
             "turned": (replace(posed, vertices=transforms.apply(T, posed.vertices)),        # lying, upside down, ...
-                       transforms.apply(T, posed_heads), transforms.apply(T, posed_tails))}, R
+                       transforms.apply(T, posed_heads), transforms.apply(T, posed_tails)),
+            "A-pose": (a_pose, *moved(A))}, R
 
 
 def posed_input(bare: Mesh, body, rng: np.random.Generator) -> tuple[Mesh, np.ndarray]:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..skeleton import load_skeleton
-from .evaluate import VISUAL_BONES
+from .evaluate import A_POSE, VISUAL_BONES
 from .skeleton_metrics import MATCH_TOLERANCE
 
 PAPER_SKELETON = {"iou": 82.50, "precision": 81.07, "recall": 90.31, "cd_j2j": 4.49, "cd_j2b": 3.32, "cd_b2b": 1.58}
@@ -25,13 +25,15 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
     rest = [r for r in rows if r["input"] == "rest"]
     posed = [r for r in rows if r["input"] == "posed"]
     turned = [r for r in rows if r["input"] == "turned"]
+    a_pose = [r for r in rows if r["input"] == "A-pose"]
     f = lambda x, d=2: "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.{d}f}"
     L = ["# Evaluation", "",
          f"Command: `{meta['command']}`. Machine: {meta['machine']}. Weights: `{meta['weights']}`. "
          f"Data: {meta['data']} ({len(rest)} characters with a hips joint), each rigged from a rest input (its bind "
          f"pose, rig stripped), a posed input (seeded random pose at half the joint limits, its own per character) and that posed input turned "
          f"the way files come (each character its own seeded one of the 24 quarter-turn orientations — Z-up, facing away, upside down, lying "
-         f"— jittered up to 20°); plus {len(synthetic)} "
+         f"— jittered up to 20°) and an A-pose input (the rest input with its upper arms hung {A_POSE:g}° below horizontal, as "
+         f"characters are mostly modelled and generated); plus {len(synthetic)} "
          "held-out synthetic samples. Compared on the standard skeleton's bones each character has.", "",
          "Definitions: CD-J2J, CD-J2B, CD-B2B are symmetric Chamfer distances between joints and bone segments, in % of "
          "the longest side of the character's bounding box (as RigNet and the paper); bone matching pairs joints one to one "
@@ -54,6 +56,8 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
                                     ("animatable", "ours", unseen(rest), f"rest, never trained on ({n_unseen})"),
                                     ("animatable", "ours", unseen(posed), f"posed, never trained on ({n_unseen})"),
                                     ("animatable", "ours", turned, "posed, turned"),
+                                    ("animatable", "ours", a_pose, "A-pose"),
+                                    ("animatable", "ours", unseen(a_pose), f"A-pose, never trained on ({n_unseen})"),
                                     ("animatable", "ours", synthetic, "synthetic held-out"),
                                     ("template scaled to the bbox (floor)", "template", rest, "rest")):
         if sel:
@@ -82,16 +86,18 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
           f"Posed inputs: body joint error {f(_mean(posed, 'ours_joint_err_pct'))} % of height (rest inputs "
           f"{f(_mean(rest, 'ours_joint_err_pct'))} %, posed and turned any way {f(_mean(turned, 'ours_joint_err_pct'))} %: "
           f"the turn search stood up {sum(r.get('turned_deg', 0) > 0 for r in turned)} of {len(turned)} turned inputs); rest recovery {f(_mean(posed, 'rest_recovery_pct'))} % of height "
-          f"(paper's pose error on Mixamo: {PAPER_ERRORS['poses']} %, a different measure). Rig time per character: "
+          f"(paper's pose error on Mixamo: {PAPER_ERRORS['poses']} %, a different measure). A-posed inputs: body joint error "
+          f"{f(_mean(a_pose, 'ours_joint_err_pct'))} %, rest recovery {f(_mean(a_pose, 'rest_recovery_pct'))} %. Rig time per character: "
           f"{f(_mean(rows, 'seconds'))} s mean, {f(max((r['seconds'] for r in rows), default=float('nan')))} s max "
           "(in process, model loaded once).", "",
           "## Per character", "",
-          "| character | verts | bones | joint err rest | joint err posed | template | F1 rest | weight err | heat (true skel.) | "
+          "| character | verts | bones | joint err rest | joint err posed | joint err A-pose | template | F1 rest | weight err | heat (true skel.) | "
           + ("Blender (true skel.) | " if any("blender_weight_err" in r for r in rest) else "") + "deform % | rest recovery % | s |",
-          "|---|---|---|---|---|---|---|---|---|" + ("---|" if any("blender_weight_err" in r for r in rest) else "") + "---|---|---|"]
+          "|---|---|---|---|---|---|---|---|---|---|" + ("---|" if any("blender_weight_err" in r for r in rest) else "") + "---|---|---|"]
     for r in rest:
         q = next((x for x in posed if x["character"] == r["character"]), {})
-        line = (f"| {r['character']}{' †' if r['character'] in trained else ''} | {r['vertices']} | {r['bones']} | {f(r['ours_joint_err_pct'], 1)} | {f(q.get('ours_joint_err_pct'), 1)} | "
+        a = next((x for x in a_pose if x["character"] == r["character"]), {})
+        line = (f"| {r['character']}{' †' if r['character'] in trained else ''} | {r['vertices']} | {r['bones']} | {f(r['ours_joint_err_pct'], 1)} | {f(q.get('ours_joint_err_pct'), 1)} | {f(a.get('ours_joint_err_pct'), 1)} | "
                 f"{f(r['template_joint_err_pct'], 1)} | {f(r['ours_f1'])} | {f(r['ours_weight_err'], 3)} | {f(r['heat_weight_err'], 3)} | ")
         if "blender_weight_err" in r:
             line += f"{f(r['blender_weight_err'], 3)} | "
