@@ -86,7 +86,8 @@ def main():
                 f"{mean(w, a, 'body', lambda c: c == name):.1f} / {mean(w, a, 'arms', lambda c: c == name):.1f}" for a in angles) + " |")
     name = (results_name("stance", args.weights[0], WEIGHTS) if len(args.weights) == 1
             else "stance_" + "_".join(w.stem for w in args.weights))
-    write_results(name + ("_alone" if arms_down is None else ""), lines)
+    shipped = arms_down is not None and Path(arms_down).resolve() == ARMS_DOWN["standard"].resolve()
+    write_results(name + ("_alone" if arms_down is None else "" if shipped else f"_{Path(arms_down).stem}"), lines)
 
 
 if __name__ == "__main__":
