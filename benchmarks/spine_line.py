@@ -27,10 +27,9 @@ from tables import DEV_SET, TRAINED_NOTE, mean_groups, synthetic_meshes, synthet
 READINGS = {"network's spine joints": {}, "on the line (shipped)": predict.SPINE_LINE}
 
 
-def training_shares(n: int) -> np.ndarray:
+def training_shares(sk, n: int) -> np.ndarray:
     """(n, S) each SPINE_LINE joint's share of the way from the hips' head to the neck's (projected on that line) in
-    the first ``n`` T-posed bodies of the plain generator at training seed 0."""
-    sk = load_predictor().skeleton
+    the first ``n`` T-posed bodies of the plain generator at training seed 0 (skeleton ``sk``)."""
     ix = lambda name: sk.index(f"mixamorig:{name}")
     out = []
     for s in synthetic_samples(0, n, SampleConfig(n_points=256, n_queries=16, rest_fraction=1.0)):
@@ -45,12 +44,14 @@ def errors(character, truth: np.ndarray, keep: np.ndarray, height: float, predic
     s = predictor.skeleton
     spine = np.isin(np.arange(s.n_bones), [s.index(f"mixamorig:{b}") for b in predict.SPINE_LINE]) & keep
     out = {}
-    for label, line in READINGS.items():
-        predict.SPINE_LINE = line
-        _, result = surest_rig(character, predictor)
-        err = 100 * np.linalg.norm(result.posed_bones()[0][:s.n_bones] - truth, axis=1) / height
-        out[label] = (float(err[keep].mean()), float(err[spine].mean()))
-    predict.SPINE_LINE = READINGS["on the line (shipped)"]
+    try:
+        for label, line in READINGS.items():
+            predict.SPINE_LINE = line                                       # `on_spine_line` reads it at each call
+            _, result = surest_rig(character, predictor)
+            err = 100 * np.linalg.norm(result.posed_bones()[0][:s.n_bones] - truth, axis=1) / height
+            out[label] = (float(err[keep].mean()), float(err[spine].mean()))
+    finally:
+        predict.SPINE_LINE = READINGS["on the line (shipped)"]
     return out
 
 
@@ -75,7 +76,7 @@ def main():
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor = load_predictor()
-    shares = training_shares(args.synthetic)
+    shares = training_shares(predictor.skeleton, args.synthetic)
     trained = set(predictor.model.trained_on)
     rows = list(dev_rows(args.data, predictor, args.seeds))
     for seed in (30_000, 40_000):
