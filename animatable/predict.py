@@ -169,6 +169,15 @@ class Predictor:
         return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R, R_back), regressed=regressed,
                           weights=weights, spread=spread * scale)
 
+    @torch.no_grad()
+    def quick_heads(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """(K, 3) bone heads, input frame, of one plain pass over the samples (N, 3) with normals (N, 3): no hand
+        samples, no weights, no read-off (about half the cost of a reading: a look for a gate)."""
+        centre, scale = unit_frame(points, self.frame)
+        unit = (points - centre) / scale
+        bones = self._bones(self._latents(self._context(unit, normals), latent_indices(unit, self.model.cfg.n_latents)))[0]
+        return bones[:, 0] * scale + centre
+
     @property
     def n_pool(self) -> int:
         """How many surface samples beyond `n_points` the model draws its hand samples from (0: none)."""

@@ -318,24 +318,26 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
     return reading
 
 
-ARMS_DOWN_FROM = 20.0   # degrees below horizontal: upper arms read hanging this low or lower are read again by the
-                        # arms-down network (`Predictor.arms_down`); T-posed dev characters read at -4 to 4°, arms
-                        # hung 20° at 3-17° (benchmarks/stance.py's inputs; MODEL_CARD.md, the gate: 35° sent fewer)
+ARMS_DOWN_FROM = 15.0   # degrees below horizontal: where the arms-down network's quick look (`Predictor.quick_heads`)
+                        # puts the upper arms this low or lower, it reads the character; its quick look reads T-posed
+                        # dev characters at -5 to 3°, arms hung 45° at 26-45° (MODEL_CARD.md, the gate)
 
 
 def arms_down_reading(reading: Reading, predictor: Predictor) -> Reading:
-    """The reading, read again by the arms-down network (`Predictor.arms_down`, the same samples) where its upper
-    arms hang ARMS_DOWN_FROM or more below horizontal (the mean of `data.poses.arms_below`) or either arm reads
-    uncertain (REGION_UNSURE): the fine stage reads arms hung 75° at -2 to 62°, so the angle alone misses some."""
+    """The reading, or the arms-down network's reading of the same samples (`Predictor.arms_down`) where that
+    network's quick look puts the upper arms ARMS_DOWN_FROM or more below horizontal (the mean of
+    `data.poses.arms_below`) or the first reading reads either arm uncertain (REGION_UNSURE). The arms-down network
+    is the judge because the fine stage reads some arms hung 45° as level (the dev set's robot: -3° and -9°) and arms
+    hung 75° anywhere from -6° to 65°."""
     if predictor.arms_down is None:
         return reading
-    pred, skeleton = reading.pred, predictor.skeleton
+    pred, skeleton, down = reading.pred, predictor.skeleton, predictor.arms_down
     regions = region_confidence(bone_confidence(pred.spread, reading.samples), skeleton)
     unsure = min(regions["left arm"], regions["right arm"]) < REGION_UNSURE
-    if arms_below(skeleton, pred.heads).mean() < ARMS_DOWN_FROM and not unsure:
+    if not unsure and arms_below(skeleton, down.quick_heads(reading.samples, reading.normals)).mean() < ARMS_DOWN_FROM:
         return reading
-    pred = predictor.arms_down(reading.samples, reading.normals, reading.character.points, pool=reading.pool)
-    return replace(reading, pred=pred, arms_down=True)
+    return replace(reading, pred=down(reading.samples, reading.normals, reading.character.points, pool=reading.pool),
+                   arms_down=True)
 
 
 def with_joints_inside(reading: Reading, predictor: Predictor) -> Reading:

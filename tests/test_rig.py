@@ -1272,7 +1272,7 @@ def test_the_rig_reads_a_mesh_pelvis_inside_and_leaves_splats_as_read():
     assert with_joints_inside(splats, predictor) is splats
 
 
-def test_arms_read_hanging_or_uncertain_are_read_again_by_the_arms_down_network(capsule, capsule_body):
+def test_the_arms_down_reading_is_kept_where_it_reads_the_arms_hanging_or_the_first_reads_them_uncertain(capsule, capsule_body):
     from animatable.data.poses import lowered_arms
     from animatable.data.synthetic import pose_transforms
     from animatable.orientation import Reading
@@ -1287,26 +1287,33 @@ def test_arms_read_hanging_or_uncertain_are_read_again_by_the_arms_down_network(
     assert np.allclose(arms_below(sk, hung(0.0)), 0.0) and np.allclose(arms_below(sk, hung(60.0)), 60.0)
     samples = mesh.vertices[::4]
 
-    class StandIn:                                                          # answers with fixed heads, counts calls
+    class StandIn:                                          # answers with fixed heads, counts readings and looks
         def __init__(self, heads, spread=0.0):
-            self.calls, self.skeleton = 0, sk
+            self.calls, self.looks, self.skeleton = 0, 0, sk
             self.pred = Prediction(heads, heads, np.tile(np.eye(3), (sk.n_bones, 1, 1)), None, np.full(sk.n_bones, spread))
 
         def __call__(self, *args, **kwargs):
             self.calls += 1
             return self.pred
 
-    def read(angle, spread=0.0):
-        first, second = StandIn(hung(angle), spread), StandIn(hung(angle) + 0.01)
+        def quick_heads(self, *args):
+            self.looks += 1
+            return self.pred.heads - 0.01                   # the quick look reads the arms as the reading does
+
+    def read(first_angle, second_angle, spread=0.0):
+        first, second = StandIn(hung(first_angle), spread), StandIn(hung(second_angle) + 0.01)
         first.arms_down = second
         reading = Reading(mesh, samples, np.zeros_like(samples), first.pred)
-        return arms_down_reading(reading, first), second.calls
+        return arms_down_reading(reading, first), second.calls, second.looks
 
-    for angle, spread, again in ((0.0, 0.0, False), (ARMS_DOWN_FROM - 5, 0.0, False), (ARMS_DOWN_FROM + 5, 0.0, True),
-                                 (0.0, 0.5, True)):                         # sure and level; hanging; unsure arms
-        done, calls = read(angle, spread)
-        assert done.arms_down == again and calls == int(again)
-        assert np.allclose(done.pred.heads, hung(angle) + (0.01 if again else 0.0))
+    # (first reading's angle, arms-down reading's angle, first's spread, kept the arms-down reading): the arms-down
+    # network's own angle decides, whatever the first read (the dev set's robot in an A-pose reads level first)
+    for first_angle, second_angle, spread, again in (
+            (0.0, 0.0, 0.0, False), (0.0, ARMS_DOWN_FROM - 5, 0.0, False), (0.0, ARMS_DOWN_FROM + 5, 0.0, True),
+            (ARMS_DOWN_FROM + 20, 0.0, 0.0, False), (0.0, 0.0, 0.5, True)):   # ...; unsure arms
+        done, calls, looks = read(first_angle, second_angle, spread)
+        assert done.arms_down == again and calls == int(again) and looks == int(spread == 0.0)  # unsure: no look
+        assert np.allclose(done.pred.heads, hung(second_angle) + 0.01 if again else hung(first_angle))
 
 
 def test_dev_humanoids_with_their_arms_down_are_read_by_the_arms_down_network():
@@ -1329,3 +1336,23 @@ def test_dev_humanoids_with_their_arms_down_are_read_by_the_arms_down_network():
         err = np.linalg.norm(rigged.posed_heads()[arms] - truth[arms], axis=1).mean() / np.ptp(body.vertices[:, 1])
         assert rigged.report["arms_down"] and err < 0.05, (path.name, err)
         assert "read again with its arms down" in stance_note(rigged.report)          # the CLI says so
+
+
+def test_a_robot_in_an_a_pose_whose_arms_the_fine_stage_reads_level_is_read_by_the_arms_down_network():
+    """The fine stage reads the dev set's robot with its arms hung 45° as if they were level (-3° and -9°); the
+    arms-down network reads them hanging, so its reading is kept (body joints 8.7 → 6.5 % of the height in the eval)."""
+    from conftest import shared_glob
+    from animatable.data.poses import lowered_arms
+    from animatable.data.real import standard_body
+    from animatable.eval.evaluate import A_POSE, posed_as
+
+    sk = load_skeleton("standard")
+    paths = shared_glob("characters/humanoid/robot_expressive.glb") or pytest.skip("the robot is not in the dev set")
+    for path in paths:
+        mesh = read_character(path)
+        body, mask = standard_body(mesh, sk)
+        a_pose, M = posed_as(replace(mesh, rig=None), body, lowered_arms(sk, body.heads, (A_POSE, A_POSE)))
+        rigged = animatable.rig(a_pose)
+        truth = transforms.apply(M, body.heads[:, None])[:, 0]
+        err = np.linalg.norm(rigged.posed_heads() - truth, axis=1)[mask & ~sk.fingers].mean() / np.ptp(body.vertices[:, 1])
+        assert rigged.report["arms_down"] and err < 0.075, err
