@@ -53,6 +53,32 @@ def test_the_a_pose_input_hangs_the_arms_and_keeps_the_other_inputs():
     assert np.array_equal(inputs["posed"][0].vertices, alone.vertices)
 
 
+def test_the_posed_input_stands_on_the_rest_inputs_floor_and_its_truth_moves_with_it():
+    """A pose bends the legs about the hips, which stay put, so the skinned body's feet float above where the rest
+    stands; the eval lifts it down onto the rest's floor, as a posed character stands, and its truth with it."""
+    from dataclasses import replace
+    from animatable.eval.evaluate import POSE_INTENSITY, posed_as, posed_input
+    from animatable.data.poses import random_pose
+    from animatable.geometry import transforms
+    from animatable.geometry.skinning import linear_blend
+    from animatable.rigging import FLOOR
+
+    mesh = read_character(SAMPLE)
+    body, _ = standard_body(mesh, load_skeleton("standard"))
+    floor = lambda v: np.quantile(v[:, 1], FLOOR)
+    lifts = []
+    for seed in range(4):
+        posed, M = posed_input(replace(mesh, rig=None), body, character_rng("mannequin", seed))
+        assert np.isclose(floor(posed.vertices), floor(mesh.vertices), atol=1e-6)
+        assert np.allclose(posed.vertices, linear_blend(body.vertices, body.weights.astype(np.float64), M), atol=1e-5)
+        pose = random_pose(body.skeleton, character_rng("mannequin", seed), intensity=POSE_INTENSITY)
+        floating, F = posed_as(replace(mesh, rig=None), body, pose)             # the same pose before the lift
+        lifts.append(floor(mesh.vertices) - floor(floating.vertices))
+        assert np.allclose(transforms.apply(M, body.heads[:, None])[:, 0],
+                           transforms.apply(F, body.heads[:, None])[:, 0] + [0, lifts[-1], 0])
+    assert max(abs(np.array(lifts))) > 0.005 * np.ptp(mesh.vertices[:, 1])        # the poses did lift the feet
+
+
 def test_identical_skeletons_score_zero_and_match_fully(template):
     s, h, t = template
     got = skeleton_scores(h, t, h, t, scale=1.0)

@@ -22,7 +22,7 @@ from ..geometry import transforms
 from ..geometry.skinning import linear_blend
 from ..io import Mesh, read_character
 from ..predict import Predictor
-from ..rigging import RigOptions, on_base, rig_reading, standing_alone, surest_rig
+from ..rigging import FLOOR, RigOptions, on_base, rig_reading, standing_alone, surest_rig
 from ..rigs import rig_from_bones
 from ..skinning.heat import HeatOptions, heat_weights
 from .metrics import test_poses, weight_error
@@ -124,8 +124,18 @@ def eval_inputs(bare: Mesh, body, rng: np.random.Generator) -> tuple[dict, np.nd
 
 def posed_input(bare: Mesh, body, rng: np.random.Generator) -> tuple[Mesh, np.ndarray]:
     """The eval's posed input: the rig-less mesh skinned by its standard body (`data.real.standard_body`) into a
-    seeded random pose at POSE_INTENSITY of the joint limits, and the (K, 4, 4) pose transforms."""
-    return posed_as(bare, body, random_pose(body.skeleton, rng, intensity=POSE_INTENSITY))
+    seeded random pose at POSE_INTENSITY of the joint limits, standing on the rest input's floor (`on_floor`), and the
+    (K, 4, 4) pose transforms."""
+    posed, M = posed_as(bare, body, random_pose(body.skeleton, rng, intensity=POSE_INTENSITY))
+    lift = on_floor(posed.vertices, bare.vertices)
+    return replace(posed, vertices=transforms.apply(lift, posed.vertices)), lift @ M
+
+
+def on_floor(points: np.ndarray, rest: np.ndarray) -> np.ndarray:
+    """(4, 4) the lift that stands ``points`` (V, 3) on the floor of ``rest`` (V, 3), each floor a low quantile of
+    the heights (`rigging.FLOOR`): a pose bends the legs about the hips, which stay put, so a posed body's feet
+    would float where a posed character's stand, and the T-pose the rig brings back stands where its feet are."""
+    return transforms.compose(t=np.array([0.0, np.quantile(rest[:, 1], FLOOR) - np.quantile(points[:, 1], FLOOR), 0.0]))
 
 
 def posed_as(bare: Mesh, body, R: np.ndarray) -> tuple[Mesh, np.ndarray]:

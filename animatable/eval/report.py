@@ -30,7 +30,7 @@ def markdown(rows: list[dict], synthetic: list[dict], meta: dict, figures: dict[
     L = ["# Evaluation", "",
          f"Command: `{meta['command']}`. Machine: {meta['machine']}. Weights: `{meta['weights']}`. "
          f"Data: {meta['data']} ({len(rest)} characters with a hips joint), each rigged from a rest input (its bind "
-         f"pose, rig stripped), a posed input (seeded random pose at half the joint limits, its own per character) and that posed input turned "
+         f"pose, rig stripped), a posed input (seeded random pose at half the joint limits, its own per character, standing on the rest input's floor) and that posed input turned "
          f"the way files come (each character its own seeded one of the 24 quarter-turn orientations — Z-up, facing away, upside down, lying "
          f"— jittered up to 20°) and an A-pose input (the rest input with its upper arms hung {A_POSE:g}° below horizontal, as "
          f"characters are mostly modelled and generated); plus {len(synthetic)} "
