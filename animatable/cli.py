@@ -191,8 +191,8 @@ def run(args: argparse.Namespace) -> int:
 def stance_note(report: dict) -> str:
     """What the rig did to read the character the way it stands ("" when nothing): stood up, turned to face
     forward (it stood sideways), turned round, levelled (it leant), read again at another size (its first rig tore
-    the T-pose), read again with its arms down (by the arms-down network), its base bound to a joint of its own (it
-    stood on one)."""
+    the T-pose), read again with its arms down (by the arms-down network), read again with its arms raised (they hung
+    in a stance), its base bound to a joint of its own (it stood on one)."""
     stood = "turned to face forward" if report.get("turned_sideways") else "stood up"
     way_back = "--upright keeps it as the file stands"                    # where the search was wrong
     done = ([f"{stood} ({report['turned_deg']:.0f}°; {way_back})"] if report.get("turned_deg") else []) + \
@@ -200,6 +200,7 @@ def stance_note(report: dict) -> str:
            ([f"levelled ({report['levelled_deg']:.0f}°)"] if report.get("levelled_deg") else []) + \
            ([f"read again at another size (frame {report['reframed']})"] if report.get("reframed") else []) + \
            (["read again with its arms down (arms_down_cpu.pt)"] if report.get("arms_down") else []) + \
+           (["read again with its arms raised (it stood in an A-pose)"] if report.get("arms_raised") else []) + \
            ([f"its base ({report['pedestal']} vertices) bound to a joint of its own, \"base\", that no motion moves"]
             if report.get("pedestal") else [])
     return "".join(f"; {d}" for d in done)

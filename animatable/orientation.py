@@ -88,6 +88,7 @@ class Reading:
     facing_doubt: bool = False          # read both ways round, the facing cues split (`turned_around`)
     pool: tuple[np.ndarray, np.ndarray] | None = None  # more surface samples and normals the hand samples come from
     arms_down: bool = False             # read by the arms-down network (`rigging.arms_down_reading`)
+    raised: bool = False                # read again with its arms raised (`rigging.raised_reading`)
     quick: tuple[float, float] | None = None  # the orientation network's quick look at these samples, once taken
                                         # (`quick_look`; `settled` takes it once for `in_question` and the facing check)
 

@@ -20,8 +20,9 @@ from .geometry.clusters import kept_faces
 from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
 from .geometry.pedestal import pedestal, point_pedestal
 from .geometry.sampling import face_normals, sample_surface
+from .geometry.skinning import linear_blend
 from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, surface_edges, tidy_bones, unposed_points
-from .data.poses import arms_below
+from .data.poses import arms_below, arms_off_level, lowered_arms
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
 from .io import Mesh, Splats
 from .orientation import Reading, facing_turn, levelled, settled, turned, with_up
@@ -297,8 +298,9 @@ def reframed_rigs(character: Mesh | Splats, predictor: Predictor, options: RigOp
 def character_reading(character: Mesh | Splats, predictor: Predictor, options: RigOptions = RigOptions(),
                       clock: Clock | None = None) -> Reading:
     """The network's reading of a character, turned to face +Z and stood up where it came otherwise, its pelvis and
-    fingers inside the mesh, its spine on the line from the hips to the neck (`predict.on_spine_line`) (stages
-    sample, network, stand). One reading serves every weight source (`rig_reading`)."""
+    fingers inside the mesh, read again with its arms raised where they hang in a stance (`raised_reading`), its
+    spine on the line from the hips to the neck (`predict.on_spine_line`) (stages sample, network, stand). One
+    reading serves every weight source (`rig_reading`)."""
     clock = clock or Clock()
     rng = np.random.default_rng(options.seed)
     turn = facing_turn(character)
@@ -313,6 +315,7 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
     clock.lap("network")
     reading = settled(reading, predictor, search=not (options.upright or options.up))
     reading = with_joints_inside(arms_down_reading(levelled(reading, predictor) or reading, predictor), predictor)
+    reading = raised_reading(reading, predictor, options.seed)
     reading = replace(reading, pred=replace(reading.pred, heads=on_spine_line(reading.pred.heads, predictor.skeleton)))
     clock.lap("stand")
     return reading
@@ -338,6 +341,57 @@ def arms_down_reading(reading: Reading, predictor: Predictor) -> Reading:
         return reading
     return replace(reading, pred=down(reading.samples, reading.normals, reading.character.points, pool=reading.pool),
                    arms_down=True)
+
+
+RAISED_FROM, RAISED_UP_TO = 20.0, 55.0   # degrees below horizontal: a reading whose upper arms hang this far (their
+RAISED_SIDES = 20.0                     # mean; each side within RAISED_SIDES of the other: a stance, not a pose) is
+                                        # read again with them raised (`raised_reading`); lower, the fine stage reads
+                                        # them well as they are; steeper, raising tears the armpits (MODEL_CARD.md)
+RAISED_LEVEL = 15.0                     # the raised reading is kept only where it reads both upper arms within this
+                                        # of the T-pose's horizontal: where not, the first reading had them wrong
+
+
+def raised_reading(reading: Reading, predictor: Predictor, seed: int = 0) -> Reading:
+    """The reading of a character standing with its arms hung in a stance (an A-pose), read again by the fine stage
+    with its upper arms raised to horizontal by this reading's own joints and weights (`raised_arms`), and the
+    joints carried back by their bones' raise; the weights are the second reading's (each vertex's own). The fine
+    stage reads T-posed characters best: it reads the dev set's A-poses raised better than either network reads them
+    as they hang. Else, and where the second reading does not find the arms level (RAISED_LEVEL: the first had them
+    wrong), the reading as it is."""
+    pred, skeleton = reading.pred, predictor.skeleton
+    below = arms_below(skeleton, pred.heads)
+    if pred.weights is None or not RAISED_FROM <= below.mean() <= RAISED_UP_TO or abs(below[0] - below[1]) > RAISED_SIDES:
+        return reading
+    M = raised_arms(skeleton, pred.heads)                                   # (K, 4, 4) as read -> raised
+    character = reading.character
+    raised = with_points(character, linear_blend(character.points, pred.weights.astype(np.float64), M))
+    rng = np.random.default_rng(seed)
+    samples, normals = surface_samples(raised, predictor.n_points, rng)
+    pool = surface_samples(raised, predictor.n_pool, rng.spawn(1)[0]) if predictor.n_pool else None
+    again = with_joints_inside(Reading(raised, samples, normals, predictor(samples, normals, raised.points, pool=pool),
+                                       pool=pool), predictor)
+    if arms_off_level(skeleton, again.pred.heads) > RAISED_LEVEL:
+        return reading
+    back = np.linalg.inv(M)                                                 # raised -> as read, per bone
+    carried = lambda x: None if x is None else transforms.apply(back, x[:, None])[:, 0]
+    p = again.pred
+    return replace(reading, pred=replace(p, heads=carried(p.heads), tails=carried(p.tails), regressed=carried(p.regressed)),
+                   raised=True)
+
+
+def raised_arms(skeleton: Skeleton, heads: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) per-bone transforms that raise the upper arms of a body with joints ``heads`` (K, 3) to horizontal
+    in the frontal plane (`data.poses.lowered_arms` to 0°), each arm's subtree with it; the identity elsewhere."""
+    local = kinematics.local_transforms(transforms.compose(t=heads), skeleton.parents)
+    local[:, :3, :3] = lowered_arms(skeleton, heads, (0.0, 0.0))
+    return kinematics.global_transforms(local, skeleton.parents) @ np.linalg.inv(transforms.compose(t=heads))
+
+
+def with_points(character: Mesh | Splats, points: np.ndarray) -> Mesh | Splats:
+    """The character with its points moved to ``points`` (V, 3), normals dropped (they no longer hold)."""
+    if isinstance(character, Splats):
+        return replace(character, positions=points, normals=None)
+    return replace(character, vertices=points, normals=None)
 
 
 def with_joints_inside(reading: Reading, predictor: Predictor) -> Reading:
@@ -394,7 +448,7 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
     if reading.facing_doubt:
         report["warnings"].append(FACING_DOUBT)
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(reading.angle, 1),
-                  levelled_deg=round(reading.level, 1), arms_down=reading.arms_down,
+                  levelled_deg=round(reading.level, 1), arms_down=reading.arms_down, arms_raised=reading.raised,
                   turned_sideways=reading.sideways, turned_around=reading.around, timings=clock.timings)
     return RiggedCharacter(rest_character, rig, report, options.influences)
 

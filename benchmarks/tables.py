@@ -43,13 +43,15 @@ def synthetic_samples(seed: int, n: int, config):
     return (sample_at(source, seed, i, config) for i in range(n))
 
 
-def synthetic_meshes(seed: int, n: int, predictor):
+def synthetic_meshes(seed: int, n: int, predictor, **config):
     """(name, mesh, sample) of the first ``n`` held-out synthetic characters of data seed ``seed`` as rigged meshes
-    (one part, metres), in the data engine's poses and its shares of chibi, short-legged and animal-part bodies."""
+    (one part, metres), in the data engine's poses and its shares of chibi, short-legged and animal-part bodies;
+    ``config``: other `SampleConfig` fields (``stance=1.0, rest_fraction=0.0``: every one standing in a stance)."""
     from animatable.data.synthetic import SampleConfig
     from animatable.io import Frame, Material, Mesh
 
-    cfg = SampleConfig(n_points=predictor.n_points, n_queries=16, chibi=0.3, short_legged=0.25, animal_parts=0.3, mesh=True)
+    cfg = SampleConfig(n_points=predictor.n_points, n_queries=16, chibi=0.3, short_legged=0.25, animal_parts=0.3,
+                       mesh=True, **config)
     for i, smp in enumerate(synthetic_samples(seed, n, cfg)):
         v, f = smp["vertices"].astype(np.float64), smp["faces"]
         mesh = Mesh.one_part(v, f, Frame(f"synthetic_{seed}_{i}", "glb", unit="m"), materials=(Material(name="body"),))

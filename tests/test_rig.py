@@ -1356,3 +1356,98 @@ def test_a_robot_in_an_a_pose_whose_arms_the_fine_stage_reads_level_is_read_by_t
         truth = transforms.apply(M, body.heads[:, None])[:, 0]
         err = np.linalg.norm(rigged.posed_heads() - truth, axis=1)[mask & ~sk.fingers].mean() / np.ptp(body.vertices[:, 1])
         assert rigged.report["arms_down"] and err < 0.075, err
+
+
+def test_raised_arms_level_hung_upper_arms_and_leave_the_rest_of_the_body_alone(capsule_body):
+    from animatable.data.poses import arms_below, arms_off_level, lowered_arms
+    from animatable.data.synthetic import pose_transforms
+    from animatable.rigging import raised_arms
+
+    body = capsule_body
+    sk = body.skeleton
+    posed = lambda below: transforms.apply(pose_transforms(body, lowered_arms(sk, body.heads, below)),
+                                           body.heads[:, None])[:, 0]
+    hung = posed((40.0, 50.0))
+    M = raised_arms(sk, hung)
+    raised = transforms.apply(M, hung[:, None])[:, 0]
+    assert np.allclose(arms_below(sk, hung), (40.0, 50.0), atol=0.5)
+    assert np.allclose(arms_below(sk, raised), 0.0, atol=1e-6)
+    assert np.allclose(raised, posed((0.0, 0.0)), atol=1e-6)                # the body with its arms hung level
+    level_rest = arms_off_level(sk, posed((0.0, 0.0)))               # the capsule's upper arms: 7.5° off ±X, in depth
+    assert 5.0 < level_rest < 10.0 and np.isclose(arms_off_level(sk, hung), 50.0, atol=1.0)   # 50° down the furthest
+    moved = np.flatnonzero(~np.isclose(M, np.eye(4)).all(axis=(1, 2)))
+    arms = {n for n in sk.names if any(b in n for b in ("Arm", "Hand"))}
+    assert moved.size and {sk.names[k] for k in moved} <= arms             # only the arms' bones turn
+
+
+def test_a_stance_is_read_again_with_its_arms_raised_and_the_joints_carried_back(capsule, capsule_body):
+    """Arms hung 45° are raised by the first reading's joints and weights and read again; the second reading's
+    joints (read on the raised character) come back by each bone's raise. Arms a pose holds apart, or hung outside
+    the stance range, are not read again, and a second reading that does not find the arms level is not kept."""
+    from animatable.data.poses import lowered_arms
+    from animatable.data.synthetic import pose_transforms
+    from animatable.orientation import Reading
+    from animatable.predict import Prediction
+    from animatable.geometry.skinning import linear_blend
+    from animatable.rigging import raised_arms, raised_reading
+
+    mesh, body = capsule[0], capsule_body
+    sk = body.skeleton
+    hung = lambda left, right: transforms.apply(pose_transforms(body, lowered_arms(sk, body.heads, (left, right))),
+                                                body.heads[:, None])[:, 0]
+    weights = body.weights.astype(np.float32)
+    prediction = lambda heads: Prediction(heads, heads, np.tile(np.eye(3), (sk.n_bones, 1, 1)), weights,
+                                          np.zeros(sk.n_bones))
+
+    class StandIn:                                              # the fine stage: answers with fixed heads, counts calls
+        n_points, n_pool, skeleton = 512, 0, sk
+
+        def __init__(self, heads):
+            self.heads, self.calls = heads, 0
+
+        def __call__(self, samples, normals, queries, pool=None):
+            self.calls += 1
+            return prediction(self.heads)
+
+    def read(left, right, second_heads):
+        first = hung(left, right)
+        posed = replace(mesh, vertices=linear_blend(mesh.vertices, body.weights.astype(np.float64),
+                                                    pose_transforms(body, lowered_arms(sk, body.heads, (left, right)))))
+        reader = StandIn(second_heads)
+        done = raised_reading(Reading(posed, posed.vertices[::4], np.zeros_like(posed.vertices[::4]), prediction(first)),
+                              reader)
+        return first, done, reader.calls
+
+    level = hung(0.0, 0.0) + [0.0, 0.0, 0.01]                 # the second reading: the arms level, a little forward
+    first, done, calls = read(45.0, 45.0, level)
+    back = transforms.apply(np.linalg.inv(raised_arms(sk, first)), level[:, None])[:, 0]
+    kept = ~sk.fingers & (np.array(sk.names) != "mixamorig:Hips")   # the joints `with_joints_inside` leaves be
+    assert calls == 1 and done.raised and np.allclose(done.pred.heads[kept], back[kept])
+    assert np.allclose(np.linalg.norm(done.pred.heads - first, axis=1)[kept], 0.01)  # carried back onto the hung arms
+    for left, right in ((10.0, 10.0), (70.0, 70.0), (20.0, 60.0)):            # near a T-pose; arms down; a pose
+        _, done, calls = read(left, right, level)
+        assert calls == 0 and not done.raised
+    _, done, calls = read(45.0, 45.0, hung(45.0, 45.0))                        # the second reading finds them hung
+    assert calls == 1 and not done.raised and np.allclose(done.pred.heads, hung(45.0, 45.0))
+
+
+def test_dev_characters_in_an_a_pose_are_read_again_with_their_arms_raised():
+    """The eval's A-pose input (arms hung 45°) of two stylised characters never trained on: both networks read them
+    hung worse than T-posed (the cyberpunk character 5.6 % of the height, the platformer 6.6); raised and read again
+    3.5 and 3.4 (`animatable eval`)."""
+    from conftest import shared_glob
+    from animatable.cli import stance_note
+    from animatable.data.real import standard_body
+    from animatable.eval.evaluate import character_rng, eval_inputs
+
+    sk = load_skeleton("standard")
+    paths = [p for name in ("quaternius_cyberpunk_character", "quaternius_platformer_character")
+             for p in shared_glob(f"characters/humanoid/{name}.glb")] or pytest.skip("not in the dev set")
+    for path in paths:
+        mesh = read_character(path)
+        body, mask = standard_body(mesh, sk)
+        a_pose, heads, _ = eval_inputs(replace(mesh, rig=None), body, character_rng(path.stem))[0]["A-pose"]
+        rigged = animatable.rig(a_pose)
+        err = np.linalg.norm(rigged.posed_heads() - heads, axis=1)[mask & ~sk.fingers].mean() / np.ptp(body.vertices[:, 1])
+        assert rigged.report["arms_raised"] and err < 0.045, (path.name, err)
+        assert "read again with its arms raised" in stance_note(rigged.report)         # the CLI says so

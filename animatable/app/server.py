@@ -49,7 +49,7 @@ def run_job(job: Job, models) -> None:
         mesh, weights = splat_crosses(result.character, result.rig.weights)
         write_glb(job.folder / "view.glb", mesh, replace(result.rig, weights=weights))
     job.stages.append(["write", round(time.perf_counter() - start, 3)])
-    job.report = {k: result.report[k] for k in ("bones", "warnings", "regions", "confidence", "vertices", "kind", "turned_deg", "pedestal", "arms_down")}
+    job.report = {k: result.report[k] for k in ("bones", "warnings", "regions", "confidence", "vertices", "kind", "turned_deg", "pedestal", "arms_down", "arms_raised")}
 
 
 def splat_crosses(splats, weights: np.ndarray):

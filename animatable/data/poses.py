@@ -75,6 +75,13 @@ def arms_below(skeleton: Skeleton, heads: np.ndarray) -> np.ndarray:
                      for sign, arm, fore in arm_bones(skeleton)])
 
 
+def arms_off_level(skeleton: Skeleton, heads: np.ndarray) -> float:
+    """Degrees the upper arm furthest from the T-pose's horizontal (+X for the left, -X for the right) points away
+    from it, from head to the forearm's head, for bone heads (K, 3) of a character standing on +Y."""
+    return max(float(np.degrees(np.arccos(np.clip(sign * (heads[fore, 0] - heads[arm, 0]) / np.linalg.norm(heads[fore] - heads[arm]),
+                                                  -1.0, 1.0)))) for sign, arm, fore in arm_bones(skeleton))
+
+
 def lowered_arms(skeleton: Skeleton, heads: np.ndarray, below: tuple[float, float],
                  forward: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """(K, 3, 3) local rotations that hang the upper arms of a body with rest heads ``heads`` (K, 3) ``below``

@@ -115,6 +115,9 @@ function showReport(job) {
   if (job.report.arms_down) {                               // arms hanging: read again by the arms-down network
     notes.push("<li>read again with its arms down, by the network trained on such stances</li>");
   }
+  if (job.report.arms_raised) {                             // an A-pose: read again with its arms raised to a T-pose
+    notes.push("<li>read again with its arms raised, as the network reads a T-pose best</li>");
+  }
   if (job.report.pedestal) {                                // it stood on a base: left out of the reading
     notes.push(`<li>its base (${job.report.pedestal} vertices) bound to a joint of its own, “base”, that no motion moves</li>`);
   }
