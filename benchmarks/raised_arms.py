@@ -7,7 +7,6 @@ stances (`data.poses.stance_pose`, seed 50,000; the arms-down network was traine
     .venv/bin/python benchmarks/raised_arms.py [--seeds 2] [--synthetic 40]
 """
 
-import argparse
 import platform
 from dataclasses import replace
 from pathlib import Path
@@ -20,7 +19,7 @@ from animatable.data.poses import lowered_arms
 from animatable.eval.evaluate import character_rng, eval_inputs, posed_as
 from animatable.geometry import transforms
 from animatable.pipeline import load_predictor
-from tables import DEV_SET, TRAINED_NOTE, dev_bodies, mean_groups, synthetic_meshes, write_results
+from tables import TRAINED_NOTE, dev_and_synthetic_parser, dev_bodies, mean_groups, synthetic_meshes, write_results
 
 ANGLES = (0, 20, 45, 60, 75)
 SYNTHETIC_SEED = 50_000
@@ -53,11 +52,7 @@ def dev_rows(folder: Path, predictor, seeds: int):
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--data", type=Path, default=DEV_SET)
-    parser.add_argument("--seeds", type=int, default=2, help="pose seeds of the dev set's posed inputs")
-    parser.add_argument("--synthetic", type=int, default=40, help="held-out synthetic characters in stances (needs anny)")
-    args = parser.parse_args()
+    args = dev_and_synthetic_parser(2, "held-out synthetic characters in stances (needs anny)").parse_args()
     torch.set_num_threads(2)
     predictor = load_predictor()
     trained = set(predictor.model.trained_on)

@@ -7,7 +7,6 @@ network's own spine joints and with them on the line: the dev set's humanoids as
     .venv/bin/python benchmarks/spine_line.py [--seeds 3] [--synthetic 40]
 """
 
-import argparse
 import platform
 from dataclasses import replace
 from pathlib import Path
@@ -22,7 +21,7 @@ from animatable.eval.evaluate import character_rng, eval_inputs
 from animatable.io import read_character
 from animatable.pipeline import load_predictor
 from animatable.rigging import surest_rig
-from tables import DEV_SET, TRAINED_NOTE, mean_groups, synthetic_meshes, synthetic_samples, write_results
+from tables import TRAINED_NOTE, dev_and_synthetic_parser, mean_groups, synthetic_meshes, synthetic_samples, write_results
 
 READINGS = {"network's spine joints": {}, "on the line (shipped)": predict.SPINE_LINE}
 
@@ -69,11 +68,7 @@ def dev_rows(folder: Path, predictor, seeds: int):
 
 
 def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--data", type=Path, default=DEV_SET)
-    parser.add_argument("--seeds", type=int, default=3, help="pose seeds of the dev set's posed inputs")
-    parser.add_argument("--synthetic", type=int, default=40, help="held-out synthetic characters per seed (needs anny)")
-    args = parser.parse_args()
+    args = dev_and_synthetic_parser(3, "held-out synthetic characters per seed (needs anny)").parse_args()
     torch.set_num_threads(2)
     predictor = load_predictor()
     shares = training_shares(predictor.skeleton, args.synthetic)

@@ -35,6 +35,16 @@ def character_parser(seed: int, seed_help: str | None = None) -> argparse.Argume
     return parser
 
 
+def dev_and_synthetic_parser(seeds: int, synthetic_help: str) -> argparse.ArgumentParser:
+    """The options of the benchmarks that rig the dev set's eval inputs and held-out synthetic characters: --data,
+    --seeds (pose seeds of the posed inputs, default ``seeds``), --synthetic (how many, 40)."""
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--data", type=Path, default=DEV_SET)
+    parser.add_argument("--seeds", type=int, default=seeds, help="pose seeds of the dev set's posed inputs")
+    parser.add_argument("--synthetic", type=int, default=40, help=synthetic_help)
+    return parser
+
+
 def synthetic_samples(seed: int, n: int, config):
     """The first ``n`` held-out synthetic samples of data seed ``seed`` (`data.shards.sample_at`; needs anny)."""
     from animatable.data.shards import AnnySource, sample_at
