@@ -382,9 +382,7 @@ def raised_reading(reading: Reading, predictor: Predictor, seed: int = 0) -> Rea
 def raised_arms(skeleton: Skeleton, heads: np.ndarray) -> np.ndarray:
     """(K, 4, 4) per-bone transforms that raise the upper arms of a body with joints ``heads`` (K, 3) to horizontal
     in the frontal plane (`data.poses.lowered_arms` to 0°), each arm's subtree with it; the identity elsewhere."""
-    local = kinematics.local_transforms(transforms.compose(t=heads), skeleton.parents)
-    local[:, :3, :3] = lowered_arms(skeleton, heads, (0.0, 0.0))
-    return kinematics.global_transforms(local, skeleton.parents) @ np.linalg.inv(transforms.compose(t=heads))
+    return kinematics.turned_about_heads(heads, skeleton.parents, lowered_arms(skeleton, heads, (0.0, 0.0)))
 
 
 def with_points(character: Mesh | Splats, points: np.ndarray) -> Mesh | Splats:

@@ -13,7 +13,7 @@ from ..geometry.sampling import face_normals, interpolate, sample_surface
 from ..geometry.skinning import linear_blend
 from ..skeleton import load_skeleton
 from .accessories import animal_parts, chain_tubes, dressed, mittens, segmented
-from .bodies import Body, long_armed, on_the_floor, random_bone_scales, rest_local, shifted_joints, stylised
+from .bodies import Body, long_armed, on_the_floor, random_bone_scales, shifted_joints, stylised
 from .poses import PoseLibrary, random_pose, stance_pose
 
 
@@ -43,10 +43,7 @@ class SampleConfig:
 
 def pose_transforms(body: Body, R: np.ndarray) -> np.ndarray:
     """(K, 4, 4) skinning transforms (rest -> posed) for local rotations R (K, 3, 3) about the rest heads."""
-    local = rest_local(body)
-    local[:, :3, :3] = R
-    world = kinematics.global_transforms(local, body.skeleton.parents)
-    return world @ np.linalg.inv(transforms.compose(t=body.heads))
+    return kinematics.turned_about_heads(body.heads, body.skeleton.parents, R)
 
 
 def posed_sample(body: Body, R: np.ndarray, rng: np.random.Generator, config: SampleConfig,

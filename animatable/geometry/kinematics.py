@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import Tensor
 
+from . import transforms
 from .rotations import array_api
 
 
@@ -25,3 +27,11 @@ def local_transforms(world: Tensor, parents) -> Tensor:
     roots = torch.as_tensor([int(p) < 0 for p in parents])
     return torch.where(roots[:, None, None], world, rel)
 
+
+def turned_about_heads(heads: np.ndarray, parents, R: np.ndarray) -> np.ndarray:
+    """(K, 4, 4) skinning transforms (rest -> posed) of a skeleton with rest heads (K, 3) and no rest rotations
+    (each joint a pure offset from its parent's head), turned by joint-local rotations R (K, 3, 3) about them."""
+    rest = transforms.compose(t=heads)                                      # (K, 4, 4)
+    local = local_transforms(rest, parents)
+    local[:, :3, :3] = R
+    return global_transforms(local, parents) @ np.linalg.inv(rest)
