@@ -141,9 +141,7 @@ class Predictor:
         m = self.model
         if m.weights is None:
             queries = None
-        centre, scale = unit_frame(points, self.frame)
-        unit = (points - centre) / scale
-        idx = latent_indices(unit, m.cfg.n_latents)
+        centre, scale, unit, idx = self._framed(points)
         if queries is not None and anchors is None:
             anchors = decoded_rows(len(queries))                                    # (A,) decoded queries
         first, context = None, self._context(unit, normals)
@@ -173,10 +171,16 @@ class Predictor:
     def quick_heads(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
         """(K, 3) bone heads, input frame, of one plain pass over the samples (N, 3) with normals (N, 3): no hand
         samples, no weights, no read-off (about half the cost of a reading: a look for a gate)."""
+        centre, scale, unit, idx = self._framed(points)
+        bones = self._bones(self._latents(self._context(unit, normals), idx))[0]
+        return bones[:, 0] * scale + centre
+
+    def _framed(self, points: np.ndarray) -> tuple:
+        """The unit frame of samples (N, 3) (`frame`): its centre (3,) and scale, the samples in it (N, 3), and the
+        latent indices (M,) into them."""
         centre, scale = unit_frame(points, self.frame)
         unit = (points - centre) / scale
-        bones = self._bones(self._latents(self._context(unit, normals), latent_indices(unit, self.model.cfg.n_latents)))[0]
-        return bones[:, 0] * scale + centre
+        return centre, scale, unit, latent_indices(unit, self.model.cfg.n_latents)
 
     @property
     def n_pool(self) -> int:
