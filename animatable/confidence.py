@@ -31,7 +31,7 @@ def stance_warnings(character, skeleton: Skeleton, heads: np.ndarray, spread: np
     """(warnings that the input is not one humanoid standing up and facing +Z, the whole body's confidence, whether
     it reads as a biped at all) for predicted heads (K, 3) with the mirror passes' spread (K,)."""
     body = body_confidence(spread, samples, skeleton)
-    warnings = shape_warnings(samples, heads, [n.split(":")[-1] for n in skeleton.names])
+    warnings = shape_warnings(samples, heads, list(skeleton.bare_names))
     extent = np.ptp(samples, axis=0)
     biped = not (extent[2] > MAX_DEPTH * extent[1] or body < NOT_BIPED
                  or (body < NOT_BIPED_INSIDE and inside_share(character, heads, skeleton) < 0.3))
@@ -58,7 +58,7 @@ def bone_confidence(spread: np.ndarray, samples: np.ndarray) -> np.ndarray:
 
 def region_confidence(confidence: np.ndarray, skeleton: Skeleton) -> dict[str, float]:
     """Mean confidence of each body region (`REGIONS`) and of each hand's fingers."""
-    short = [n.split(":")[-1] for n in skeleton.names]
+    short = skeleton.bare_names
     regions = {r: float(np.mean([confidence[short.index(b)] for b in members if b in short])) for r, members in REGIONS.items()}
     for side in ("Left", "Right"):
         fingers = [k for k, n in enumerate(short) if skeleton.fingers[k] and n.startswith(side)]

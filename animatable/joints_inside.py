@@ -42,7 +42,7 @@ def joints_inside(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray, f
 def lifted_pelvis(heads: np.ndarray, skeleton: Skeleton, vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """(K, 3) heads with the hips and thighs that lie outside the mesh (vertices (V, 3), faces (F, 3)) raised into
     it; the other joints, and skeletons without these bones, unchanged."""
-    bare = {n.split(":")[-1]: k for k, n in enumerate(skeleton.names)}
+    bare = {n: k for k, n in enumerate(skeleton.bare_names)}
     if not {HIPS, NECK, *THIGHS} <= bare.keys():
         return heads
     rows = [bare[HIPS]] + [bare[t] for t in THIGHS]

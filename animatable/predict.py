@@ -298,8 +298,8 @@ def read_off_shares(skeleton: Skeleton) -> np.ndarray:
     """(K,) how far each joint moves from the network's to the one read off the weights: 0 for NETWORK_JOINTS,
     READ_OFF_SHARE by bone, else 1."""
     plain = sideless_names(skeleton)
-    return np.array([0.0 if n.split(":")[-1] in NETWORK_JOINTS else READ_OFF_SHARE.get(b, 1.0)
-                     for n, b in zip(skeleton.names, plain)])
+    return np.array([0.0 if n in NETWORK_JOINTS else READ_OFF_SHARE.get(b, 1.0)
+                     for n, b in zip(skeleton.bare_names, plain)])
 
 
 def joint_shares(shares: np.ndarray, network: np.ndarray, read: np.ndarray, size) -> np.ndarray:
@@ -313,7 +313,7 @@ def joint_shares(shares: np.ndarray, network: np.ndarray, read: np.ndarray, size
 def on_spine_line(heads: np.ndarray, skeleton: Skeleton) -> np.ndarray:
     """(K, 3) heads with the joints between the hips and the neck (SPINE_LINE) on the straight line from the hips'
     head to the neck's, each at its share of the way; a skeleton without those bones comes back as it is."""
-    short = [n.split(":")[-1] for n in skeleton.names]
+    short = skeleton.bare_names
     if not {"Hips", "Neck", *SPINE_LINE} <= set(short):
         return heads
     hips, neck = heads[short.index("Hips")], heads[short.index("Neck")]

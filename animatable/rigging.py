@@ -146,6 +146,15 @@ def surface_samples(character: Mesh | Splats, n: int, rng: np.random.Generator) 
     return pool[rng.choice(len(pool), n, replace=len(pool) < n)], np.zeros((n, 3))
 
 
+def reading_samples(character: Mesh | Splats, predictor: Predictor, rng: np.random.Generator):
+    """The surface samples (N, 3), normals (N, 3) and hand samples' pool (`Predictor.n_pool`; None without) that
+    ``predictor`` reads of the character (`surface_samples`). The pool comes from a generator of its own, so the
+    samples are the same with it or without."""
+    samples, normals = surface_samples(character, predictor.n_points, rng)
+    pool = surface_samples(character, predictor.n_pool, rng.spawn(1)[0]) if predictor.n_pool else None
+    return samples, normals, pool
+
+
 MIN_OPACITY = 0.1       # splats fainter than this are not shown to the network (they still get weights)
 
 
@@ -306,9 +315,7 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
     turn = facing_turn(character)
     if not np.array_equal(turn, np.eye(4)):
         character = turned(character, turn)
-    samples, normals = surface_samples(character, predictor.n_points, rng)
-    # the hand samples' pool comes from a generator of its own, so the samples are the same with it or without
-    pool = surface_samples(character, predictor.n_pool, rng.spawn(1)[0]) if predictor.n_pool else None
+    samples, normals, pool = reading_samples(character, predictor, rng)
     clock.lap("sample")
     reading = Reading(character, samples, normals, predictor(samples, normals, character.points, pool=pool), turn=turn,
                       pool=pool)
@@ -365,9 +372,7 @@ def raised_reading(reading: Reading, predictor: Predictor, seed: int = 0) -> Rea
     M = raised_arms(skeleton, pred.heads)                                   # (K, 4, 4) as read -> raised
     character = reading.character
     raised = with_points(character, linear_blend(character.points, pred.weights.astype(np.float64), M))
-    rng = np.random.default_rng(seed)
-    samples, normals = surface_samples(raised, predictor.n_points, rng)
-    pool = surface_samples(raised, predictor.n_pool, rng.spawn(1)[0]) if predictor.n_pool else None
+    samples, normals, pool = reading_samples(raised, predictor, np.random.default_rng(seed))
     again = with_joints_inside(Reading(raised, samples, normals, predictor(samples, normals, raised.points, pool=pool),
                                        pool=pool), predictor)
     if arms_off_level(skeleton, again.pred.heads) > RAISED_LEVEL:
@@ -453,7 +458,7 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
 
 def t_pose_bones(skeleton: Skeleton) -> np.ndarray:
     """(K,) bool, the bones a T-pose fixes whatever the input's stance: upper arms, forearms and hands."""
-    return np.array([n.split(":")[-1] in ARM_BONES for n in skeleton.names])
+    return np.array([n in ARM_BONES for n in skeleton.bare_names])
 
 
 ARM_BONES = {f"{side}{b}" for side in ("Left", "Right") for b in ("Arm", "ForeArm", "Hand")}

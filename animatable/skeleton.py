@@ -47,6 +47,11 @@ class Skeleton:
         return self._index[name]
 
     @cached_property
+    def bare_names(self) -> tuple[str, ...]:
+        """(K,) the bone names without their namespace ("mixamorig:Hips" -> "Hips")."""
+        return tuple(n.split(":")[-1] for n in self.names)
+
+    @cached_property
     def _index(self) -> dict[str, int]:
         return {n: i for i, n in enumerate(self.names)}
 

@@ -182,3 +182,9 @@ def test_names_alone_read_the_dev_set_as_its_own_joint_maps_do():
         rig = read_character(path).rig
         read = {k: rig.names[j] for k, j in joints_by_bone(rig.standard_names(), skeleton).items()}
         assert read == truth, path.stem
+
+
+def test_bare_names_drop_the_namespace_and_keep_the_order():
+    s = load_skeleton("standard")
+    assert len(s.bare_names) == s.n_bones and s.bare_names[s.index("mixamorig:LeftHandIndex1")] == "LeftHandIndex1"
+    assert all(":" not in n and full.endswith(n) for n, full in zip(s.bare_names, s.names))
