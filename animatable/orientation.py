@@ -70,6 +70,13 @@ LEVEL_FROM = 8.0        # degrees: a body axis (`body_axis`) leaning less than t
 LEVEL_UP_TO = 35.0      # degrees: a body axis leaning further is not levelled: beyond a file's tilt or a quarter turn's
                         # rest, it is a quadruped's (the dev set's read at 35-45°) or a misreading (the eagle, stood on
                         # its side by the turn search, 71°)
+FLAT_SLAB, FLOOR_SLAB = 0.005, 0.03  # shares of the height: a floor's flatness (`flatness`) is the share of the
+                        # samples in the lowest FLOOR_SLAB that lie in the lowest FLAT_SLAB
+FLAT_FLOOR = 0.35       # a character standing on a bottom this flat is on its feet: soles and shoes are flat (the dev
+                        # set's rest and A-pose inputs 0.27-0.67 over sample draws 0-3, their tops 0.07-0.44; a ball's
+                        # is 1/6), so a turn that would stand it on a bottom FLATTER times rounder is not tried
+                        # (`lifts_floor`): the chibi platformer, its huge head read surer upside down
+FLATTER = 2.0
 HEAD_END = ("Head", "Neck")     # the body axis (`body_axis`) runs to these bones' weighted points from the legs' (FEET_END)
 FEET_END = tuple(f"{side}{b}" for side in ("Left", "Right") for b in ("UpLeg", "Leg", "Foot", "ToeBase"))
 
@@ -266,8 +273,11 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     order = order[gain[order] >= (TURN_MARGIN if warnings else QUIET_MARGIN)]  # turns worth reading, surest first
     tries = np.concatenate([order[:1], order[1:][about_up[order[1:]]]])[:TURN_TRIES]  # then only about the up axis
     centre = unit_frame(samples)[0]
+    surface = samples if reading.pool is None else np.concatenate([samples, reading.pool[0]])   # (N + P, 3)
     for k in tries:
         R = turns[k]
+        if lifts_floor(surface, R):
+            continue
         around = bool(np.allclose(R, HALF_TURN))                               # it faced away: no stand-up angle
         up = reading.read_turned(transforms.about(R, centre), predictor, around=around,
                                  angle=0.0 if around else float(rotation_angle(R)),
@@ -282,6 +292,31 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
             if not warned and body >= floor and limbs and legs_apart(stood.pred.heads, predictor.skeleton):
                 return stood
     return None
+
+
+def flatness(points: np.ndarray, up: np.ndarray) -> float:
+    """How flat the bottom of the points (N, 3) is along the unit ``up`` (3,): the share of those within FLOOR_SLAB
+    of the height above the lowest (a low quantile: one stray point is not a floor) that lie within FLAT_SLAB of it.
+    A flat sole puts most of its points in the thin slab; a rounded bottom (a head's crown: 1/6 for a ball) few."""
+    y = points @ up
+    low, height = np.quantile(y, 0.0005), float(np.ptp(y)) or 1.0
+    under = y - low
+    return float((under < FLAT_SLAB * height).sum() / max(int((under < FLOOR_SLAB * height).sum()), 1))
+
+
+def lifts_floor(points: np.ndarray, R: np.ndarray) -> bool:
+    """Whether the turn R (3, 3) would turn over (its up to within 60° of down) a character whose points (N, 3)
+    stand on a flat floor (FLAT_FLOOR: on its feet, as a file comes) and stand it on a top FLATTER times rounder:
+    on its head. The weights of a huge-headed chibi read surer that way (the dev set's platformer at 0.8-0.9 nats
+    against 1.7-1.9 upright, sample draws 1-3 of its A-pose); its soles say otherwise. A character standing on its
+    head stands on a rounded bottom and is stood up as before. Turns that only tip it over are not judged: a
+    lying character's bottom can be as flat (the dev set's posed zombie lying on its side, on its arm: 0.44)."""
+    up = np.array([0.0, 1.0, 0.0])
+    top = R.T @ up                                                          # (3,) what the turn stands upward
+    if top[1] > -0.5:
+        return False
+    on = flatness(points, up)
+    return on >= FLAT_FLOOR and on >= FLATTER * flatness(points, top)
 
 
 def deeper_than_wide(points: np.ndarray) -> bool:

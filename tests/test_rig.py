@@ -442,6 +442,46 @@ def test_a_tilted_character_is_levelled_and_opens_as_it_leans(tmp_path):
     assert stance_note(rigged.report) == f"; levelled ({rigged.report['levelled_deg']:.0f}°)"
 
 
+def test_a_turn_that_would_stand_a_character_on_its_head_off_flat_soles_is_not_taken():
+    """`orientation.flatness`: a flat sole puts most of the lowest points in the thinnest slab, a ball's crown a
+    sixth of them (its cap's area grows with its depth). `lifts_floor` refuses a turn over from a flat bottom onto a
+    rounded top, not the other way, nor a turn about the up axis or one that lays it down."""
+    from animatable.orientation import FLAT_SLAB, FLOOR_SLAB, HALF_TURN, flatness, lifts_floor
+    rng = np.random.default_rng(0)
+    ball = rng.normal(size=(200_000, 3))
+    ball /= np.linalg.norm(ball, axis=1, keepdims=True)
+    up = np.array([0.0, 1.0, 0.0])
+    assert flatness(ball, up) == pytest.approx(FLAT_SLAB / FLOOR_SLAB, abs=0.02)
+    sole = np.c_[rng.uniform(-0.3, 0.3, 20_000), np.zeros(20_000), rng.uniform(-0.5, 0.5, 20_000)]  # a flat box foot
+    side = np.c_[rng.uniform(-0.3, 0.3, 20_000), rng.uniform(0.0, 0.4, 20_000), np.full(20_000, 0.5)]
+    chibi = np.concatenate([sole, side, 0.8 * ball + [0.0, 2.2, 0.0]])       # feet below a huge head
+    assert flatness(chibi, up) > 0.5
+    upside_down = axis_angle_to_matrix(np.array([np.pi, 0.0, 0.0]))
+    assert lifts_floor(chibi, upside_down)                                    # off its soles onto its crown: refused
+    assert not lifts_floor(chibi @ upside_down.T, upside_down)               # on its head: stood up as before
+    assert not lifts_floor(chibi, HALF_TURN)                                  # about the up axis: the same floor
+    assert not lifts_floor(chibi, axis_angle_to_matrix(np.array([np.pi / 2, 0.0, 0.0])))  # laid down: not judged
+
+
+def test_the_chibi_platformer_in_an_a_pose_is_not_stood_on_its_head():
+    """The platformer's huge head reads surer upside down (0.8-0.9 nats against 1.7-1.9) over the A-pose input's
+    sample draws 1-3, which the turn search took (45 % of the height); its flat soles keep it standing."""
+    from conftest import shared_glob
+    from animatable.data.real import standard_body
+    from animatable.eval.evaluate import character_rng, eval_inputs
+    from animatable.pipeline import load_predictor
+    from animatable.rigging import RigOptions, surest_rig
+
+    sk = load_skeleton("standard")
+    paths = shared_glob("characters/humanoid/quaternius_platformer_character.glb") or pytest.skip("not in the dev set")
+    mesh = read_character(paths[0])
+    body, mask = standard_body(mesh, sk)
+    a_pose, heads, _ = eval_inputs(replace(mesh, rig=None), body, character_rng(paths[0].stem))[0]["A-pose"]
+    _, rigged = surest_rig(a_pose, load_predictor(), RigOptions(seed=1))
+    err = np.linalg.norm(rigged.posed_heads()[:sk.n_bones] - heads, axis=1)[mask & ~sk.fingers].mean()
+    assert rigged.report["turned_deg"] == 0 and err < 0.06 * np.ptp(body.vertices[:, 1]), err
+
+
 def test_a_lying_character_tilted_off_a_quarter_turn_is_stood_up_and_levelled():
     """The turn search's quarter turns leave the rest of a tilt, which levelling (`orientation.levelled`) undoes:
     the sample on its back with its head raised 15° stands up by a quarter turn and 15° more."""
