@@ -77,6 +77,9 @@ FLAT_FLOOR = 0.35       # a character standing on a bottom this flat is on its f
                         # is 1/6), so a turn that would stand it on a bottom FLATTER times rounder is not tried
                         # (`lifts_floor`): the chibi platformer, its huge head read surer upside down
 FLATTER = 2.0
+FOOTPRINT = 0.1         # share of the height a floor spans across at the least: the dev set's standing rest inputs
+                        # 0.14-0.45 (both soles); an upside-down synthetic character on its fingertips 0.01, which read
+                        # flat (0.37) and was left on its head by the first version of this check (posed_orientation.py)
 HEAD_END = ("Head", "Neck")     # the body axis (`body_axis`) runs to these bones' weighted points from the legs' (FEET_END)
 FEET_END = tuple(f"{side}{b}" for side in ("Left", "Right") for b in ("UpLeg", "Leg", "Foot", "ToeBase"))
 
@@ -296,12 +299,17 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
 
 def flatness(points: np.ndarray, up: np.ndarray) -> float:
     """How flat the bottom of the points (N, 3) is along the unit ``up`` (3,): the share of those within FLOOR_SLAB
-    of the height above the lowest (a low quantile: one stray point is not a floor) that lie within FLAT_SLAB of it.
-    A flat sole puts most of its points in the thin slab; a rounded bottom (a head's crown: 1/6 for a ball) few."""
+    of the height above the lowest (a low quantile: one stray point is not a floor) that lie within FLAT_SLAB of it;
+    0 where those in FLAT_SLAB span less than FOOTPRINT of the height across (a fingertip or a nose is no floor). A
+    flat sole puts most of its points in the thin slab; a rounded bottom (a head's crown: 1/6 for a ball) few."""
     y = points @ up
     low, height = np.quantile(y, 0.0005), float(np.ptp(y)) or 1.0
     under = y - low
-    return float((under < FLAT_SLAB * height).sum() / max(int((under < FLOOR_SLAB * height).sum()), 1))
+    thin = under < FLAT_SLAB * height
+    across = points[thin] - np.outer(y[thin], up)                           # (T, 3) on the floor's plane
+    if not thin.any() or np.ptp(across, axis=0).max() < FOOTPRINT * height:
+        return 0.0
+    return float(thin.sum() / max(int((under < FLOOR_SLAB * height).sum()), 1))
 
 
 def lifts_floor(points: np.ndarray, R: np.ndarray) -> bool:

@@ -445,7 +445,8 @@ def test_a_tilted_character_is_levelled_and_opens_as_it_leans(tmp_path):
 def test_a_turn_that_would_stand_a_character_on_its_head_off_flat_soles_is_not_taken():
     """`orientation.flatness`: a flat sole puts most of the lowest points in the thinnest slab, a ball's crown a
     sixth of them (its cap's area grows with its depth). `lifts_floor` refuses a turn over from a flat bottom onto a
-    rounded top, not the other way, nor a turn about the up axis or one that lays it down."""
+    rounded top, not the other way, nor a turn about the up axis or one that lays it down. A bottom narrower than
+    FOOTPRINT is no floor."""
     from animatable.orientation import FLAT_SLAB, FLOOR_SLAB, HALF_TURN, flatness, lifts_floor
     rng = np.random.default_rng(0)
     ball = rng.normal(size=(200_000, 3))
@@ -461,6 +462,10 @@ def test_a_turn_that_would_stand_a_character_on_its_head_off_flat_soles_is_not_t
     assert not lifts_floor(chibi @ upside_down.T, upside_down)               # on its head: stood up as before
     assert not lifts_floor(chibi, HALF_TURN)                                  # about the up axis: the same floor
     assert not lifts_floor(chibi, axis_angle_to_matrix(np.array([np.pi / 2, 0.0, 0.0])))  # laid down: not judged
+    angle = rng.uniform(0, 2 * np.pi, 2_000)
+    tip = np.c_[0.01 * np.cos(angle), np.full(2_000, -0.9), 0.01 * np.sin(angle)]   # a rod's flat end under a ball
+    rod = tip + np.c_[np.zeros(2_000), rng.uniform(0.0, 0.1, 2_000), np.zeros(2_000)]
+    assert flatness(np.concatenate([0.8 * ball, tip, rod]), up) == 0.0        # flat, but no wider than a fingertip
 
 
 def test_the_chibi_platformer_in_an_a_pose_is_not_stood_on_its_head():
