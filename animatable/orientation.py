@@ -39,9 +39,13 @@ STANDING_ENTROPY = 1.0  # weights surer than this (mean entropy, nats) of a read
 SEARCHED_TURNS = QUARTER_TURNS[~np.isclose(np.trace(QUARTER_TURNS, axis1=1, axis2=2), 3)
                                & ~np.all(np.isclose(QUARTER_TURNS, HALF_TURN), axis=(1, 2))]
 SURE_FACING = 0.12      # toes reaching this far forward (share of the height) beyond the ankles: facing +Z, no check
-TOE_FORWARD, FOOT_FORWARD = 0.01, 0.005  # toes (the surface below the ankles) reaching less far forward than this
+TOE_FORWARD, FOOT_FORWARD = 0.025, 0.005  # toes (the surface below the ankles) reaching less far forward than this
                         # (share of the height) turned round say nothing for the turn (`facing_vote`); on the cue tables
-                        # (benchmarks/results/facing_cues_*.md) they cost no right turn with the fourth or fifth weights
+                        # (benchmarks/results/facing_cues_*.md) they cost no right turn with the fourth or fifth weights.
+                        # Toes 0.01 until the forty-fourth session: the cyberpunk character, its toes level with its
+                        # ankles, reads them 0.013-0.020 forward turned round with sample draws 3-5, and all three
+                        # cues sent its rest input to face away (22.6 %; benchmarks/results/rest_seeds.md); of the
+                        # characters facing away on the orientation network's cue tables the least toe reach is 0.029
 FACING_ENTROPY = 1.0    # weights less sure than this (mean entropy, nats) say nothing of the facing: no check,
                         # unless the quick look reads the character surer turned round and sure there (below
                         # QUICK_UNSURE): posed characters facing away read above it (the dev set's at 1.15-1.5 nats)

@@ -487,6 +487,18 @@ def test_the_chibi_platformer_in_an_a_pose_is_not_stood_on_its_head():
     assert rigged.report["turned_deg"] == 0 and err < 0.06 * np.ptp(body.vertices[:, 1]), err
 
 
+def test_the_cyberpunk_character_whose_toes_are_level_with_its_ankles_is_not_turned_round():
+    """Its toes reach 0.013-0.020 of the height forward turned round with sample draws 3-5, and all three facing cues
+    sent its rest input to face away (22.6 % of the height); toes short of TOE_FORWARD say nothing of the facing."""
+    from conftest import shared_glob
+    from animatable.pipeline import load_predictor
+    from animatable.rigging import RigOptions, surest_rig
+
+    paths = shared_glob("characters/humanoid/quaternius_cyberpunk_character.glb") or pytest.skip("not in the dev set")
+    _, rigged = surest_rig(replace(read_character(paths[0]), rig=None), load_predictor(), RigOptions(seed=3))
+    assert not rigged.report["turned_around"] and rigged.report["turned_deg"] == 0
+
+
 def test_a_lying_character_tilted_off_a_quarter_turn_is_stood_up_and_levelled():
     """The turn search's quarter turns leave the rest of a tilt, which levelling (`orientation.levelled`) undoes:
     the sample on its back with its head raised 15° stands up by a quarter turn and 15° more."""
@@ -1059,6 +1071,7 @@ def test_the_facing_check_reads_again_only_where_needed_and_turns_an_input_as_fi
     assert facing_vote(-0.013, 0.03, 0.568, 0.545, -0.004, 0.01) == (True, False)     # all three agree
     assert facing_vote(-0.013, 0.03, 0.568, 0.545, -0.004, 0.000, as_filed=False) == (True, True)  # stood up: no prior
     assert facing_vote(-0.013, 0.009, 0.568, 0.545, -0.004, 0.000, as_filed=False) == (False, True)
+    assert facing_vote(-0.013, 0.013, 0.549, 0.537, -0.006, 0.010) == (False, True)  # sample draw 3: toes short
     from animatable.skeleton import load_skeleton
 
     skeleton = load_skeleton("standard")
