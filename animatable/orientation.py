@@ -80,7 +80,7 @@ FLAT_FLOOR = 0.35       # a character standing on a bottom this flat is on its f
                         # set's rest and A-pose inputs 0.27-0.67 over sample draws 0-3, their tops 0.07-0.44; a ball's
                         # is 1/6), so a turn that would stand it on a bottom FLATTER times rounder is not tried
                         # (`lifts_floor`): the chibi platformer, its huge head read surer upside down
-FLATTER = 2.0
+FLATTER = 2.0           # ... and that many times flatter than the top a turn over would stand it on
 FOOTPRINT = 0.1         # share of the height a floor spans across at the least: the dev set's standing rest inputs
                         # 0.14-0.45 (both soles); an upside-down synthetic character on its fingertips 0.01, which read
                         # flat (0.37) and was left on its head by the first version of this check (posed_orientation.py)
@@ -265,7 +265,9 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     two ways); turned and upright inputs as before (fifth weights; benchmarks/results/facing.md, standing_turn.md,
     turn_tries_seed40000.md).
     A reading without warnings whose weights are surer than STANDING_ENTROPY stands up already: only the quarter
-    turns about the up axis are tried (it may stand sideways). Half the samples serve the search."""
+    turns about the up axis are tried (it may stand sideways). Half the samples serve the search. A turn that would
+    turn over a character standing on flat soles onto a rounder top (`lifts_floor`) is not read, and uses up its
+    try: the rigging and orientation networks both read the chibi platformer surer on its huge head."""
     character, samples, normals, pred = reading.character, reading.samples, reading.normals, reading.pred
     warnings, as_is, _ = stance_warnings(character, predictor.skeleton, pred.heads, pred.spread, samples)
     if not stance_in_question(warnings, as_is, samples):
