@@ -12,6 +12,7 @@ import numpy as np
 from .confidence import BODY_UNSURE, REGION_UNSURE, legs_apart, stance_warnings, weakest_region
 from .data.batches import unit_frame
 from .geometry import transforms
+from .geometry.pedestal import span
 from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle, rotation_between
 from .geometry.sampling import spread_subset
 from .io import Mesh, Splats
@@ -303,17 +304,17 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     return None
 
 
-def flatness(points: np.ndarray, up: np.ndarray) -> float:
-    """How flat the bottom of the points (N, 3) is along the unit ``up`` (3,): the share of those within FLOOR_SLAB
-    of the height above the lowest (a low quantile: one stray point is not a floor) that lie within FLAT_SLAB of it;
-    0 where those in FLAT_SLAB span less than FOOTPRINT of the height across (a fingertip or a nose is no floor). A
-    flat sole puts most of its points in the thin slab; a rounded bottom (a head's crown: 1/6 for a ball) few."""
-    y = points @ up
-    low, height = np.quantile(y, 0.0005), float(np.ptp(y)) or 1.0
-    under = y - low
+def flatness(points: np.ndarray) -> float:
+    """How flat the bottom of the points (N, 3) standing on +Y is: the share of those within FLOOR_SLAB of the
+    height above the lowest (a low quantile: one stray point is not a floor) that lie within FLAT_SLAB of it; 0
+    where those in FLAT_SLAB span less than FOOTPRINT of the height across (`geometry.pedestal.span`: a fingertip or
+    a nose is no floor). A flat sole puts most of its points in the thin slab; a rounded bottom (a head's crown: 1/6
+    for a ball) few."""
+    y = points[:, 1]
+    height = float(np.ptp(y)) or 1.0
+    under = y - np.quantile(y, 0.0005)
     thin = under < FLAT_SLAB * height
-    across = points[thin] - np.outer(y[thin], up)                           # (T, 3) on the floor's plane
-    if not thin.any() or np.ptp(across, axis=0).max() < FOOTPRINT * height:
+    if not thin.any() or span(points[thin]) < FOOTPRINT * height:
         return 0.0
     return float(thin.sum() / max(int((under < FLOOR_SLAB * height).sum()), 1))
 
@@ -325,12 +326,10 @@ def lifts_floor(points: np.ndarray, R: np.ndarray) -> bool:
     against 1.7-1.9 upright, sample draws 1-3 of its A-pose); its soles say otherwise. A character standing on its
     head stands on a rounded bottom and is stood up as before. Turns that only tip it over are not judged: a
     lying character's bottom can be as flat (the dev set's posed zombie lying on its side, on its arm: 0.44)."""
-    up = np.array([0.0, 1.0, 0.0])
-    top = R.T @ up                                                          # (3,) what the turn stands upward
-    if top[1] > -0.5:
+    if R[1, 1] > -0.5:                                                      # the turned up axis, R.T @ +Y, stays up
         return False
-    on = flatness(points, up)
-    return on >= FLAT_FLOOR and on >= FLATTER * flatness(points, top)
+    on = flatness(points)
+    return on >= FLAT_FLOOR and on >= FLATTER * flatness(points @ R.T)
 
 
 def deeper_than_wide(points: np.ndarray) -> bool:

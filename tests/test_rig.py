@@ -451,12 +451,11 @@ def test_a_turn_that_would_stand_a_character_on_its_head_off_flat_soles_is_not_t
     rng = np.random.default_rng(0)
     ball = rng.normal(size=(200_000, 3))
     ball /= np.linalg.norm(ball, axis=1, keepdims=True)
-    up = np.array([0.0, 1.0, 0.0])
-    assert flatness(ball, up) == pytest.approx(FLAT_SLAB / FLOOR_SLAB, abs=0.02)
+    assert flatness(ball) == pytest.approx(FLAT_SLAB / FLOOR_SLAB, abs=0.02)
     sole = np.c_[rng.uniform(-0.3, 0.3, 20_000), np.zeros(20_000), rng.uniform(-0.5, 0.5, 20_000)]  # a flat box foot
     side = np.c_[rng.uniform(-0.3, 0.3, 20_000), rng.uniform(0.0, 0.4, 20_000), np.full(20_000, 0.5)]
     chibi = np.concatenate([sole, side, 0.8 * ball + [0.0, 2.2, 0.0]])       # feet below a huge head
-    assert flatness(chibi, up) > 0.5
+    assert flatness(chibi) > 0.5
     upside_down = axis_angle_to_matrix(np.array([np.pi, 0.0, 0.0]))
     assert lifts_floor(chibi, upside_down)                                    # off its soles onto its crown: refused
     assert not lifts_floor(chibi @ upside_down.T, upside_down)               # on its head: stood up as before
@@ -465,7 +464,7 @@ def test_a_turn_that_would_stand_a_character_on_its_head_off_flat_soles_is_not_t
     angle = rng.uniform(0, 2 * np.pi, 2_000)
     tip = np.c_[0.01 * np.cos(angle), np.full(2_000, -0.9), 0.01 * np.sin(angle)]   # a rod's flat end under a ball
     rod = tip + np.c_[np.zeros(2_000), rng.uniform(0.0, 0.1, 2_000), np.zeros(2_000)]
-    assert flatness(np.concatenate([0.8 * ball, tip, rod]), up) == 0.0        # flat, but no wider than a fingertip
+    assert flatness(np.concatenate([0.8 * ball, tip, rod])) == 0.0        # flat, but no wider than a fingertip
 
 
 def test_the_chibi_platformer_in_an_a_pose_is_not_stood_on_its_head():
