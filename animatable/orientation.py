@@ -30,7 +30,7 @@ QUIET_MARGIN = 0.3      # ... by this much where the reading as it stands raises
                         # 32 and 37 -> 37 of 48 (benchmarks/standing_turn.py, seeds 30,000 and 40,000)
 TURN_TRIES = 2          # turns read again at most: the surest, then the surest about the up axis (`stood_up`)
 STANDING_ENTROPY = 1.0  # weights surer than this (mean entropy, nats) of a reading that raises no stance warning: it
-                        # stands up already, so only the turns about the up axis are searched (standing_turn.md: 43
+                        # stands up already, so only the turns about the up axis are searched (standing_turn.md, 0b19827: 43
                         # inputs each way, upright read at 0.35-1.95, tipped at 1.04-2.43 with the seventh weights;
                         # 0.35-1.73 and 0.76-2.47 with the fifth, the one tipped below 1 unhelped)
 # The 22 quarter turns the search tries: all but the identity and the half turn about the up axis, whose
@@ -263,7 +263,7 @@ def stood_up(reading: Reading, predictor: Predictor) -> Reading | None:
     one read at 0.27 was turned sideways to 0.17). Against the surest turn alone with the tipping floor: sideways
     synthetic characters rigged facing +Z 29 of 32 instead of 27 (fresh seed 40,000: 30 instead of 26), the dev
     set's 9 of 12 instead of 10 (the cyberpunk character, whose facing no cue reads, now turned the wrong one of the
-    two ways); turned and upright inputs as before (fifth weights; benchmarks/results/facing.md, standing_turn.md,
+    two ways); turned and upright inputs as before (fifth weights; benchmarks/results/facing.md, standing_turn.md then,
     turn_tries_seed40000.md).
     A reading without warnings whose weights are surer than STANDING_ENTROPY stands up already: only the quarter
     turns about the up axis are tried (it may stand sideways). Half the samples serve the search. A turn that would

@@ -5,6 +5,10 @@ orientations, jittered up to 20 degrees); also whether it leaves characters that
 
     .venv/bin/python benchmarks/standing_turn.py [--weights FILE] [--synthetic 32] [--seed 30000]
                                                  [--data ../shared/data/characters/humanoid]
+                                                 # writes results/standing_turn_<weights>[_<seed>].md
+
+It reads `stood_up` alone, on bare surface points, with one network (default: the shipped orientation network,
+which decides orientation in `animatable rig`); `posed_orientation.py` reads what the rig does as a whole.
 
 Right way up: the input turned by the search lies within 45 degrees of upright and facing +Z (its nearest quarter
 turn is none). The margins (`orientation.TURN_MARGIN`, `confidence.BODY_UNSURE`) were chosen on synthetic seed 20,000 (16) and the
@@ -23,7 +27,7 @@ from animatable.geometry.rotations import nearest_quarter_turn
 from animatable.io import Frame, Splats
 from animatable.predict import Predictor
 from animatable.orientation import STANDING_ENTROPY, Reading, stood_up
-from tables import character_parser, dev_bodies, synthetic_samples
+from tables import character_parser, dev_bodies, synthetic_samples, write_results
 
 
 
@@ -61,26 +65,27 @@ def main():
         s = posed_sample(body, random_pose(body.skeleton, rng, intensity=0.5), rng, cfg, mask)
         T = whole_body_turn(rng)
         rows.append(("real", path.stem, *stands(predictor, s, T), *stands(predictor, s, np.eye(3)), tipped(T)))
-    print(f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/standing_turn.py "
-          f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}\n")
-    print("| set | character | turned input: right way up | turned ° | s | entropy | tipped | upright input: left alone "
-          "| turned ° | s | entropy |\n|---|---|---|---|---|---|---|---|---|---|---|")
+    lines = [f"machine: {platform.machine()}, 2 CPU cores, no GPU; command: benchmarks/standing_turn.py "
+             f"--weights {args.weights.name} --synthetic {args.synthetic} --seed {args.seed}", "",
+             "| set | character | turned input: right way up | turned ° | s | entropy | tipped | upright input: left alone "
+             "| turned ° | s | entropy |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for kind, name, right, turned, s, entropy, up_right, up_turned, up_s, up_entropy, tip in rows:
         if kind == "real":
-            print(f"| {kind} | {name} | {'yes' if right else 'no'} | {turned:.0f} | {s:.2f} | {entropy:.2f} | "
-                  f"{'yes' if tip else 'no'} | {'yes' if up_turned == 0 else 'no'} | {up_turned:.0f} | {up_s:.2f} | "
-                  f"{up_entropy:.2f} |")
+            lines.append(f"| {kind} | {name} | {'yes' if right else 'no'} | {turned:.0f} | {s:.2f} | {entropy:.2f} | "
+                         f"{'yes' if tip else 'no'} | {'yes' if up_turned == 0 else 'no'} | {up_turned:.0f} | {up_s:.2f} | "
+                         f"{up_entropy:.2f} |")
     for kind in ("synthetic", "real"):
         sel = [r for r in rows if r[0] == kind]
         if sel:
-            print(f"| **{kind}, {len(sel)}** | | **{sum(r[2] for r in sel)} of {len(sel)}** | | median {np.median([r[4] for r in sel]):.2f} | | "
-                  f"{sum(r[10] for r in sel)} | **{sum(r[7] == 0 for r in sel)} of {len(sel)}** | | median {np.median([r[8] for r in sel]):.2f} | |")
+            lines.append(f"| **{kind}, {len(sel)}** | | **{sum(r[2] for r in sel)} of {len(sel)}** | | median "
+                         f"{np.median([r[4] for r in sel]):.2f} | | {sum(r[10] for r in sel)} | "
+                         f"**{sum(r[7] == 0 for r in sel)} of {len(sel)}** | | median {np.median([r[8] for r in sel]):.2f} | |")
     tips = [r for r in rows if r[10]]
-    print(f"\nEntropy as read (what the search scores, nats): upright inputs {min(r[9] for r in rows):.2f}-"
-          f"{max(r[9] for r in rows):.2f}; tipped inputs {min(r[5] for r in tips):.2f}-{max(r[5] for r in tips):.2f}, "
-          f"{sum(r[5] < STANDING_ENTROPY for r in tips)} of {len(tips)} below STANDING_ENTROPY ({STANDING_ENTROPY}), "
-          f"of them stood up right: {sum(r[2] for r in tips if r[5] < STANDING_ENTROPY)}")
-
+    lines += ["", f"Entropy as read (what the search scores, nats): upright inputs {min(r[9] for r in rows):.2f}-"
+                  f"{max(r[9] for r in rows):.2f}; tipped inputs {min(r[5] for r in tips):.2f}-{max(r[5] for r in tips):.2f}, "
+                  f"{sum(r[5] < STANDING_ENTROPY for r in tips)} of {len(tips)} below STANDING_ENTROPY ({STANDING_ENTROPY}), "
+                  f"of them stood up right: {sum(r[2] for r in tips if r[5] < STANDING_ENTROPY)}"]
+    write_results(f"standing_turn_{args.weights.stem}" + ("" if args.seed == 30_000 else f"_{args.seed}"), lines)
 
 if __name__ == "__main__":
     main()
