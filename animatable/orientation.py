@@ -77,6 +77,9 @@ LEVEL_UP_TO = 35.0      # degrees: a body axis leaning further is not levelled: 
                         # its side by the turn search, 71°)
 FLAT_SLAB, FLOOR_SLAB = 0.005, 0.03  # shares of the height: a floor's flatness (`flatness`) is the share of the
                         # samples in the lowest FLOOR_SLAB that lie in the lowest FLAT_SLAB
+LOWEST = 0.0005         # the quantile of the heights `flatness` measures from (one stray sample is not the bottom);
+                        # lower than `rigging.FLOOR` (0.002, where the rig sets the feet) because the slab it measures,
+                        # FLAT_SLAB, is thin; chosen with the check in the forty-fourth session, not shared
 FLAT_FLOOR = 0.35       # a character standing on a bottom this flat is on its feet: soles and shoes are flat (the dev
                         # set's rest and A-pose inputs 0.27-0.67 over sample draws 0-3, their tops 0.07-0.44; a ball's
                         # is 1/6), so a turn that would stand it on a bottom FLATTER times rounder is not tried
@@ -312,7 +315,7 @@ def flatness(points: np.ndarray) -> float:
     for a ball) few."""
     y = points[:, 1]
     height = float(np.ptp(y)) or 1.0
-    under = y - np.quantile(y, 0.0005)
+    under = y - np.quantile(y, LOWEST)
     thin = under < FLAT_SLAB * height
     if not thin.any() or span(points[thin]) < FOOTPRINT * height:
         return 0.0
