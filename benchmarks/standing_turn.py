@@ -87,5 +87,6 @@ def main():
                   f"of them stood up right: {sum(r[2] for r in tips if r[5] < STANDING_ENTROPY)}"]
     write_results(f"standing_turn_{args.weights.stem}" + ("" if args.seed == 30_000 else f"_{args.seed}"), lines)
 
+
 if __name__ == "__main__":
     main()
