@@ -1,0 +1,195 @@
+"""Experiment, not shipped: the fine stage's shape encoder fine-tuned, whole, with a pooled head that names which of
+the 24 quarter turns a character was turned by from standing up facing +Z. Unlike `tools/orientation_head.py`
+(a head on frozen latents, thirty-third session) the encoder learns too.
+
+    .venv/bin/python tools/turns_classifier.py data OUT.npz --seed 7000 --n 1500        # surface samples (needs anny)
+    .venv/bin/python tools/turns_classifier.py train OUT.pt DATA.npz [DATA.npz ...] --minutes 55
+    .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt                      # the dev set both ways round
+
+``data`` stores upright synthetic characters in the data engine's poses and builds (`benchmarks/tables.py`'s
+`synthetic_meshes`: chibi, short-legged and animal-part shares) as 4,096 surface samples with normals. ``train``
+turns each by a random quarter turn and up to 20° more, mirrors half of them, drops the normals of a fifth, and
+holds out every 20th character. ``facing`` reads the dev set's rest input and posed inputs (pose seeds 0-1), each as
+it stands and turned half round, with sample seeds 0-2, and scores the classifier as a facing cue: the log-odds of
+"as it stands" against "turned half round", read both ways.
+
+Result (forty-fifth session, 2 CPU cores, no GPU; ``data`` and ``train`` from development versions of this code:
+the same data, head and schedule, other random streams for the turns; ``facing`` as here): data seeds 7,000 and 7,001, 1,500 each; 55 minutes, 2,509 steps of 16. Held-out synthetic characters turned
+at random 59-65 % top-1 (still rising), upright 93 %. The dev set's turned inputs (the eval's, pose seeds 0-3): the
+right turn first 23 of 48 (the orientation network's weight entropy: 32), among the first four 45 (41); as the
+search's only candidates, through the whole search, no gain (docs/rigging.md, step 4). As a facing cue (``facing``):
+101 of 108 pairs told apart, none wrong by 2 log-odds or more, 73 right by more than that — the platformer's and the
+frog's posed inputs among them, which the present facing cues turn the wrong way. Not yet wired into the facing check.
+"""
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from animatable.data.batches import latent_indices, unit_frame
+from animatable.data.poses import tilt
+from animatable.geometry import transforms
+from animatable.geometry.rotations import QUARTER_TURNS
+from animatable.model.network import load_rigger
+from animatable.model.precision import autocast
+from animatable.orientation import HALF_TURN
+from animatable.predict import WEIGHTS
+from animatable.rigging import surface_samples
+from animatable.skeleton import load_skeleton
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))   # tables: the dev set, synthetic meshes
+
+MIRROR = np.diag([-1.0, 1.0, 1.0])
+IDENTITY, HALF = (int(np.flatnonzero([np.allclose(q, M) for q in QUARTER_TURNS])[0]) for M in (np.eye(3), HALF_TURN))
+
+
+class TurnHead(nn.Module):
+    """Pooled shape latents (B, M, C) -> logits (B, 24) over QUARTER_TURNS: the turn that was applied."""
+
+    def __init__(self, dim: int):
+        super().__init__()
+        self.norm = nn.LayerNorm(2 * dim)
+        self.mlp = nn.Sequential(nn.Linear(2 * dim, 256), nn.GELU(), nn.Linear(256, len(QUARTER_TURNS)))
+
+    def forward(self, latents: torch.Tensor) -> torch.Tensor:
+        return self.mlp(self.norm(torch.cat([latents.mean(1), latents.amax(1)], -1).float()))
+
+
+def encoder_and_head(checkpoint: Path | None = None):
+    """The shipped fine stage's encoder (fp32) with a fresh head, or both from a ``train`` checkpoint."""
+    rig = load_rigger(WEIGHTS, load_skeleton("standard")).float()
+    head = TurnHead(rig.cfg.dim)
+    if checkpoint is not None:
+        state = torch.load(checkpoint)
+        rig.encoder.load_state_dict(state["encoder"])
+        head.load_state_dict(state["head"])
+    return rig.encoder, head, rig.cfg
+
+
+def inputs(points: np.ndarray, normals: np.ndarray, cfg) -> tuple[torch.Tensor, ...]:
+    """Batched network inputs of samples (B, N, 3) with normals: unit-frame points, normals, FPS latent indices."""
+    units = [(p - c) / s for p, (c, s) in ((p, unit_frame(p, cfg.frame)) for p in points)]
+    idx = np.stack([latent_indices(u, cfg.n_latents) for u in units])
+    as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)
+    return as_t(np.stack(units)), as_t(normals), torch.as_tensor(idx)
+
+
+def turned_batch(points: np.ndarray, normals: np.ndarray, cfg, rng: np.random.Generator):
+    """Samples (B, N, 3) and normals turned by random quarter turns (jittered, half mirrored, a fifth without normals),
+    as network inputs, and the turns' indices (B,)."""
+    k = rng.integers(len(QUARTER_TURNS), size=len(points))
+    R = np.stack([QUARTER_TURNS[i] @ tilt(rng, 20.0) @ (MIRROR if rng.random() < 0.5 else np.eye(3)) for i in k])
+    p, n = np.einsum("bij,bnj->bni", R, points), np.einsum("bij,bnj->bni", R, normals)
+    n[rng.random(len(n)) < 0.2] = 0.0
+    return (*inputs(p, n, cfg), torch.as_tensor(k))
+
+
+def make_data(args):
+    from tables import synthetic_meshes
+
+    n_points = load_rigger(WEIGHTS, load_skeleton("standard")).cfg.n_points
+    points, normals = [], []
+    for i, (_, mesh, _) in enumerate(synthetic_meshes(args.seed, args.n, type("Reader", (), {"n_points": n_points})())):
+        p, n = surface_samples(mesh, n_points, np.random.default_rng((args.seed, i)))
+        points.append(p.astype(np.float32))
+        normals.append(n.astype(np.float32))
+    np.savez(args.out, points=np.stack(points), normals=np.stack(normals))
+
+
+def train(args):
+    torch.manual_seed(0)
+    data = [np.load(f) for f in args.data]
+    points = np.concatenate([d["points"] for d in data]).astype(np.float64)         # (S, N, 3)
+    normals = np.concatenate([d["normals"] for d in data]).astype(np.float64)
+    held = np.arange(len(points)) % 20 == 0
+    train_rows, held_rows = np.flatnonzero(~held), np.flatnonzero(held)
+    encoder, head, cfg = encoder_and_head()
+    opt = torch.optim.AdamW([{"params": encoder.parameters(), "lr": 5e-5}, {"params": head.parameters(), "lr": 1e-3}],
+                            weight_decay=0.01)
+    rng, held_rng = np.random.default_rng(0), np.random.default_rng(1)
+    held_batches = [turned_batch(points[r], normals[r], cfg, held_rng) for r in np.array_split(held_rows, -(-len(held_rows) // 16))]
+
+    def held_accuracy() -> float:
+        encoder.eval()
+        head.eval()
+        with torch.no_grad(), autocast():
+            right = sum(int((head(encoder(x, n, i)).argmax(-1) == k).sum()) for x, n, i, k in held_batches)
+        encoder.train()
+        head.train()
+        return right / len(held_rows)
+
+    start, step = time.time(), 0
+    while time.time() - start < args.minutes * 60:
+        rows = rng.choice(train_rows, args.batch, replace=False)
+        x, n, i, k = turned_batch(points[rows], normals[rows], cfg, rng)
+        with autocast():
+            logits = head(encoder(x, n, i))
+        loss = nn.functional.cross_entropy(logits.float(), k)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        step += 1
+        if step % 200 == 0:
+            print(f"step {step} {time.time() - start:.0f} s loss {loss.item():.3f} held-out top-1 {held_accuracy():.3f}", flush=True)
+            torch.save({"encoder": encoder.state_dict(), "head": head.state_dict(), "step": step}, args.out)
+    torch.save({"encoder": encoder.state_dict(), "head": head.state_dict(), "step": step}, args.out)
+    print(f"done: step {step}, held-out top-1 {held_accuracy():.3f}")
+
+
+def facing(args):
+    from animatable.eval.evaluate import character_rng, eval_inputs
+    from tables import DEV_SET, dev_bodies
+
+    encoder, head, cfg = encoder_and_head(args.checkpoint)
+    encoder.eval()
+    head.eval()
+
+    def odds(character, seed: int) -> float:
+        p, n = surface_samples(character, cfg.n_points, np.random.default_rng(seed))
+        with torch.no_grad(), autocast():
+            logp = head(encoder(*inputs(p[None], n[None], cfg))).float().log_softmax(-1)[0]
+        return float(logp[IDENTITY] - logp[HALF])
+
+    margins = []
+    for path, mesh, body, _ in dev_bodies(DEV_SET, load_skeleton("standard")):
+        for pose in (0, 1):
+            made, _ = eval_inputs(replace(mesh, rig=None), body, character_rng(path.stem, pose))
+            for kind in ("rest", "posed") if pose == 0 else ("posed",):
+                character = made[kind][0]
+                away = replace(character, vertices=transforms.apply(
+                    transforms.about(HALF_TURN, character.vertices.mean(0)), character.vertices))
+                for seed in range(3):
+                    margins.append(odds(character, seed) - odds(away, seed))
+                    print(f"{path.stem} {kind} pose {pose} seed {seed}: {margins[-1]:+.2f}", flush=True)
+    m = np.array(margins)
+    print(f"{len(m)} pairs: told apart {(m > 0).sum()}, wrong {(m < 0).sum()}, wrong by 2 or more {(m <= -2).sum()}, "
+          f"right by 2 or more {(m >= 2).sum()}")
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("data")
+    p.add_argument("out", type=Path)
+    p.add_argument("--seed", type=int, default=7000)
+    p.add_argument("--n", type=int, default=1500)
+    p = sub.add_parser("train")
+    p.add_argument("out", type=Path)
+    p.add_argument("data", type=Path, nargs="+")
+    p.add_argument("--minutes", type=float, default=55)
+    p.add_argument("--batch", type=int, default=16)
+    p = sub.add_parser("facing")
+    p.add_argument("checkpoint", type=Path)
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    {"data": make_data, "train": train, "facing": facing}[args.command](args)
+
+
+if __name__ == "__main__":
+    main()
