@@ -4,7 +4,7 @@ the 24 quarter turns a character was turned by from standing up facing +Z. Unlik
 
     .venv/bin/python tools/turns_classifier.py data OUT.npz --seed 7000 --n 1500        # surface samples (needs anny)
     .venv/bin/python tools/turns_classifier.py train OUT.pt DATA.npz [DATA.npz ...] --minutes 55
-    .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt                      # the dev set both ways round
+    .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt [--synthetic 100]   # the dev set both ways round
 
 ``data`` stores upright synthetic characters in the data engine's poses and builds (`benchmarks/tables.py`'s
 `synthetic_meshes`: chibi, short-legged and animal-part shares) as 4,096 surface samples with normals. ``train``
@@ -19,7 +19,9 @@ at random 59-65 % top-1 (still rising), upright 93 %. The dev set's turned input
 right turn first 23 of 48 (the orientation network's weight entropy: 32), among the first four 45 (41); as the
 search's only candidates, through the whole search, no gain (docs/rigging.md, step 4). As a facing cue (``facing``):
 101 of 108 pairs told apart, none wrong by 2 log-odds or more, 73 right by more than that — the platformer's and the
-frog's posed inputs among them, which the present facing cues turn the wrong way. Not yet wired into the facing check.
+frog's posed inputs among them, which the present facing cues turn the wrong way. Held out (``--synthetic 100``):
+188 of 200 told apart, wrong by 2, 3, 4 or more on 4, 2 and 0, right by 4 or more on 124: a cue to trust from
+about 4 log-odds. Not yet wired into the facing check.
 """
 
 import argparse
@@ -144,7 +146,7 @@ def train(args):
 
 def facing(args):
     from animatable.eval.evaluate import character_rng, eval_inputs
-    from tables import DEV_SET, dev_bodies
+    from tables import DEV_SET, dev_bodies, synthetic_meshes
 
     encoder, head, cfg = encoder_and_head(args.checkpoint)
     encoder.eval()
@@ -156,20 +158,28 @@ def facing(args):
             logp = head(encoder(*inputs(p[None], n[None], cfg))).float().log_softmax(-1)[0]
         return float(logp[IDENTITY] - logp[HALF])
 
-    margins = []
-    for path, mesh, body, _ in dev_bodies(DEV_SET, load_skeleton("standard")):
-        for pose in (0, 1):
-            made, _ = eval_inputs(replace(mesh, rig=None), body, character_rng(path.stem, pose))
-            for kind in ("rest", "posed") if pose == 0 else ("posed",):
-                character = made[kind][0]
-                away = replace(character, vertices=transforms.apply(
-                    transforms.about(HALF_TURN, character.vertices.mean(0)), character.vertices))
-                for seed in range(3):
-                    margins.append(odds(character, seed) - odds(away, seed))
-                    print(f"{path.stem} {kind} pose {pose} seed {seed}: {margins[-1]:+.2f}", flush=True)
+    def pair(label: str, character) -> None:
+        away = replace(character, vertices=transforms.apply(
+            transforms.about(HALF_TURN, character.vertices.mean(0)), character.vertices))
+        for seed in seeds:
+            margins.append(odds(character, seed) - odds(away, seed))
+            print(f"{label} seed {seed}: {margins[-1]:+.2f}", flush=True)
+
+    margins, seeds = [], range(1) if args.synthetic else range(3)
+    if args.synthetic:                                                      # held out: data seeds 30,000 and 50,000
+        reader = type("Reader", (), {"n_points": cfg.n_points})()
+        for data_seed in (30_000, 50_000):
+            for i, (name, mesh, _) in enumerate(synthetic_meshes(data_seed, args.synthetic, reader)):
+                pair(name, mesh)
+    else:
+        for path, mesh, body, _ in dev_bodies(DEV_SET, load_skeleton("standard")):
+            for pose in (0, 1):
+                made, _ = eval_inputs(replace(mesh, rig=None), body, character_rng(path.stem, pose))
+                for kind in ("rest", "posed") if pose == 0 else ("posed",):
+                    pair(f"{path.stem} {kind} pose {pose}", made[kind][0])
     m = np.array(margins)
-    print(f"{len(m)} pairs: told apart {(m > 0).sum()}, wrong {(m < 0).sum()}, wrong by 2 or more {(m <= -2).sum()}, "
-          f"right by 2 or more {(m >= 2).sum()}")
+    print(f"{len(m)} pairs: told apart {(m > 0).sum()}, wrong {(m < 0).sum()}; wrong by 2, 3, 4 or more "
+          f"{[int((m <= -t).sum()) for t in (2, 3, 4)]}, right by 2, 3, 4 or more {[int((m >= t).sum()) for t in (2, 3, 4)]}")
 
 
 def main():
@@ -186,6 +196,8 @@ def main():
     p.add_argument("--batch", type=int, default=16)
     p = sub.add_parser("facing")
     p.add_argument("checkpoint", type=Path)
+    p.add_argument("--synthetic", type=int, default=0,
+                   help="held-out synthetic characters per data seed (30,000 and 50,000; sample seed 0) instead of the dev set")
     args = parser.parse_args()
     torch.set_num_threads(2)
     {"data": make_data, "train": train, "facing": facing}[args.command](args)
