@@ -3,7 +3,7 @@ the 24 quarter turns a character was turned by from standing up facing +Z. Unlik
 (a head on frozen latents, thirty-third session) the encoder learns too.
 
     .venv/bin/python tools/turns_classifier.py data OUT.npz --seed 7000 --n 1500        # surface samples (needs anny)
-    .venv/bin/python tools/turns_classifier.py train OUT.pt DATA.npz [DATA.npz ...] --minutes 55
+    .venv/bin/python tools/turns_classifier.py train OUT.pt DATA.npz [DATA.npz ...] --minutes 55 [--init CKPT.pt]
     .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt [--synthetic 100]   # the dev set both ways round
 
 ``data`` stores upright synthetic characters in the data engine's poses and builds (`benchmarks/tables.py`'s
@@ -111,7 +111,7 @@ def train(args):
     normals = np.concatenate([d["normals"] for d in data]).astype(np.float64)
     held = np.arange(len(points)) % 20 == 0
     train_rows, held_rows = np.flatnonzero(~held), np.flatnonzero(held)
-    encoder, head, cfg = encoder_and_head()
+    encoder, head, cfg = encoder_and_head(args.init)
     opt = torch.optim.AdamW([{"params": encoder.parameters(), "lr": 5e-5}, {"params": head.parameters(), "lr": 1e-3}],
                             weight_decay=0.01)
     rng, held_rng = np.random.default_rng(0), np.random.default_rng(1)
@@ -194,6 +194,7 @@ def main():
     p.add_argument("data", type=Path, nargs="+")
     p.add_argument("--minutes", type=float, default=55)
     p.add_argument("--batch", type=int, default=16)
+    p.add_argument("--init", type=Path, default=None, help="a train checkpoint to go on from (fresh optimiser)")
     p = sub.add_parser("facing")
     p.add_argument("checkpoint", type=Path)
     p.add_argument("--synthetic", type=int, default=0,
