@@ -13,14 +13,13 @@ from .confidence import BODY_UNSURE, REGION_UNSURE, legs_apart, stance_warnings,
 from .data.batches import unit_frame
 from .geometry import transforms
 from .geometry.pedestal import span
-from .geometry.rotations import QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle, rotation_between
+from .geometry.rotations import HALF_TURN, QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle, rotation_between
 from .geometry.sampling import spread_subset
 from .io import Mesh, Splats
 from .io.mesh import axis_to_y_up
 from .predict import Prediction, Predictor, decoded_rows, mean_entropy
 from .skeleton import Skeleton
 
-HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis
 TURN_MARGIN = 0.15      # a turn must lower the mean weight entropy by this much (nats) to be taken
 QUIET_MARGIN = 0.3      # ... by this much where the reading as it stands raises no stance warning: most files come
                         # upright. The dev set's upright posed inputs over pose seeds 0-3 were stood the wrong way 4
@@ -65,6 +64,11 @@ QUICK_UNSURE = 1.0      # the quick look's entropy (nats) at or above which a ch
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
                         # was rightly turned round by the full reading (docs/evaluation.md's turned row)
+FACING_SURE = 4.0       # log-odds (`predict.TurnReader.facing_odds`) from which the turn classifier settles the facing
+                        # (`faced`): on held-out synthetic characters read facing +Z and turned round (data seeds
+                        # 30,000 and 50,000, 100 each, `tools/turns_classifier.py facing --synthetic 100`) it was
+                        # wrong by 3.5 at the most and right by 4 or more on 124 of 200; on the dev set's rest and
+                        # posed inputs wrong by 1.2 at the most, right by 4 or more on 49 of 108
 LEVEL_FROM = 8.0        # degrees: a body axis (`body_axis`) leaning less than this is left as it stands. Levelling is
                         # taken only where the weights read surer levelled (`levelled`). The dev set's rest and posed
                         # inputs tilted 0 / 10 / 20 / 30°, body joints (% of height): 3.10 / 3.73, 3.41 / 3.73,
@@ -126,8 +130,14 @@ class Reading:
 
 def settled(reading: Reading, predictor: Predictor, search: bool = True) -> Reading:
     """The reading after the turn search (`stood_up`) and the facing check (`turned_around`), each where it applies
-    (not both half turns: the search may have turned it round already); without ``search`` (the user says the file
-    stands upright, `RigOptions.upright`) the facing check alone.
+    (`oriented`), then the turn classifier's last word on its facing (`faced`); without ``search`` (the user says the
+    file stands upright, `RigOptions.upright`) the facing check and the classifier alone."""
+    return faced(oriented(reading, predictor, search), predictor)
+
+
+def oriented(reading: Reading, predictor: Predictor, search: bool = True) -> Reading:
+    """The reading after the turn search (`stood_up`) and the facing check (`turned_around`), each where it applies
+    (not both half turns: the search may have turned it round already); without ``search`` the facing check alone.
 
     Where the predictor has its own orientation network (`Predictor.orienter`, `predict.ORIENTERS`), that network
     decides, and only where orientation is in question (`in_question`): it reads the character itself, settles
@@ -139,12 +149,28 @@ def settled(reading: Reading, predictor: Predictor, search: bool = True) -> Read
         if not in_question(reading, predictor, search):
             return reading
         own = replace(reading, pred=orienter(reading.samples, reading.normals, reading.character.points, pool=reading.pool))
-        done = settled(own, orienter, search)
+        done = oriented(own, orienter, search)
         if np.array_equal(done.turn, reading.turn):                         # left as it stands
             return replace(reading, facing_doubt=done.facing_doubt)
         return replace(done, pred=predictor(done.samples, done.normals, done.character.points, pool=done.pool))
     reading = (stood_up(reading, predictor) if search else None) or reading
     return reading if reading.around else turned_around(reading, predictor) or reading
+
+
+def faced(reading: Reading, predictor: Predictor) -> Reading:
+    """The reading turned half round (and read again) where the turn classifier (`Predictor.facing`) is sure, by
+    FACING_SURE log-odds or more, that it faces away, whatever the rigging network's cues said (`turned_around`); sure
+    that it faces +Z, their doubt is cleared; else as it is. The cues read a posed character facing away wrongly as
+    often as not, and often never look (`in_question`): the rigging network reads a character facing away calmly, as
+    its mirror image. The classifier was trained to tell the turns apart, on the shape alone (one batch of two
+    encodings, ~0.1 s, for every character)."""
+    if predictor.facing is None:
+        return reading
+    odds = predictor.facing.facing_odds(reading.samples, reading.normals)
+    if odds > -FACING_SURE:
+        return replace(reading, facing_doubt=False) if odds >= FACING_SURE else reading
+    M = transforms.about(HALF_TURN, unit_frame(reading.samples)[0])
+    return reading.read_turned(M, predictor, around=not reading.around, facing_doubt=False)
 
 
 def levelled(reading: Reading, predictor: Predictor, warned: bool = False) -> Reading | None:

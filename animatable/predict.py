@@ -25,8 +25,9 @@ from .data.bodies import sideless_names
 from .geometry.dual_quaternions import dq_to_matrix
 from .geometry.joints import joints_from_weights
 from .geometry.sampling import nearest_blend, spacing, spread_subset
-from .geometry.rotations import matrix_to_quat, quat_to_matrix
+from .geometry.rotations import HALF_TURN, QUARTER_TURNS, matrix_to_quat, quat_to_matrix
 from .model.network import Rigger, load_rigger
+from .model.turns import TurnClassifier, load_turns
 from .model.precision import autocast
 from .skeleton import Skeleton, load_skeleton
 from .skinning.proximity import with_proximity
@@ -44,6 +45,11 @@ ORIENTERS = {"standard": Path(__file__).parent / "weights" / "orient_cpu.pt"}
 # a little worse (MODEL_CARD.md), so it reads only characters the fine stage reads with their arms down
 # (`rigging.arms_down_reading`).
 ARMS_DOWN = {"standard": Path(__file__).parent / "weights" / "arms_down_cpu.pt"}
+# The turn classifier the facing check reads (`orientation.faced`), by skeleton: the fine stage's shape encoder
+# fine-tuned with a head that names the quarter turn a character was turned by (`model.turns`, MODEL_CARD.md). It
+# reads the shape only, so any skeleton's rig may use it; a character it reads calmly either way has its facing
+# settled by the rigging network's own cues.
+FACING = Path(__file__).parent / "weights" / "facing_cpu.pt"
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 # Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine
 # and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over; the
@@ -94,24 +100,28 @@ class Predictor:
     """A trained Rigger, loaded once, applied to one character at a time."""
 
     def __init__(self, model: Rigger, orienter: "Predictor | None" = None, shrink: float | None = None,
-                 arms_down: "Predictor | None" = None):
+                 arms_down: "Predictor | None" = None, facing: "TurnReader | None" = None):
         self.model, self.skeleton = model, model.skeleton
         self.shrink = shrink                                                        # None: the weights' own frame
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
         self.read_off = read_off_shares(self.skeleton)                            # (K,) in [0, 1]
         self.orienter = orienter or self                                           # settles up and facing (ORIENTERS)
         self.arms_down = arms_down                                                 # reads arms down (ARMS_DOWN)
+        self.facing = facing                                                       # a last word on facing (FACING)
 
     @classmethod
     def load(cls, weights: str | Path = WEIGHTS, skeleton: Skeleton | None = None,
-             orienter: str | Path | None = None, arms_down: str | Path | None = None) -> "Predictor":
+             orienter: str | Path | None = None, arms_down: str | Path | None = None,
+             facing: str | Path | None = None) -> "Predictor":
         """The network in ``weights``; the turn search and the facing check read the one in ``orienter`` (the
-        same network where None, or where it is the same file), and characters with their arms down are read
-        again by the one in ``arms_down`` (not where None)."""
+        same network where None, or where it is the same file), characters with their arms down are read
+        again by the one in ``arms_down``, and the turn classifier in ``facing`` has the last word on which way a
+        character faces (neither where None)."""
         skeleton = skeleton or load_skeleton("standard")
         other = orienter is not None and Path(orienter).resolve() != Path(weights).resolve()
         return cls(load_rigger(weights, skeleton), cls(load_rigger(orienter, skeleton)) if other else None,
-                   arms_down=cls(load_rigger(arms_down, skeleton)) if arms_down is not None else None)
+                   arms_down=cls(load_rigger(arms_down, skeleton)) if arms_down is not None else None,
+                   facing=TurnReader(load_turns(facing)) if facing is not None else None)
 
     @property
     def n_points(self) -> int:
@@ -176,11 +186,7 @@ class Predictor:
         return bones[:, 0] * scale + centre
 
     def _framed(self, points: np.ndarray) -> tuple:
-        """The unit frame of samples (N, 3) (`frame`): its centre (3,) and scale, the samples in it (N, 3), and the
-        latent indices (M,) into them."""
-        centre, scale = unit_frame(points, self.frame)
-        unit = (points - centre) / scale
-        return centre, scale, unit, latent_indices(unit, self.model.cfg.n_latents)
+        return framed(points, self.frame, self.model.cfg.n_latents)
 
     @property
     def n_pool(self) -> int:
@@ -272,6 +278,31 @@ class Predictor:
         return (0.5 * (w[0] + w[1][:, self.mirror])).astype(np.float32)
 
 
+class TurnReader:
+    """A trained TurnClassifier, loaded once: how surely a character faces +Z rather than away."""
+
+    def __init__(self, model: TurnClassifier):
+        self.model = model
+        self.as_is, self.half = (int(np.flatnonzero(np.all(np.isclose(QUARTER_TURNS, M), axis=(1, 2)))[0])
+                                 for M in (np.eye(3), HALF_TURN))                  # their rows among the 24 turns
+
+    @torch.no_grad()
+    def facing_odds(self, points: np.ndarray, normals: np.ndarray) -> float:
+        """Log-odds that the samples (N, 3) with normals (N, 3) (zeros when unknown) face +Z rather than -Z: the
+        classifier's log p(as it stands) - log p(turned half round), read on the samples as they are less the same
+        read on them turned half round about the up axis (one batch of two). Positive: faces +Z."""
+        cfg = self.model.cfg
+        centre = unit_frame(points)[0]
+        both = [(points, normals), ((points - centre) @ HALF_TURN.T + centre, normals @ HALF_TURN.T)]
+        units, idx = zip(*((f[2], f[3]) for f in (framed(p, cfg.frame, cfg.n_latents) for p, _ in both)))
+        as_t = lambda a: torch.as_tensor(np.stack(a), dtype=torch.float32)
+        with autocast():
+            logits = self.model(as_t(units), as_t([n for _, n in both]), torch.as_tensor(np.stack(idx)))
+        logp = logits.float().log_softmax(-1)                                      # (2, 24)
+        odds = logp[:, self.as_is] - logp[:, self.half]                            # (2,)
+        return float(odds[0] - odds[1])
+
+
 class Predictors:
     """Shipped networks by skeleton, each loaded on first use and kept: hold one where many characters are rigged."""
 
@@ -288,10 +319,19 @@ class Predictors:
                 raise InputError(f"{key}: no shipped weights for this skeleton ({weights.name}); use --skeleton standard "
                                  f"(or `animatable skin --skeleton {key}` for heat weights on a template)")
             try:
-                self.loaded[key] = Predictor.load(weights, load_skeleton(skeleton), ORIENTERS.get(key), ARMS_DOWN.get(key))
+                self.loaded[key] = Predictor.load(weights, load_skeleton(skeleton), ORIENTERS.get(key), ARMS_DOWN.get(key),
+                                                  FACING)
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]
+
+
+def framed(points: np.ndarray, frame: float, n_latents: int) -> tuple:
+    """The unit frame of samples (N, 3) shrunk by ``frame`` (`ModelConfig.frame`): its centre (3,) and scale, the
+    samples in it (N, 3), and the latent indices (M,) into them."""
+    centre, scale = unit_frame(points, frame)
+    unit = (points - centre) / scale
+    return centre, scale, unit, latent_indices(unit, n_latents)
 
 
 def read_off_shares(skeleton: Skeleton) -> np.ndarray:

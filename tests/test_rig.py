@@ -1167,6 +1167,49 @@ def test_foot_reach_is_how_far_the_surface_below_the_ankles_reaches_forward():
     assert abs(foot_reach(pred(heads @ HALF_TURN), points @ HALF_TURN, skeleton) + 0.04) < 0.005
 
 
+def test_the_turn_classifier_reads_the_sample_facing_plus_z_surely_and_turned_round_as_surely_away():
+    """The shipped turn classifier's facing log-odds: the sample as it comes faces +Z by more than FACING_SURE, with
+    normals or without (splats, point clouds), and the same samples turned half round read the opposite, exactly."""
+    from animatable.model.turns import load_turns
+    from animatable.orientation import FACING_SURE
+    from animatable.predict import FACING, TurnReader
+    from animatable.geometry.rotations import HALF_TURN
+    from animatable.rigging import surface_samples
+
+    reader = TurnReader(load_turns(FACING))
+    points, normals = surface_samples(read_character(SAMPLE), 4096, np.random.default_rng(0))
+    odds = reader.facing_odds(points, normals)
+    away = reader.facing_odds(points @ HALF_TURN.T + [1.0, 0.0, 2.0], normals @ HALF_TURN.T)  # anywhere in the file
+    assert odds > FACING_SURE and reader.facing_odds(points, 0 * normals) > FACING_SURE
+    assert abs(away + odds) < 1e-3 * abs(odds)
+
+
+def test_a_character_facing_away_that_the_cues_pass_by_is_turned_round_by_the_classifier(tmp_path, monkeypatch):
+    """The rigging network's facing cues often never look at a posed character facing away (`in_question`), or read
+    it the wrong way: the classifier has the last word. Here the cues are silenced: the facing-away sample is still
+    rigged facing +Z with its own left; without the classifier it stays mirrored."""
+    from animatable import orientation
+    from animatable.pipeline import load_predictor
+    from animatable.rigging import rig_character
+
+    monkeypatch.setattr(orientation, "turned_around", lambda reading, predictor: None)
+    path, vertices = facing_away_copy(tmp_path)
+    predictor = load_predictor()
+    rigged = rig_character(read_character(path), predictor)
+    assert rigged.report["turned_around"] and not rigged.report["warnings"]
+    assert_rigged_facing_minus_z(rigged, vertices, tmp_path)
+    monkeypatch.setattr(predictor, "facing", None)
+    assert not rig_character(read_character(path), predictor).report["turned_around"]
+
+
+def test_turn_classifier_weights_that_do_not_fit_name_the_file():
+    from animatable.model.turns import load_turns
+    from animatable.predict import WEIGHTS
+
+    with pytest.raises(ValueError, match="fine_cpu.pt: weights do not fit the turn classifier"):
+        load_turns(WEIGHTS)
+
+
 def test_a_facing_check_whose_cues_disagree_leaves_the_rig_and_warns():
     """The dev set's witch, facing +Z as she should: read turned half round, her weights are surer but her toes reach
     less far, so she is left facing +Z (rightly) and the report says the facing is uncertain."""

@@ -1,10 +1,12 @@
-"""Experiment, not shipped: the fine stage's shape encoder fine-tuned, whole, with a pooled head that names which of
-the 24 quarter turns a character was turned by from standing up facing +Z. Unlike `tools/orientation_head.py`
-(a head on frozen latents, thirty-third session) the encoder learns too.
+"""The turn classifier's training (`model.turns`, shipped as animatable/weights/facing_cpu.pt, the facing check's
+last word, `orientation.faced`): the fine stage's shape encoder fine-tuned, whole, with a pooled head that names
+which of the 24 quarter turns a character was turned by from standing up facing +Z. Unlike
+`tools/orientation_head.py` (a head on frozen latents, thirty-third session) the encoder learns too.
 
     .venv/bin/python tools/turns_classifier.py data OUT.npz --seed 7000 --n 1500        # surface samples (needs anny)
     .venv/bin/python tools/turns_classifier.py train OUT.pt DATA.npz [DATA.npz ...] --minutes 55 [--init CKPT.pt]
     .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt [--synthetic 100]   # the dev set both ways round
+    .venv/bin/python tools/turns_classifier.py export CHECKPOINT.pt [--out FILE]        # fp16, as shipped
 
 ``data`` stores upright synthetic characters in the data engine's poses and builds (`benchmarks/tables.py`'s
 `synthetic_meshes`: chibi, short-legged and animal-part shares) as 4,096 surface samples with normals. ``train``
@@ -21,7 +23,7 @@ search's only candidates, through the whole search, no gain (docs/rigging.md, st
 101 of 108 pairs told apart, none wrong by 2 log-odds or more, 73 right by more than that — the platformer's and the
 frog's posed inputs among them, which the present facing cues turn the wrong way. Held out (``--synthetic 100``):
 188 of 200 told apart, wrong by 2, 3, 4 or more on 4, 2 and 0, right by 4 or more on 124: a cue to trust from
-about 4 log-odds. Not yet wired into the facing check.
+about 4 log-odds (`orientation.FACING_SURE`). That checkpoint ships (``export``, forty-sixth session).
 """
 
 import argparse
@@ -34,33 +36,18 @@ import numpy as np
 import torch
 from torch import nn
 
-from animatable.data.batches import latent_indices, unit_frame
 from animatable.data.poses import tilt
-from animatable.geometry import transforms
 from animatable.geometry.rotations import QUARTER_TURNS
 from animatable.model.network import load_rigger
 from animatable.model.precision import autocast
-from animatable.orientation import HALF_TURN
-from animatable.predict import WEIGHTS
+from animatable.model.turns import TurnClassifier, TurnHead, export_turns
+from animatable.predict import FACING, WEIGHTS, TurnReader, framed
 from animatable.rigging import surface_samples
 from animatable.skeleton import load_skeleton
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))   # tables: the dev set, synthetic meshes
 
 MIRROR = np.diag([-1.0, 1.0, 1.0])
-IDENTITY, HALF = (int(np.flatnonzero([np.allclose(q, M) for q in QUARTER_TURNS])[0]) for M in (np.eye(3), HALF_TURN))
-
-
-class TurnHead(nn.Module):
-    """Pooled shape latents (B, M, C) -> logits (B, 24) over QUARTER_TURNS: the turn that was applied."""
-
-    def __init__(self, dim: int):
-        super().__init__()
-        self.norm = nn.LayerNorm(2 * dim)
-        self.mlp = nn.Sequential(nn.Linear(2 * dim, 256), nn.GELU(), nn.Linear(256, len(QUARTER_TURNS)))
-
-    def forward(self, latents: torch.Tensor) -> torch.Tensor:
-        return self.mlp(self.norm(torch.cat([latents.mean(1), latents.amax(1)], -1).float()))
 
 
 def encoder_and_head(checkpoint: Path | None = None):
@@ -76,10 +63,9 @@ def encoder_and_head(checkpoint: Path | None = None):
 
 def inputs(points: np.ndarray, normals: np.ndarray, cfg) -> tuple[torch.Tensor, ...]:
     """Batched network inputs of samples (B, N, 3) with normals: unit-frame points, normals, FPS latent indices."""
-    units = [(p - c) / s for p, (c, s) in ((p, unit_frame(p, cfg.frame)) for p in points)]
-    idx = np.stack([latent_indices(u, cfg.n_latents) for u in units])
-    as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)
-    return as_t(np.stack(units)), as_t(normals), torch.as_tensor(idx)
+    units, idx = zip(*((f[2], f[3]) for f in (framed(p, cfg.frame, cfg.n_latents) for p in points)))
+    as_t = lambda a: torch.as_tensor(np.stack(a), dtype=torch.float32)
+    return as_t(units), as_t(normals), torch.as_tensor(np.stack(idx))
 
 
 def turned_batch(points: np.ndarray, normals: np.ndarray, cfg, rng: np.random.Generator):
@@ -95,7 +81,7 @@ def turned_batch(points: np.ndarray, normals: np.ndarray, cfg, rng: np.random.Ge
 def make_data(args):
     from tables import synthetic_meshes
 
-    n_points = load_rigger(WEIGHTS, load_skeleton("standard")).cfg.n_points
+    n_points = torch.load(WEIGHTS, weights_only=False)["model_config"]["n_points"]
     points, normals = [], []
     for i, (_, mesh, _) in enumerate(synthetic_meshes(args.seed, args.n, type("Reader", (), {"n_points": n_points})())):
         p, n = surface_samples(mesh, n_points, np.random.default_rng((args.seed, i)))
@@ -144,32 +130,31 @@ def train(args):
     print(f"done: step {step}, held-out top-1 {held_accuracy():.3f}")
 
 
+def classifier(checkpoint: Path) -> TurnClassifier:
+    """The TurnClassifier of a ``train`` checkpoint (fp32, eval mode)."""
+    encoder, head, cfg = encoder_and_head(checkpoint)
+    model = TurnClassifier(cfg)
+    model.encoder.load_state_dict(encoder.state_dict())
+    model.head.load_state_dict(head.state_dict())
+    return model.eval()
+
+
 def facing(args):
     from animatable.eval.evaluate import character_rng, eval_inputs
     from tables import DEV_SET, dev_bodies, synthetic_meshes
 
-    encoder, head, cfg = encoder_and_head(args.checkpoint)
-    encoder.eval()
-    head.eval()
-
-    def odds(character, seed: int) -> float:
-        p, n = surface_samples(character, cfg.n_points, np.random.default_rng(seed))
-        with torch.no_grad(), autocast():
-            logp = head(encoder(*inputs(p[None], n[None], cfg))).float().log_softmax(-1)[0]
-        return float(logp[IDENTITY] - logp[HALF])
+    reader = TurnReader(classifier(args.checkpoint))
+    n_points = reader.model.cfg.n_points
 
     def pair(label: str, character) -> None:
-        away = replace(character, vertices=transforms.apply(
-            transforms.about(HALF_TURN, character.vertices.mean(0)), character.vertices))
         for seed in seeds:
-            margins.append(odds(character, seed) - odds(away, seed))
+            margins.append(reader.facing_odds(*surface_samples(character, n_points, np.random.default_rng(seed))))
             print(f"{label} seed {seed}: {margins[-1]:+.2f}", flush=True)
 
     margins, seeds = [], range(1) if args.synthetic else range(3)
     if args.synthetic:                                                      # held out: data seeds 30,000 and 50,000
-        reader = type("Reader", (), {"n_points": cfg.n_points})()
         for data_seed in (30_000, 50_000):
-            for i, (name, mesh, _) in enumerate(synthetic_meshes(data_seed, args.synthetic, reader)):
+            for name, mesh, _ in synthetic_meshes(data_seed, args.synthetic, type("Reader", (), {"n_points": n_points})()):
                 pair(name, mesh)
     else:
         for path, mesh, body, _ in dev_bodies(DEV_SET, load_skeleton("standard")):
@@ -180,6 +165,13 @@ def facing(args):
     m = np.array(margins)
     print(f"{len(m)} pairs: told apart {(m > 0).sum()}, wrong {(m < 0).sum()}; wrong by 2, 3, 4 or more "
           f"{[int((m <= -t).sum()) for t in (2, 3, 4)]}, right by 2, 3, 4 or more {[int((m >= t).sum()) for t in (2, 3, 4)]}")
+
+
+def export(args):
+    """The checkpoint as shipped weights (fp16; `model.turns.load_turns` reads them, `predict.FACING`)."""
+    step = torch.load(args.checkpoint)["step"]
+    export_turns(classifier(args.checkpoint), args.out, {"from": str(args.checkpoint), "step": step, "init": WEIGHTS.name})
+    print(f"wrote {args.out}")
 
 
 def main():
@@ -199,9 +191,12 @@ def main():
     p.add_argument("checkpoint", type=Path)
     p.add_argument("--synthetic", type=int, default=0,
                    help="held-out synthetic characters per data seed (30,000 and 50,000; sample seed 0) instead of the dev set")
+    p = sub.add_parser("export")
+    p.add_argument("checkpoint", type=Path)
+    p.add_argument("--out", type=Path, default=FACING)
     args = parser.parse_args()
     torch.set_num_threads(2)
-    {"data": make_data, "train": train, "facing": facing}[args.command](args)
+    {"data": make_data, "train": train, "facing": facing, "export": export}[args.command](args)
 
 
 if __name__ == "__main__":

@@ -207,6 +207,7 @@ def _quarter_turns() -> np.ndarray:
 
 QUARTER_TURNS = _quarter_turns()  # (24, 3, 3) rotations mapping the axes onto themselves (signed permutations, det +1):
                                   # every way a file can come turned (Z-up, facing -Z or +X, upside down, lying)
+HALF_TURN = np.diag([-1.0, 1.0, -1.0])  # half round the up axis (+Y): facing +Z <-> facing -Z
 
 
 def rotation_angle(R: np.ndarray) -> np.ndarray:
