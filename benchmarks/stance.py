@@ -20,7 +20,7 @@ from animatable.eval.evaluate import posed_as
 from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
 from animatable.geometry import transforms
-from animatable.predict import ARMS_DOWN, ORIENTERS, WEIGHTS, Predictor
+from animatable.predict import ARMS_DOWN, FACING, ORIENTERS, WEIGHTS, Predictor
 from animatable.rigging import surest_rig
 from tables import DEV_SET, TRAINED_NOTE, dev_bodies, mean_groups, results_name, write_results
 
@@ -53,7 +53,7 @@ def main():
     torch.set_num_threads(2)
     angles = [float(a) for a in args.angles.split(",")]
     arms_down = None if str(args.arms_down) == "none" else args.arms_down
-    predictors = {w: Predictor.load(w, orienter=ORIENTERS["standard"], arms_down=arms_down) for w in args.weights}
+    predictors = {w: Predictor.load(w, orienter=ORIENTERS["standard"], arms_down=arms_down, facing=FACING) for w in args.weights}
     trained = set().union(*(p.model.trained_on for p in predictors.values()))
     rows = []                                                               # (weights, character, angle, row)
     for path, mesh, body, mask in dev_bodies(args.data, next(iter(predictors.values())).skeleton):
