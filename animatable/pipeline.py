@@ -217,7 +217,7 @@ def evaluate(data: str | Path, output: str | Path, synthetic: int = 0, blender: 
     from .eval.evaluate import evaluate_folder, evaluate_synthetic
     from .eval.report import bars_png, markdown, sheet_png
     from .io.files import write_atomic
-    from .predict import ARMS_DOWN, FACING, ORIENTERS, WEIGHTS, Predictor
+    from .predict import ARMS_DOWN, FACING, ORIENTERS, WEIGHTS, shipped
 
     data, output = Path(data), Path(output)
     if not data.is_dir():
@@ -226,8 +226,7 @@ def evaluate(data: str | Path, output: str | Path, synthetic: int = 0, blender: 
         raise InputError(f"{output}: the evaluation is written as a .md page")
     if blender and not have_blender():
         raise InputError("--blender: Blender is not installed (apt-get install blender python3-numpy)")
-    predictor = Predictor.load(weights or WEIGHTS, orienter=ORIENTERS["standard"], arms_down=ARMS_DOWN["standard"],
-                               facing=FACING)
+    predictor = shipped(weights=weights)
     rows = evaluate_folder(data, predictor, blender=blender)
     if not rows:
         raise InputError(f"{data}: no rigged GLB/VRM character with a hips joint found")

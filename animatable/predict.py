@@ -319,11 +319,18 @@ class Predictors:
                 raise InputError(f"{key}: no shipped weights for this skeleton ({weights.name}); use --skeleton standard "
                                  f"(or `animatable skin --skeleton {key}` for heat weights on a template)")
             try:
-                self.loaded[key] = Predictor.load(weights, load_skeleton(skeleton), ORIENTERS.get(key), ARMS_DOWN.get(key),
-                                                  FACING)
+                self.loaded[key] = shipped(skeleton)
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]
+
+
+def shipped(skeleton: str | Path = "standard", weights: str | Path | None = None) -> Predictor:
+    """The networks `animatable rig` reads for a skeleton (SHIPPED, ORIENTERS, ARMS_DOWN, FACING), with ``weights``
+    in place of its fine stage where given: what the eval scores is the rig as it ships."""
+    key = str(skeleton)
+    return Predictor.load(weights or SHIPPED.get(key, WEIGHTS), load_skeleton(skeleton), ORIENTERS.get(key),
+                          ARMS_DOWN.get(key), FACING)
 
 
 def framed(points: np.ndarray, frame: float, n_latents: int) -> tuple:
