@@ -27,8 +27,8 @@ from .geometry.joints import joints_from_weights
 from .geometry.sampling import nearest_blend, spacing, spread_subset
 from .geometry.rotations import HALF_TURN, QUARTER_TURNS, matrix_to_quat, quat_to_matrix
 from .model.network import Rigger, load_rigger
-from .model.turns import TurnClassifier, load_turns
 from .model.precision import autocast
+from .model.turns import TurnClassifier, load_turns
 from .skeleton import Skeleton, load_skeleton
 from .skinning.proximity import with_proximity
 
@@ -45,10 +45,10 @@ ORIENTERS = {"standard": Path(__file__).parent / "weights" / "orient_cpu.pt"}
 # a little worse (MODEL_CARD.md), so it reads only characters the fine stage reads with their arms down
 # (`rigging.arms_down_reading`).
 ARMS_DOWN = {"standard": Path(__file__).parent / "weights" / "arms_down_cpu.pt"}
-# The turn classifier the facing check reads (`orientation.faced`), by skeleton: the fine stage's shape encoder
-# fine-tuned with a head that names the quarter turn a character was turned by (`model.turns`, MODEL_CARD.md). It
-# reads the shape only, so any skeleton's rig may use it; a character it reads calmly either way has its facing
-# settled by the rigging network's own cues.
+# The turn classifier that has the last word on which way a character faces (`orientation.faced`): the fine stage's
+# shape encoder fine-tuned with a head that names the quarter turn a character was turned by (`model.turns`,
+# MODEL_CARD.md). It reads the shape alone, so every skeleton's rig reads it; where it is unsure either way the
+# rigging network's own cues settle the facing.
 FACING = Path(__file__).parent / "weights" / "facing_cpu.pt"
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 # Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine

@@ -232,6 +232,15 @@ def test_python_api_takes_arrays():
     assert cloud.report["kind"] == "splats" and cloud.weights.shape == (len(src.vertices[::3]), 52)
 
 
+def test_a_point_cloud_facing_away_is_rigged_with_its_own_left():
+    """No normals, no faces: the sample's vertices turned half round read as its mirror image, and are turned back."""
+    away = read_character(SAMPLE).vertices[::3] * [-1.0, 1.0, -1.0]
+    cloud = animatable.rig(away)
+    posed = dict(zip(cloud.rig.names, cloud.posed_heads()))
+    assert cloud.report["turned_around"] and not cloud.report["warnings"]
+    assert posed["mixamorig:LeftHand"][0] < -0.3 < 0.3 < posed["mixamorig:RightHand"][0]       # its left is -X now
+
+
 def test_splats_rig_to_ply_and_glb(tmp_path):
     from test_splats import write_splat_ply
 
