@@ -1211,6 +1211,27 @@ def test_a_character_facing_away_that_the_cues_pass_by_is_turned_round_by_the_cl
     assert not rig_character(read_character(path), predictor).report["turned_around"]
 
 
+def test_the_classifier_does_not_turn_a_character_whose_arms_hang():
+    """The dev set's cyberpunk character facing +Z with its arms hung 75°: the classifier, which learned poses whose arms
+    seldom hang, reads it facing away by far more than FACING_SURE; the rig leaves it facing +Z all the same."""
+    from conftest import shared_glob
+
+    from animatable.data.poses import lowered_arms
+    from animatable.data.real import standard_body
+    from animatable.eval.evaluate import posed_as
+    from animatable.orientation import FACING_SURE
+    from animatable.pipeline import load_predictor
+    from animatable.rigging import surface_samples
+
+    (path,) = shared_glob("characters/humanoid/quaternius_cyberpunk_character.glb")
+    mesh, predictor = read_character(path), load_predictor()
+    body, _ = standard_body(mesh, predictor.skeleton)
+    character, _ = posed_as(replace(mesh, rig=None), body, lowered_arms(predictor.skeleton, body.heads, (75.0, 75.0)))
+    samples = surface_samples(character, predictor.n_points, np.random.default_rng(0))
+    assert predictor.facing.facing_odds(*samples) < -FACING_SURE
+    assert not animatable.rig(character).report["turned_around"]
+
+
 def test_turn_classifier_weights_that_do_not_fit_name_the_file():
     from animatable.model.turns import load_turns
     from animatable.predict import WEIGHTS
