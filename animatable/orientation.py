@@ -11,7 +11,6 @@ import numpy as np
 
 from .confidence import BODY_UNSURE, REGION_UNSURE, legs_apart, stance_warnings, weakest_region
 from .data.batches import unit_frame
-from .data.poses import arms_below
 from .geometry import transforms
 from .geometry.pedestal import span
 from .geometry.rotations import HALF_TURN, QUARTER_TURNS, matrix_to_quat, quat_multiply, rotation_angle, rotation_between
@@ -70,11 +69,6 @@ FACING_SURE = 4.0       # log-odds (`predict.TurnReader.facing_odds`) from which
                         # 30,000 and 50,000, 100 each, `tools/turns_classifier.py facing --synthetic 100`) it was
                         # wrong by 3.5 at the most and right by 4 or more on 124 of 200; on the dev set's rest and
                         # posed inputs wrong by 1.2 at the most, right by 4 or more on 49 of 108
-FACING_ARMS_FROM = 25.0 # degrees: the classifier does not turn a character whose arms hang this far (`arms_hang`): it
-                        # learned the data engine's poses, whose arms seldom hang, and reads the dev set's cyberpunk
-                        # character, facing +Z with its arms hung 60-85°, facing away by 5.5-9.3 (a development
-                        # script; hung 45°, -1.5 to -1.9). The arms-down network's quick look reads those 29-42°, and
-                        # arms hung 20° at 4-20° (the dev set)
 LEVEL_FROM = 8.0        # degrees: a body axis (`body_axis`) leaning less than this is left as it stands. Levelling is
                         # taken only where the weights read surer levelled (`levelled`). The dev set's rest and posed
                         # inputs tilted 0 / 10 / 20 / 30°, body joints (% of height): 3.10 / 3.73, 3.41 / 3.73,
@@ -166,15 +160,18 @@ def oriented(reading: Reading, predictor: Predictor, search: bool = True) -> Rea
 def faced(reading: Reading, predictor: Predictor) -> Reading:
     """The reading turned half round (and read again) where the turn classifier (`Predictor.facing`) is sure, by
     FACING_SURE log-odds or more, that it faces away, whatever the rigging network's cues said (`turned_around`); sure
-    that it faces +Z, their doubt is cleared; else, and for a character whose arms hang (`arms_hang`: the classifier
-    misreads those), as it is. The cues read a posed character facing away wrongly as often as not, and often never
-    look (`in_question`): the rigging network reads a character facing away calmly, as its mirror image. The
-    classifier was trained to tell the turns apart, on the shape alone (one batch of two encodings, ~0.1 s, for every
-    character; the arms' look, ~0.1 s, only where it would act)."""
+    that it faces +Z, their doubt is cleared; else as it is. The cues read a posed character facing away wrongly as
+    often as not, and often never look (`in_question`): the rigging network reads a character facing away calmly, as
+    its mirror image. The classifier was trained to tell the turns apart, on the shape alone (one batch of two
+    encodings, ~0.1 s, for every character). It does not overrule toes that reach SURE_FACING forward (`toes_sure`):
+    it learned the data engine's poses, whose arms seldom hang, and reads the dev set's cyberpunk character facing +Z
+    with its arms hung 60-85° facing away by 5.5-9.3 log-odds, where the toes reach 0.19-0.24 forward (the facing
+    readings it turns round on the dev set: -0.25 to 0.10; a development script)."""
     if predictor.facing is None:
         return reading
     odds = predictor.facing.facing_odds(reading.samples, reading.normals)
-    if abs(odds) < FACING_SURE or (odds > 0 and not reading.facing_doubt) or arms_hang(reading, predictor):
+    unsure = abs(odds) < FACING_SURE
+    if unsure or (odds > 0 and not reading.facing_doubt) or (odds < 0 and toes_sure(reading, predictor.skeleton)):
         return reading
     if odds > 0:
         return replace(reading, facing_doubt=False)
@@ -182,12 +179,12 @@ def faced(reading: Reading, predictor: Predictor) -> Reading:
     return reading.read_turned(M, predictor, around=not reading.around, facing_doubt=False)
 
 
-def arms_hang(reading: Reading, predictor: Predictor) -> bool:
-    """Whether the upper arms hang FACING_ARMS_FROM or more below horizontal (their mean, `data.poses.arms_below`) by
-    the quick look (`Predictor.quick_heads`) of the arms-down network (`Predictor.arms_down`; the predictor's own
-    where it has none), which reads stances better than the fine stage does (`rigging.arms_down_reading`)."""
-    look = (predictor.arms_down or predictor).quick_heads(reading.samples, reading.normals)
-    return bool(arms_below(predictor.skeleton, look).mean() >= FACING_ARMS_FROM)
+def toes_sure(reading: Reading, skeleton: Skeleton) -> bool:
+    """Whether the reading's toes reach SURE_FACING or more forward (`toe_reach`): the rigging network's surest sign
+    of a character facing +Z, which the facing check takes without a second look (`facing_cues_as_is`)."""
+    toes = {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(skeleton.names)
+    return bool(toes and reading.pred.weights is not None
+                and toe_reach(reading.pred, reading.character.points, skeleton) >= SURE_FACING)
 
 
 def levelled(reading: Reading, predictor: Predictor, warned: bool = False) -> Reading | None:

@@ -1211,9 +1211,10 @@ def test_a_character_facing_away_that_the_cues_pass_by_is_turned_round_by_the_cl
     assert not rig_character(read_character(path), predictor).report["turned_around"]
 
 
-def test_the_classifier_does_not_turn_a_character_whose_arms_hang():
+def test_the_classifier_does_not_overrule_toes_that_reach_forward():
     """The dev set's cyberpunk character facing +Z with its arms hung 75°: the classifier, which learned poses whose arms
-    seldom hang, reads it facing away by far more than FACING_SURE; the rig leaves it facing +Z all the same."""
+    seldom hang, reads it facing away by far more than FACING_SURE, but its toes reach forward (`toes_sure`); the rig
+    leaves it facing +Z."""
     from conftest import shared_glob
 
     from animatable.data.poses import lowered_arms
