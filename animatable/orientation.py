@@ -182,9 +182,15 @@ def faced(reading: Reading, predictor: Predictor) -> Reading:
 def toes_sure(reading: Reading, skeleton: Skeleton) -> bool:
     """Whether the reading's toes reach SURE_FACING or more forward (`toe_reach`): the rigging network's surest sign
     of a character facing +Z, which the facing check takes without a second look (`facing_cues_as_is`)."""
-    toes = {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(skeleton.names)
-    return bool(toes and reading.pred.weights is not None
-                and toe_reach(reading.pred, reading.character.points, skeleton) >= SURE_FACING)
+    reach = reading_toe_reach(reading, skeleton)
+    return reach is not None and reach >= SURE_FACING
+
+
+def reading_toe_reach(reading: Reading, skeleton: Skeleton) -> float | None:
+    """The reading's `toe_reach`, or None where it has no weights or the skeleton no toes."""
+    if reading.pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(skeleton.names):
+        return None
+    return toe_reach(reading.pred, reading.character.points, skeleton)
 
 
 def levelled(reading: Reading, predictor: Predictor, warned: bool = False) -> Reading | None:
@@ -261,11 +267,8 @@ def facing_cues_as_is(reading: Reading, skeleton: Skeleton, quick: Callable[[], 
     look (``quick()``, `quick_look`: entropy as it is, turned half round; only asked once the toes pass) reads it
     surer turned round and below QUICK_UNSURE there; else None (also for a reading without weights or a skeleton
     without toes)."""
-    pred = reading.pred
-    if pred.weights is None or not {"mixamorig:LeftToeBase", "mixamorig:RightToeBase"} <= set(skeleton.names):
-        return None
-    reach = toe_reach(pred, reading.character.points, skeleton)
-    if reach >= SURE_FACING:
+    pred, reach = reading.pred, reading_toe_reach(reading, skeleton)
+    if reach is None or reach >= SURE_FACING:
         return None
     rows = decoded_rows(len(pred.weights))                                   # entropy at the decoded vertices
     entropy = mean_entropy(pred.weights[rows])
