@@ -291,13 +291,10 @@ class TurnReader:
         """Log-odds that the samples (N, 3) with normals (N, 3) (zeros when unknown) face +Z rather than -Z: the
         classifier's log p(as it stands) - log p(turned half round), read on the samples as they are less the same
         read on them turned half round about the up axis (one batch of two). Positive: faces +Z."""
-        cfg = self.model.cfg
         centre = unit_frame(points)[0]
-        both = [(points, normals), ((points - centre) @ HALF_TURN.T + centre, normals @ HALF_TURN.T)]
-        units, idx = zip(*((f[2], f[3]) for f in (framed(p, cfg.frame, cfg.n_latents) for p, _ in both)))
-        as_t = lambda a: torch.as_tensor(np.stack(a), dtype=torch.float32)
+        both = np.stack([points, (points - centre) @ HALF_TURN.T + centre]), np.stack([normals, normals @ HALF_TURN.T])
         with autocast():
-            logits = self.model(as_t(units), as_t([n for _, n in both]), torch.as_tensor(np.stack(idx)))
+            logits = self.model(*framed_batch(*both, self.model.cfg))
         logp = logits.float().log_softmax(-1)                                      # (2, 24)
         odds = logp[:, self.as_is] - logp[:, self.half]                            # (2,)
         return float(odds[0] - odds[1])
@@ -339,6 +336,14 @@ def framed(points: np.ndarray, frame: float, n_latents: int) -> tuple:
     centre, scale = unit_frame(points, frame)
     unit = (points - centre) / scale
     return centre, scale, unit, latent_indices(unit, n_latents)
+
+
+def framed_batch(points: np.ndarray, normals: np.ndarray, cfg) -> tuple[torch.Tensor, ...]:
+    """Encoder inputs of a batch of samples (B, N, 3) with normals (B, N, 3), each in its own unit frame (`framed`,
+    the model's ``cfg.frame``): unit-frame points, normals (B, N, 3) and latent indices (B, M)."""
+    units, idx = zip(*((f[2], f[3]) for f in (framed(p, cfg.frame, cfg.n_latents) for p in points)))
+    as_t = lambda a: torch.as_tensor(np.asarray(a), dtype=torch.float32)
+    return as_t(np.stack(units)), as_t(normals), torch.as_tensor(np.stack(idx))
 
 
 def read_off_shares(skeleton: Skeleton) -> np.ndarray:

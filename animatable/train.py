@@ -270,8 +270,9 @@ def save(path: Path, model: Rigger, opt, step: int, cfg: TrainConfig, best: floa
     tmp.replace(path)
 
 
-def export_weights(model: Rigger, path: Path, meta: dict) -> Path:
-    """fp16 weights for shipping, with the model config beside them so loading rebuilds the exact model."""
+def export_weights(model: torch.nn.Module, path: Path, meta: dict) -> Path:
+    """fp16 weights for shipping, with the model config (``model.cfg``) beside them so loading rebuilds the exact
+    model (a Rigger, `model.network.load_rigger`; a TurnClassifier, `model.turns.load_turns`)."""
     state = {k: v.half() if v.is_floating_point() else v for k, v in model.state_dict().items()}
     torch.save({"model": state, "model_config": model.cfg.to_dict(), "meta": meta}, path)
     return path

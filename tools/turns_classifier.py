@@ -40,10 +40,11 @@ from animatable.data.poses import tilt
 from animatable.geometry.rotations import QUARTER_TURNS
 from animatable.model.network import load_rigger
 from animatable.model.precision import autocast
-from animatable.model.turns import TurnClassifier, TurnHead, export_turns
-from animatable.predict import FACING, WEIGHTS, TurnReader, framed
+from animatable.model.turns import TurnClassifier, TurnHead
+from animatable.predict import FACING, WEIGHTS, TurnReader, framed_batch
 from animatable.rigging import surface_samples
 from animatable.skeleton import load_skeleton
+from animatable.train import export_weights
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))   # tables: the dev set, synthetic meshes
 
@@ -61,13 +62,6 @@ def encoder_and_head(checkpoint: Path | None = None):
     return rig.encoder, head, rig.cfg
 
 
-def inputs(points: np.ndarray, normals: np.ndarray, cfg) -> tuple[torch.Tensor, ...]:
-    """Batched network inputs of samples (B, N, 3) with normals: unit-frame points, normals, FPS latent indices."""
-    units, idx = zip(*((f[2], f[3]) for f in (framed(p, cfg.frame, cfg.n_latents) for p in points)))
-    as_t = lambda a: torch.as_tensor(np.stack(a), dtype=torch.float32)
-    return as_t(units), as_t(normals), torch.as_tensor(np.stack(idx))
-
-
 def turned_batch(points: np.ndarray, normals: np.ndarray, cfg, rng: np.random.Generator):
     """Samples (B, N, 3) and normals turned by random quarter turns (jittered, half mirrored, a fifth without normals),
     as network inputs, and the turns' indices (B,)."""
@@ -75,7 +69,7 @@ def turned_batch(points: np.ndarray, normals: np.ndarray, cfg, rng: np.random.Ge
     R = np.stack([QUARTER_TURNS[i] @ tilt(rng, 20.0) @ (MIRROR if rng.random() < 0.5 else np.eye(3)) for i in k])
     p, n = np.einsum("bij,bnj->bni", R, points), np.einsum("bij,bnj->bni", R, normals)
     n[rng.random(len(n)) < 0.2] = 0.0
-    return (*inputs(p, n, cfg), torch.as_tensor(k))
+    return (*framed_batch(p, n, cfg), torch.as_tensor(k))
 
 
 def make_data(args):
@@ -170,7 +164,7 @@ def facing(args):
 def export(args):
     """The checkpoint as shipped weights (fp16; `model.turns.load_turns` reads them, `predict.FACING`)."""
     step = torch.load(args.checkpoint)["step"]
-    export_turns(classifier(args.checkpoint), args.out, {"from": str(args.checkpoint), "step": step, "init": WEIGHTS.name})
+    export_weights(classifier(args.checkpoint), args.out, {"from": str(args.checkpoint), "step": step, "init": WEIGHTS.name})
     print(f"wrote {args.out}")
 
 

@@ -38,15 +38,8 @@ class TurnClassifier(nn.Module):
         return self.head(self.encoder(points, normals, latent_idx))
 
 
-def export_turns(model: TurnClassifier, path, meta: dict):
-    """fp16 weights for shipping, with the config beside them (as `train.export_weights` stores a rigger's)."""
-    state = {k: v.half() if v.is_floating_point() else v for k, v in model.state_dict().items()}
-    torch.save({"model": state, "model_config": model.cfg.to_dict(), "meta": meta}, path)
-    return path
-
-
 def load_turns(path) -> TurnClassifier:
-    """A TurnClassifier rebuilt from `export_turns` weights (fp32, eval mode); a file that does not fit says so."""
+    """A TurnClassifier rebuilt from shipped weights (`train.export_weights`'s format) (fp32, eval mode); a file that does not fit says so."""
     state = torch.load(path, map_location="cpu", weights_only=False)
     model = TurnClassifier(ModelConfig(**state["model_config"]))
     try:
