@@ -5,6 +5,7 @@ hung at fixed angles below horizontal in the frontal plane (0° a T-pose, 45° a
 (upper arm, forearm and hand heads), % of height, and the learned weights' error against the artist's.
 
     .venv/bin/python benchmarks/stance.py --weights animatable/weights/fine_cpu.pt [more weights] [--angles 0,20,45,60,75]
+                                          [--turned: each turned half round, facing away; writes stance[...]_turned.md]
 """
 
 import argparse
@@ -20,6 +21,7 @@ from animatable.eval.evaluate import posed_as
 from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
 from animatable.geometry import transforms
+from animatable.geometry.rotations import HALF_TURN
 from animatable.predict import ARMS_DOWN, FACING, ORIENTERS, WEIGHTS, Predictor
 from animatable.rigging import surest_rig
 from tables import DEV_SET, TRAINED_NOTE, dev_bodies, mean_groups, results_name, write_results
@@ -27,11 +29,14 @@ from tables import DEV_SET, TRAINED_NOTE, dev_bodies, mean_groups, results_name,
 ARMS = ("Arm", "ForeArm", "Hand")
 
 
-def stance_row(mesh, body, mask, angle: float, predictor: Predictor) -> dict:
+def stance_row(mesh, body, mask, angle: float, predictor: Predictor, turned: bool = False) -> dict:
     """Errors of the rig of ``mesh`` (a dev character with its standard body and bone mask) posed with its arms hung
-    ``angle`` degrees below horizontal."""
+    ``angle`` degrees below horizontal (``turned``: and turned half round the up axis, facing away)."""
     sk = predictor.skeleton
     character, M = posed_as(replace(mesh, rig=None), body, lowered_arms(sk, body.heads, (angle, angle)))
+    if turned:
+        T = transforms.about(HALF_TURN, character.vertices.mean(0))
+        character, M = replace(character, vertices=transforms.apply(T, character.vertices)), T @ M
     _, result = surest_rig(character, predictor)
     K = sk.n_bones                                                          # a base's own joint, if any, comes after
     err = 100 * np.linalg.norm(result.posed_bones()[0][:K] - transforms.apply(M, body.heads[:, None])[:, 0], axis=1)
@@ -49,6 +54,7 @@ def main():
     parser.add_argument("--arms-down", type=Path, default=ARMS_DOWN["standard"],
                         help="the network that reads characters with their arms down again ('none': no second reading)")
     parser.add_argument("--data", type=Path, default=DEV_SET)
+    parser.add_argument("--turned", action="store_true", help="each stance turned half round, facing away")
     args = parser.parse_args()
     torch.set_num_threads(2)
     angles = [float(a) for a in args.angles.split(",")]
@@ -59,13 +65,13 @@ def main():
     for path, mesh, body, mask in dev_bodies(args.data, next(iter(predictors.values())).skeleton):
         for w, predictor in predictors.items():
             for angle in angles:
-                rows.append((w, path.stem, angle, stance_row(mesh, body, mask, angle, predictor)))
+                rows.append((w, path.stem, angle, stance_row(mesh, body, mask, angle, predictor, args.turned)))
                 print(path.stem, w.stem, angle, rows[-1][3], flush=True)
     command = (f"`.venv/bin/python benchmarks/stance.py --weights {' '.join(map(str, args.weights))} --angles {args.angles} "
-               f"--arms-down {args.arms_down}`")
+               f"--arms-down {args.arms_down}{' --turned' if args.turned else ''}`")
     lines = [f"# Standing stances\n\nMachine: {platform.machine()}, 2 CPU cores, no GPU. Command: {command}. The dev set's "
              f"humanoids with their upper arms hung at each angle below horizontal (0° a T-pose, 45° an A-pose, 75° arms "
-             f"down), rigged as `animatable rig` does (the arms-down network: {args.arms_down.name if arms_down else 'none'}): body bone-head error / "
+             f"down){', turned half round (facing away)' if args.turned else ''}, rigged as `animatable rig` does (the arms-down network: {args.arms_down.name if arms_down else 'none'}): body bone-head error / "
              "the arms' (upper arm, forearm, hand), % of height; then the learned weights' error." + (TRAINED_NOTE if trained else "") + "\n",
              "| weights | characters | " + " | ".join(f"{a:g}°" for a in angles) + " |", "|---|---|" + "---|" * len(angles)]
     mean = lambda w, a, key, keep: np.mean([r[key] for ww, c, aa, r in rows if ww == w and aa == a and keep(c)])
@@ -87,7 +93,8 @@ def main():
     name = (results_name("stance", args.weights[0], WEIGHTS) if len(args.weights) == 1
             else "stance_" + "_".join(w.stem for w in args.weights))
     shipped = arms_down is not None and Path(arms_down).resolve() == ARMS_DOWN["standard"].resolve()
-    write_results(name + ("_alone" if arms_down is None else "" if shipped else f"_{Path(arms_down).stem}"), lines)
+    write_results(name + ("_alone" if arms_down is None else "" if shipped else f"_{Path(arms_down).stem}")
+                  + ("_turned" if args.turned else ""), lines)
 
 
 if __name__ == "__main__":

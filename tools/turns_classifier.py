@@ -5,7 +5,7 @@ which of the 24 quarter turns a character was turned by from standing up facing 
 
     .venv/bin/python tools/turns_classifier.py data OUT.npz --seed 7000 --n 1500        # surface samples (needs anny)
     .venv/bin/python tools/turns_classifier.py train OUT.pt DATA.npz [DATA.npz ...] --minutes 55 [--init CKPT.pt]
-    .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt [--synthetic 100]   # the dev set both ways round
+    .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt [--synthetic 100 [--stance 1]] [--stances 0,45,75]
     .venv/bin/python tools/turns_classifier.py export CHECKPOINT.pt [--out FILE]        # fp16, as shipped
 
 ``data`` stores upright synthetic characters in the data engine's poses and builds (`benchmarks/tables.py`'s
@@ -23,7 +23,16 @@ search's only candidates, through the whole search, no gain (docs/rigging.md, st
 101 of 108 pairs told apart, none wrong by 2 log-odds or more, 73 right by more than that — the platformer's and the
 frog's posed inputs among them, which the present facing cues turn the wrong way. Held out (``--synthetic 100``):
 188 of 200 told apart, wrong by 2, 3, 4 or more on 4, 2 and 0, right by 4 or more on 124: a cue to trust from
-about 4 log-odds (`orientation.FACING_SURE`). That checkpoint ships (``export``, forty-sixth session).
+about 4 log-odds (`orientation.FACING_SURE`). That checkpoint shipped (``export``, forty-sixth session).
+
+Second version (forty-seventh session, 2 CPU cores, no GPU; this code): ``data`` seeds 7,000 and 7,001 as before and
+7,002 with ``--stance 1`` (1,500 characters, four in five standing in a stance, A-pose to arms down: the first
+version misread the dev set's characters with their arms hung), then ``train --minutes 45 --init
+animatable/weights/facing_cpu.pt``: 1,185 steps of 16, held-out top-1 0.70 (its own held-out rows, stances among
+them). ``facing --stances 0,45,60,75,85`` (the dev set facing +Z with its arms hung, 180 readings): right 123 → 146,
+wrong by 4 or more 9 → 3 (the cyberpunk character at 85°), right by 4 or more 31 → 63. ``facing``: 101 → 105 of 108
+told apart, wrong by 2 or more on none, right by 4 or more 49 → 58. ``--synthetic 100``: 188 → 191 of 200, wrong by 4 or
+more 0 → 2 (-4.1 and -4.9), right by 4 or more 124 → 149. Shipped as animatable/weights/facing_cpu.pt (``export``).
 """
 
 import argparse
@@ -40,7 +49,7 @@ from animatable.data.poses import tilt
 from animatable.geometry.rotations import QUARTER_TURNS
 from animatable.model.network import load_rigger
 from animatable.model.precision import autocast
-from animatable.model.turns import TurnClassifier, TurnHead
+from animatable.model.turns import TurnClassifier, TurnHead, load_turns
 from animatable.predict import FACING, WEIGHTS, TurnReader, framed_batch
 from animatable.rigging import surface_samples
 from animatable.skeleton import load_skeleton
@@ -52,11 +61,15 @@ MIRROR = np.diag([-1.0, 1.0, 1.0])
 
 
 def encoder_and_head(checkpoint: Path | None = None):
-    """The shipped fine stage's encoder (fp32) with a fresh head, or both from a ``train`` checkpoint."""
+    """The shipped fine stage's encoder (fp32) with a fresh head, or both from a ``train`` checkpoint or from shipped
+    classifier weights (`predict.FACING`)."""
     rig = load_rigger(WEIGHTS, load_skeleton("standard")).float()
     head = TurnHead(rig.cfg.dim)
     if checkpoint is not None:
-        state = torch.load(checkpoint)
+        state = torch.load(checkpoint, weights_only=False)
+        if "model" in state:                                                # shipped: one TurnClassifier, fp16
+            shipped = load_turns(checkpoint)
+            state = {"encoder": shipped.encoder.state_dict(), "head": shipped.head.state_dict()}
         rig.encoder.load_state_dict(state["encoder"])
         head.load_state_dict(state["head"])
     return rig.encoder, head, rig.cfg
@@ -77,7 +90,8 @@ def make_data(args):
 
     n_points = torch.load(WEIGHTS, weights_only=False)["model_config"]["n_points"]
     points, normals = [], []
-    for i, (_, mesh, _) in enumerate(synthetic_meshes(args.seed, args.n, type("Reader", (), {"n_points": n_points})())):
+    reader = type("Reader", (), {"n_points": n_points})()
+    for i, (_, mesh, _) in enumerate(synthetic_meshes(args.seed, args.n, reader, stance=args.stance)):
         p, n = surface_samples(mesh, n_points, np.random.default_rng((args.seed, i)))
         points.append(p.astype(np.float32))
         normals.append(n.astype(np.float32))
@@ -134,7 +148,8 @@ def classifier(checkpoint: Path) -> TurnClassifier:
 
 
 def facing(args):
-    from animatable.eval.evaluate import character_rng, eval_inputs
+    from animatable.data.poses import lowered_arms
+    from animatable.eval.evaluate import character_rng, eval_inputs, posed_as
     from tables import DEV_SET, dev_bodies, synthetic_meshes
 
     reader = TurnReader(classifier(args.checkpoint))
@@ -147,9 +162,16 @@ def facing(args):
 
     margins, seeds = [], range(1) if args.synthetic else range(3)
     if args.synthetic:                                                      # held out: data seeds 30,000 and 50,000
+        reader_like = type("Reader", (), {"n_points": n_points})()
         for data_seed in (30_000, 50_000):
-            for name, mesh, _ in synthetic_meshes(data_seed, args.synthetic, type("Reader", (), {"n_points": n_points})()):
+            for name, mesh, _ in synthetic_meshes(data_seed, args.synthetic, reader_like, stance=args.stance):
                 pair(name, mesh)
+    elif args.stances:                                                      # arms hung, facing +Z: odds should be > 0
+        sk = load_skeleton("standard")
+        for path, mesh, body, _ in dev_bodies(DEV_SET, sk):
+            for angle in (float(a) for a in args.stances.split(",")):
+                character, _ = posed_as(replace(mesh, rig=None), body, lowered_arms(sk, body.heads, (angle, angle)))
+                pair(f"{path.stem} arms {angle:.0f}°", character)
     else:
         for path, mesh, body, _ in dev_bodies(DEV_SET, load_skeleton("standard")):
             for pose in (0, 1):
@@ -175,16 +197,22 @@ def main():
     p.add_argument("out", type=Path)
     p.add_argument("--seed", type=int, default=7000)
     p.add_argument("--n", type=int, default=1500)
+    p.add_argument("--stance", type=float, default=0.0,
+                   help="share of the posed characters standing in a stance, A-pose to arms down (data.poses.stance_pose)")
     p = sub.add_parser("train")
     p.add_argument("out", type=Path)
     p.add_argument("data", type=Path, nargs="+")
     p.add_argument("--minutes", type=float, default=55)
     p.add_argument("--batch", type=int, default=16)
-    p.add_argument("--init", type=Path, default=None, help="a train checkpoint to go on from (fresh optimiser)")
+    p.add_argument("--init", type=Path, default=None,
+                   help="a train checkpoint or shipped classifier weights to go on from (fresh optimiser)")
     p = sub.add_parser("facing")
     p.add_argument("checkpoint", type=Path)
     p.add_argument("--synthetic", type=int, default=0,
                    help="held-out synthetic characters per data seed (30,000 and 50,000; sample seed 0) instead of the dev set")
+    p.add_argument("--stance", type=float, default=0.0, help="with --synthetic: the share of posed ones in a stance")
+    p.add_argument("--stances", default="",
+                   help="arm angles below horizontal (e.g. 0,45,60,75,85): the dev set facing +Z with its arms hung so")
     p = sub.add_parser("export")
     p.add_argument("checkpoint", type=Path)
     p.add_argument("--out", type=Path, default=FACING)
