@@ -64,11 +64,17 @@ QUICK_UNSURE = 1.0      # the quick look's entropy (nats) at or above which a ch
 QUICK_MARGIN = 0.05     # the quick entropy may be this much higher (nats) turned round and still be read again: it only
                         # filters; the eval's zombie, stood up from lying, read 0.02 higher (a development script) and
                         # was rightly turned round by the full reading (docs/evaluation.md's turned row)
-FACING_SURE = 4.0       # log-odds (`predict.TurnReader.facing_odds`) from which the turn classifier settles the facing
+FACING_SURE = 5.0       # log-odds (`predict.TurnReader.facing_odds`) from which the turn classifier settles the facing
                         # (`faced`): on held-out synthetic characters read facing +Z and turned round (data seeds
-                        # 30,000 and 50,000, 100 each, `tools/turns_classifier.py facing --synthetic 100`) it was
-                        # wrong by 3.5 at the most and right by 4 or more on 124 of 200; on the dev set's rest and
-                        # posed inputs wrong by 1.2 at the most, right by 4 or more on 49 of 108
+                        # 30,000 and 50,000, 100 each, `tools/turns_classifier.py facing --synthetic 100`) the second
+                        # version was wrong by 4.9 at the most and right by 5 or more on 132 of 200; on the dev set's
+                        # rest and posed inputs wrong by 2 on none, right by 5 or more on 49 of 108 (from 4, the two
+                        # it read wrong by 4.1 and 4.9 were turned round: benchmarks/posed_orientation.py, seed 30,000)
+FACING_LEAN = 3.0       # log-odds from which the classifier settles a facing the cues split on (`facing_doubt`): two
+                        # signs that agree. The dev set's standing stances facing away that the cues split on read
+                        # -2.3 to -3.6 (benchmarks/stance.py --turned, a development probe); no reading of the dev set's
+                        # rest and posed inputs is wrong by 2 (`tools/turns_classifier.py facing`). From 2, two held-out
+                        # synthetic characters facing +Z were turned round (benchmarks/facing.py, posed_orientation.py)
 LEVEL_FROM = 8.0        # degrees: a body axis (`body_axis`) leaning less than this is left as it stands. Levelling is
                         # taken only where the weights read surer levelled (`levelled`). The dev set's rest and posed
                         # inputs tilted 0 / 10 / 20 / 30°, body joints (% of height): 3.10 / 3.73, 3.41 / 3.73,
@@ -160,17 +166,19 @@ def oriented(reading: Reading, predictor: Predictor, search: bool = True) -> Rea
 def faced(reading: Reading, predictor: Predictor) -> Reading:
     """The reading turned half round (and read again) where the turn classifier (`Predictor.facing`) is sure, by
     FACING_SURE log-odds or more, that it faces away, whatever the rigging network's cues said (`turned_around`); sure
-    that it faces +Z, their doubt is cleared; else as it is. The cues read a posed character facing away wrongly as
+    that it faces +Z, their doubt is cleared; else as it is. Where the cues split (``facing_doubt``) it decides from
+    FACING_LEAN, either way. The cues read a posed character facing away wrongly as
     often as not, and often never look (`in_question`): the rigging network reads a character facing away calmly, as
     its mirror image. The classifier was trained to tell the turns apart, on the shape alone (one batch of two
     encodings, ~0.1 s, for every character). It does not overrule toes that reach SURE_FACING forward (`toes_sure`):
-    it learned the data engine's poses, whose arms seldom hang, and reads the dev set's cyberpunk character facing +Z
+    the first version, which learned poses whose arms seldom hang, read the dev set's cyberpunk character facing +Z
     with its arms hung 60-85° facing away by 5.5-9.3 log-odds, where the toes reach 0.19-0.24 forward (the facing
-    readings it turns round on the dev set: -0.25 to 0.10; a development script)."""
+    readings it turns round on the dev set: -0.25 to 0.10; a development script); the second, trained on with
+    stances, still reads it so by 5.0-5.6 at 85° (`tools/turns_classifier.py facing --stances`)."""
     if predictor.facing is None:
         return reading
     odds = predictor.facing.facing_odds(reading.samples, reading.normals)
-    unsure = abs(odds) < FACING_SURE
+    unsure = abs(odds) < (FACING_LEAN if reading.facing_doubt else FACING_SURE)
     if unsure or (odds > 0 and not reading.facing_doubt) or (odds < 0 and toes_sure(reading, predictor.skeleton)):
         return reading
     if odds > 0:

@@ -9,6 +9,7 @@ hung at fixed angles below horizontal in the frontal plane (0° a T-pose, 45° a
 """
 
 import argparse
+import os
 import platform
 from dataclasses import replace
 from pathlib import Path
@@ -68,7 +69,7 @@ def main():
                 rows.append((w, path.stem, angle, stance_row(mesh, body, mask, angle, predictor, args.turned)))
                 print(path.stem, w.stem, angle, rows[-1][3], flush=True)
     command = (f"`.venv/bin/python benchmarks/stance.py --weights {' '.join(map(str, args.weights))} --angles {args.angles} "
-               f"--arms-down {args.arms_down}{' --turned' if args.turned else ''}`")
+               f"--arms-down {os.path.relpath(args.arms_down) if arms_down else 'none'}{' --turned' if args.turned else ''}`")
     lines = [f"# Standing stances\n\nMachine: {platform.machine()}, 2 CPU cores, no GPU. Command: {command}. The dev set's "
              f"humanoids with their upper arms hung at each angle below horizontal (0° a T-pose, 45° an A-pose, 75° arms "
              f"down){', turned half round (facing away)' if args.turned else ''}, rigged as `animatable rig` does (the arms-down network: {args.arms_down.name if arms_down else 'none'}): body bone-head error / "

@@ -1211,26 +1211,51 @@ def test_a_character_facing_away_that_the_cues_pass_by_is_turned_round_by_the_cl
     assert not rig_character(read_character(path), predictor).report["turned_around"]
 
 
-def test_the_classifier_does_not_overrule_toes_that_reach_forward():
-    """The dev set's cyberpunk character facing +Z with its arms hung 75°: the classifier, which learned poses whose arms
-    seldom hang, reads it facing away by far more than FACING_SURE, but its toes reach forward (`toes_sure`); the rig
-    leaves it facing +Z."""
+def test_the_classifier_does_not_overrule_toes_that_reach_forward(monkeypatch):
+    """The dev set's cyberpunk character facing +Z with its arms hung 85°: the classifier reads it facing away by more
+    than 3 log-odds (trained with standing stances, it still misreads this one with its arms right down); taken as sure
+    from 3, it would turn it round, but its toes reach forward (`toes_sure`) and the rig leaves it facing +Z."""
+    from animatable import orientation
     from conftest import shared_glob
 
     from animatable.data.poses import lowered_arms
     from animatable.data.real import standard_body
     from animatable.eval.evaluate import posed_as
-    from animatable.orientation import FACING_SURE
     from animatable.pipeline import load_predictor
     from animatable.rigging import surface_samples
 
     (path,) = shared_glob("characters/humanoid/quaternius_cyberpunk_character.glb")
     mesh, predictor = read_character(path), load_predictor()
     body, _ = standard_body(mesh, predictor.skeleton)
-    character, _ = posed_as(replace(mesh, rig=None), body, lowered_arms(predictor.skeleton, body.heads, (75.0, 75.0)))
+    character, _ = posed_as(replace(mesh, rig=None), body, lowered_arms(predictor.skeleton, body.heads, (85.0, 85.0)))
     samples = surface_samples(character, predictor.n_points, np.random.default_rng(0))
-    assert predictor.facing.facing_odds(*samples) < -FACING_SURE
+    assert predictor.facing.facing_odds(*samples) < -3.0
+    monkeypatch.setattr(orientation, "FACING_SURE", 3.0)
     assert not animatable.rig(character).report["turned_around"]
+
+
+def test_a_stance_facing_away_that_the_cues_split_on_is_settled_by_the_classifier_leaning(monkeypatch):
+    """The dev set's knight with its arms hung 45° (an A-pose), turned half round: the facing cues split (the report's
+    doubt), the classifier reads it facing away by more than FACING_LEAN but less than FACING_SURE; the rig turns it
+    round. Asked to be as sure as elsewhere, it leaves it facing away."""
+    from conftest import shared_glob
+
+    from animatable import orientation
+    from animatable.data.poses import lowered_arms
+    from animatable.data.real import standard_body
+    from animatable.eval.evaluate import posed_as
+    from animatable.geometry.rotations import HALF_TURN
+    from animatable.pipeline import load_predictor
+
+    (path,) = shared_glob("characters/humanoid/quaternius_knight.glb")
+    mesh, predictor = read_character(path), load_predictor()
+    body, _ = standard_body(mesh, predictor.skeleton)
+    character, _ = posed_as(replace(mesh, rig=None), body, lowered_arms(predictor.skeleton, body.heads, (45.0, 45.0)))
+    M = transforms.about(HALF_TURN, character.vertices.mean(0))
+    away = replace(character, vertices=transforms.apply(M, character.vertices))
+    assert animatable.rig(away).report["turned_around"]
+    monkeypatch.setattr(orientation, "FACING_LEAN", orientation.FACING_SURE)
+    assert not animatable.rig(away).report["turned_around"]
 
 
 def test_turn_classifier_weights_that_do_not_fit_name_the_file():

@@ -24,9 +24,13 @@ def blender_weights(path: Path, mesh, rig, deform: list[str]):
         bones, out = Path(tmp) / "bones.json", Path(tmp) / "w.npz"
         bones.write_text(json.dumps(deform))
         start = time.perf_counter()
-        subprocess.run(["blender", "-b", "--factory-startup", "--python", str(Path(__file__).parent / "blender_auto_weights.py"), "--",
-                        str(path), str(out), str(bones)], capture_output=True, check=True, timeout=1800)
+        run = subprocess.run(["blender", "-b", "--factory-startup", "--python", str(Path(__file__).parent / "blender_auto_weights.py"),
+                              "--", str(path), str(out), str(bones)], capture_output=True, text=True, check=True, timeout=1800)
         wall = time.perf_counter() - start
+        if not out.exists():                                                # Blender exits 0 when its script fails
+            errors = [line for line in run.stdout.splitlines() + run.stderr.splitlines() if "Error" in line]
+            raise RuntimeError(f"{path}: Blender wrote no weights ({errors[-1] if errors else 'no error printed'}; "
+                               "its Python needs numpy: apt-get install python3-numpy)")
         data = dict(np.load(out))
         pos = data["positions"]
     # Blender may place a skinned mesh by its node transform where we (and trimesh) use the skin's frame: when the
