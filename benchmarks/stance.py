@@ -11,18 +11,15 @@ hung at fixed angles below horizontal in the frontal plane (0° a T-pose, 45° a
 import argparse
 import os
 import platform
-from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
-from animatable.data.poses import lowered_arms
-from animatable.eval.evaluate import posed_as
+from animatable.eval.evaluate import stance_of
 from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
 from animatable.geometry import transforms
-from animatable.geometry.rotations import HALF_TURN
 from animatable.predict import ARMS_DOWN, FACING, ORIENTERS, WEIGHTS, Predictor
 from animatable.rigging import surest_rig
 from tables import DEV_SET, TRAINED_NOTE, dev_bodies, mean_groups, results_name, write_results
@@ -34,10 +31,7 @@ def stance_row(mesh, body, mask, angle: float, predictor: Predictor, turned: boo
     """Errors of the rig of ``mesh`` (a dev character with its standard body and bone mask) posed with its arms hung
     ``angle`` degrees below horizontal (``turned``: and turned half round the up axis, facing away)."""
     sk = predictor.skeleton
-    character, M = posed_as(replace(mesh, rig=None), body, lowered_arms(sk, body.heads, (angle, angle)))
-    if turned:
-        T = transforms.about(HALF_TURN, character.vertices.mean(0))
-        character, M = replace(character, vertices=transforms.apply(T, character.vertices)), T @ M
+    character, M = stance_of(mesh, body, sk, angle, turned)
     _, result = surest_rig(character, predictor)
     K = sk.n_bones                                                          # a base's own joint, if any, comes after
     err = 100 * np.linalg.norm(result.posed_bones()[0][:K] - transforms.apply(M, body.heads[:, None])[:, 0], axis=1)

@@ -1218,16 +1218,15 @@ def test_the_classifier_does_not_overrule_toes_that_reach_forward(monkeypatch):
     from animatable import orientation
     from conftest import shared_glob
 
-    from animatable.data.poses import lowered_arms
     from animatable.data.real import standard_body
-    from animatable.eval.evaluate import posed_as
+    from animatable.eval.evaluate import stance_of
     from animatable.pipeline import load_predictor
     from animatable.rigging import surface_samples
 
     (path,) = shared_glob("characters/humanoid/quaternius_cyberpunk_character.glb")
     mesh, predictor = read_character(path), load_predictor()
     body, _ = standard_body(mesh, predictor.skeleton)
-    character, _ = posed_as(replace(mesh, rig=None), body, lowered_arms(predictor.skeleton, body.heads, (85.0, 85.0)))
+    character, _ = stance_of(mesh, body, predictor.skeleton, 85.0)
     samples = surface_samples(character, predictor.n_points, np.random.default_rng(0))
     assert predictor.facing.facing_odds(*samples) < -3.0
     monkeypatch.setattr(orientation, "FACING_SURE", 3.0)
@@ -1241,18 +1240,14 @@ def test_a_stance_facing_away_that_the_cues_split_on_is_settled_by_the_classifie
     from conftest import shared_glob
 
     from animatable import orientation
-    from animatable.data.poses import lowered_arms
     from animatable.data.real import standard_body
-    from animatable.eval.evaluate import posed_as
-    from animatable.geometry.rotations import HALF_TURN
+    from animatable.eval.evaluate import stance_of
     from animatable.pipeline import load_predictor
 
     (path,) = shared_glob("characters/humanoid/quaternius_knight.glb")
     mesh, predictor = read_character(path), load_predictor()
     body, _ = standard_body(mesh, predictor.skeleton)
-    character, _ = posed_as(replace(mesh, rig=None), body, lowered_arms(predictor.skeleton, body.heads, (45.0, 45.0)))
-    M = transforms.about(HALF_TURN, character.vertices.mean(0))
-    away = replace(character, vertices=transforms.apply(M, character.vertices))
+    away, _ = stance_of(mesh, body, predictor.skeleton, 45.0, turned=True)
     assert animatable.rig(away).report["turned_around"]
     monkeypatch.setattr(orientation, "FACING_LEAN", orientation.FACING_SURE)
     assert not animatable.rig(away).report["turned_around"]

@@ -148,8 +148,7 @@ def classifier(checkpoint: Path) -> TurnClassifier:
 
 
 def facing(args):
-    from animatable.data.poses import lowered_arms
-    from animatable.eval.evaluate import character_rng, eval_inputs, posed_as
+    from animatable.eval.evaluate import character_rng, eval_inputs, stance_of
     from tables import DEV_SET, dev_bodies, synthetic_meshes
 
     reader = TurnReader(classifier(args.checkpoint))
@@ -170,7 +169,7 @@ def facing(args):
         sk = load_skeleton("standard")
         for path, mesh, body, _ in dev_bodies(DEV_SET, sk):
             for angle in (float(a) for a in args.stances.split(",")):
-                character, _ = posed_as(replace(mesh, rig=None), body, lowered_arms(sk, body.heads, (angle, angle)))
+                character, _ = stance_of(mesh, body, sk, angle)
                 pair(f"{path.stem} arms {angle:.0f}°", character)
     else:
         for path, mesh, body, _ in dev_bodies(DEV_SET, load_skeleton("standard")):

@@ -30,7 +30,7 @@ def blender_weights(path: Path, mesh, rig, deform: list[str]):
         if not out.exists():                                                # Blender exits 0 when its script fails
             errors = [line for line in run.stdout.splitlines() + run.stderr.splitlines() if "Error" in line]
             raise RuntimeError(f"{path}: Blender wrote no weights ({errors[-1] if errors else 'no error printed'}; "
-                               "its Python needs numpy: apt-get install python3-numpy)")
+                               "where its Python lacks numpy: apt-get install python3-numpy)")
         data = dict(np.load(out))
         pos = data["positions"]
     # Blender may place a skinned mesh by its node transform where we (and trimesh) use the skin's frame: when the

@@ -19,6 +19,7 @@ from ..data.poses import lowered_arms, random_pose, whole_body_turn
 from ..data.real import standard_body
 from ..data.synthetic import pose_transforms
 from ..geometry import transforms
+from ..geometry.rotations import HALF_TURN
 from ..geometry.skinning import linear_blend
 from ..io import Mesh, read_character
 from ..predict import Predictor
@@ -143,6 +144,17 @@ def posed_as(bare: Mesh, body, R: np.ndarray) -> tuple[Mesh, np.ndarray]:
     pose transforms."""
     M = pose_transforms(body, R)
     return replace(bare, vertices=linear_blend(body.vertices, body.weights.astype(np.float64), M), normals=None), M
+
+
+def stance_of(mesh: Mesh, body, skeleton, angle: float, turned: bool = False) -> tuple[Mesh, np.ndarray]:
+    """The rig-less ``mesh`` skinned by its standard body with its upper arms hung ``angle`` degrees below horizontal
+    (`data.poses.lowered_arms`; ``turned``: then turned half round the up axis, facing away), and the (K, 4, 4) pose
+    transforms that take its rest bones there."""
+    character, M = posed_as(replace(mesh, rig=None), body, lowered_arms(skeleton, body.heads, (angle, angle)))
+    if not turned:
+        return character, M
+    T = transforms.about(HALF_TURN, character.vertices.mean(0))
+    return replace(character, vertices=transforms.apply(T, character.vertices)), T @ M
 
 
 def scores(heads, tails, truth_heads, truth_tails, mask, fingers, height, scale, prefix: str) -> dict:
