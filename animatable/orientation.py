@@ -114,6 +114,8 @@ class Reading:
     sideways: bool = False              # that turn was about the up axis: it stood sideways
     around: bool = False                # turned half round: it faced away
     facing_doubt: bool = False          # read both ways round, the facing cues split (`turned_around`)
+    facing_odds: float | None = None    # the turn classifier's log-odds that it faces +Z as read (`faced`; None: not asked)
+    cues_split: bool = False            # the facing cues had split when the classifier was asked (`faced`)
     pool: tuple[np.ndarray, np.ndarray] | None = None  # more surface samples and normals the hand samples come from
     arms_down: bool = False             # read by the arms-down network (`rigging.arms_down_reading`)
     raised: bool = False                # read again with its arms raised (`rigging.raised_reading`)
@@ -178,13 +180,14 @@ def faced(reading: Reading, predictor: Predictor) -> Reading:
     if predictor.facing is None:
         return reading
     odds = predictor.facing.facing_odds(reading.samples, reading.normals)
+    reading = replace(reading, facing_odds=odds, cues_split=reading.facing_doubt)
     unsure = abs(odds) < (FACING_LEAN if reading.facing_doubt else FACING_SURE)
     if unsure or (odds > 0 and not reading.facing_doubt) or (odds < 0 and toes_sure(reading, predictor.skeleton)):
         return reading
     if odds > 0:
         return replace(reading, facing_doubt=False)
     M = transforms.about(HALF_TURN, unit_frame(reading.samples)[0])
-    return reading.read_turned(M, predictor, around=not reading.around, facing_doubt=False)
+    return reading.read_turned(M, predictor, around=not reading.around, facing_doubt=False, facing_odds=-odds)
 
 
 def toes_sure(reading: Reading, skeleton: Skeleton) -> bool:

@@ -316,7 +316,7 @@ class Predictors:
                 raise InputError(f"{key}: no shipped weights for this skeleton ({weights.name}); use --skeleton standard "
                                  f"(or `animatable skin --skeleton {key}` for heat weights on a template)")
             try:
-                self.loaded[key] = shipped(skeleton)
+                self.loaded[key] = shipped(skeleton, weights)
             except ValueError as err:
                 raise InputError(f"{skeleton}: {err}") from None
         return self.loaded[key]

@@ -452,7 +452,9 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
         report["warnings"].append(FACING_DOUBT)
     report.update(weights=options.weights, keep_pose=options.keep_pose, turned_deg=round(reading.angle, 1),
                   levelled_deg=round(reading.level, 1), arms_down=reading.arms_down, arms_raised=reading.raised,
-                  turned_sideways=reading.sideways, turned_around=reading.around, timings=clock.timings)
+                  turned_sideways=reading.sideways, turned_around=reading.around, timings=clock.timings,
+                  facing_odds=None if reading.facing_odds is None else round(float(reading.facing_odds), 2),
+                  facing_cues_split=reading.cues_split)
     return RiggedCharacter(rest_character, rig, report, options.influences)
 
 

@@ -2,7 +2,9 @@
 hung at fixed angles below horizontal in the frontal plane (0° a T-pose, 45° an A-pose, 75° arms down at the sides;
 `data.poses.lowered_arms`, measured from where each arm points at rest; every other joint as rigged), each rigged as
 `animatable rig` does (`rigging.surest_rig`). Per set of weights and angle: body bone-head error and the arms'
-(upper arm, forearm and hand heads), % of height, and the learned weights' error against the artist's.
+(upper arm, forearm and hand heads), % of height, the learned weights' error against the artist's, and whether the
+rig faces the right way, with the turn classifier's log-odds and whether the facing cues split (the report's
+``facing_odds``, ``facing_cues_split``).
 
     .venv/bin/python benchmarks/stance.py --weights animatable/weights/fine_cpu.pt [more weights] [--angles 0,20,45,60,75]
                                           [--turned: each turned half round, facing away; writes stance[...]_turned.md]
@@ -16,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from animatable import orientation
 from animatable.eval.evaluate import stance_of
 from animatable.eval.metrics import weight_error
 from animatable.eval.real import rolled_up
@@ -37,9 +40,17 @@ def stance_row(mesh, body, mask, angle: float, predictor: Predictor, turned: boo
     err = 100 * np.linalg.norm(result.posed_bones()[0][:K] - transforms.apply(M, body.heads[:, None])[:, 0], axis=1)
     err /= np.ptp(body.vertices[:, 1])
     arms = [sk.index(f"mixamorig:{side}{bone}") for side in ("Left", "Right") for bone in ARMS]
+    report = result.report
     return {"body": float(err[mask & ~sk.fingers].mean()), "arms": float(err[arms].mean()),
             "weights": weight_error(rolled_up(result.weights[:, :K], sk, mask), body.weights),
-            "arms_down": float(result.report["arms_down"])}
+            "arms_down": float(report["arms_down"]), "faced": report["turned_around"] == turned,
+            "odds": report["facing_odds"], "split": report["facing_cues_split"], "tipped": report["turned_deg"] != 0}
+
+
+def facing_cell(row: dict) -> str:
+    """A `stance_row`'s facing as the table shows it: ✓ or ✗, the classifier's log-odds, s (cues split), t (tipped)."""
+    odds = "" if row["odds"] is None else f" {row['odds']:+.1f}"
+    return ("✓" if row["faced"] else "✗") + odds + (" s" if row["split"] else "") + (" t" if row["tipped"] else "")
 
 
 def main():
@@ -85,6 +96,18 @@ def main():
         for w in args.weights:
             lines.append(f"| {name}{' †' if name in trained else ''} | {w.stem} | " + " | ".join(
                 f"{mean(w, a, 'body', lambda c: c == name):.1f} / {mean(w, a, 'arms', lambda c: c == name):.1f}" for a in angles) + " |")
+    lines += ["", "Facing: ✓ the rig faces the way the character does, ✗ mirrored; the turn classifier's log-odds for the facing "
+              "the rig was given (`facing_odds` in the report; `orientation.faced` turns it round from "
+              f"{orientation.FACING_SURE:g}, or from {orientation.FACING_LEAN:g} where the rigging network's facing cues "
+              "split, marked s); t: the turn search tipped it too.", "",
+              "| character | weights | " + " | ".join(f"{a:g}°" for a in angles) + " |", "|---|---|" + "---|" * len(angles)]
+    for name in sorted({c for _, c, _, _ in rows}):
+        for w in args.weights:
+            lines.append(f"| {name}{' †' if name in trained else ''} | {w.stem} | " + " | ".join(
+                facing_cell(r) for ww, c, _, r in rows if ww == w and c == name) + " |")
+    for w in args.weights:
+        faced = [r["faced"] for ww, _, _, r in rows if ww == w]
+        lines.append(f"\n{w.stem}: {sum(faced)} of {len(faced)} rigs face the right way.")
     name = (results_name("stance", args.weights[0], WEIGHTS) if len(args.weights) == 1
             else "stance_" + "_".join(w.stem for w in args.weights))
     shipped = arms_down is not None and Path(arms_down).resolve() == ARMS_DOWN["standard"].resolve()

@@ -58,14 +58,33 @@ def synthetic_meshes(seed: int, n: int, predictor, **config):
     (one part, metres), in the data engine's poses and its shares of chibi, short-legged and animal-part bodies;
     ``config``: other `SampleConfig` fields (``stance=1.0, rest_fraction=0.0``: every one standing in a stance)."""
     from animatable.data.synthetic import SampleConfig
-    from animatable.io import Frame, Material, Mesh
 
     cfg = SampleConfig(n_points=predictor.n_points, n_queries=16, chibi=0.3, short_legged=0.25, animal_parts=0.3,
                        mesh=True, **config)
-    for i, smp in enumerate(synthetic_samples(seed, n, cfg)):
+    return sample_meshes(synthetic_samples(seed, n, cfg), f"synthetic {seed}")
+
+
+def real_meshes(folder: Path, keep: list[str], seed: int, n: int, predictor, kitbash: float = 0.0, **config):
+    """(name, mesh, sample) like `synthetic_meshes`, each one of the rigged characters in ``folder`` whose file stems
+    are in ``keep``, posed as the data engine poses real characters (`data.shards.real_config`: their own build and
+    clothes), ``kitbash`` of them with parts of the others grafted on (`data.kitbash`)."""
+    from animatable.data.shards import RealSource, real_config, sample_at
+    from animatable.data.synthetic import SampleConfig
+
+    stems = {p.stem for p in Path(folder).iterdir()}
+    source = RealSource(folder, tuple(sorted(stems - set(keep))), kitbash)
+    cfg = real_config(SampleConfig(n_points=predictor.n_points, n_queries=16, mesh=True, **config))
+    return sample_meshes((sample_at(source, seed, i, cfg) for i in range(n)), f"real {seed}")
+
+
+def sample_meshes(samples, label: str):
+    """(name, mesh, sample) of data-engine samples drawn with their meshes (`SampleConfig.mesh`): one part, metres."""
+    from animatable.io import Frame, Material, Mesh
+
+    for i, smp in enumerate(samples):
         v, f = smp["vertices"].astype(np.float64), smp["faces"]
-        mesh = Mesh.one_part(v, f, Frame(f"synthetic_{seed}_{i}", "glb", unit="m"), materials=(Material(name="body"),))
-        yield f"synthetic {seed} #{i}", mesh, smp
+        mesh = Mesh.one_part(v, f, Frame(f"{label.replace(' ', '_')}_{i}", "glb", unit="m"), materials=(Material(name="body"),))
+        yield f"{label} #{i}", mesh, smp
 
 
 def dev_bodies(folder: Path, skeleton):

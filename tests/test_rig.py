@@ -1248,9 +1248,13 @@ def test_a_stance_facing_away_that_the_cues_split_on_is_settled_by_the_classifie
     mesh, predictor = read_character(path), load_predictor()
     body, _ = standard_body(mesh, predictor.skeleton)
     away, _ = stance_of(mesh, body, predictor.skeleton, 45.0, turned=True)
-    assert animatable.rig(away).report["turned_around"]
-    monkeypatch.setattr(orientation, "FACING_LEAN", orientation.FACING_SURE)
-    assert not animatable.rig(away).report["turned_around"]
+    report = animatable.rig(away).report
+    assert report["turned_around"] and report["facing_cues_split"]
+    lean, sure = orientation.FACING_LEAN, orientation.FACING_SURE
+    assert lean <= report["facing_odds"] < sure                             # sure enough of the facing it was given
+    monkeypatch.setattr(orientation, "FACING_LEAN", sure)
+    report = animatable.rig(away).report
+    assert not report["turned_around"] and -sure < report["facing_odds"] <= -lean   # left as read: facing away
 
 
 def test_turn_classifier_weights_that_do_not_fit_name_the_file():

@@ -4,8 +4,11 @@ which of the 24 quarter turns a character was turned by from standing up facing 
 `tools/orientation_head.py` (a head on frozen latents, thirty-third session) the encoder learns too.
 
     .venv/bin/python tools/turns_classifier.py data OUT.npz --seed 7000 --n 1500        # surface samples (needs anny)
+    .venv/bin/python tools/turns_classifier.py data OUT.npz --real ../shared/data/characters/humanoid   # or the dev
+                                                # set's characters the fine stage was trained on, kitbashed
     .venv/bin/python tools/turns_classifier.py train OUT.pt DATA.npz [DATA.npz ...] --minutes 55 [--init CKPT.pt]
-    .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt [--synthetic 100 [--stance 1]] [--stances 0,45,75]
+    .venv/bin/python tools/turns_classifier.py facing CHECKPOINT.pt [--synthetic 100 [--stance 1] [--data-seeds 30000,50000]]
+                                                [--stances 0,45,75]
     .venv/bin/python tools/turns_classifier.py export CHECKPOINT.pt [--out FILE]        # fp16, as shipped
 
 ``data`` stores upright synthetic characters in the data engine's poses and builds (`benchmarks/tables.py`'s
@@ -53,7 +56,7 @@ from animatable.model.turns import TurnClassifier, TurnHead, load_turns
 from animatable.predict import FACING, WEIGHTS, TurnReader, framed_batch
 from animatable.rigging import surface_samples
 from animatable.skeleton import load_skeleton
-from animatable.train import export_weights
+from animatable.train import export_weights, init_trained_on
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))   # tables: the dev set, synthetic meshes
 
@@ -86,12 +89,17 @@ def turned_batch(points: np.ndarray, normals: np.ndarray, cfg, rng: np.random.Ge
 
 
 def make_data(args):
-    from tables import synthetic_meshes
+    from tables import real_meshes, synthetic_meshes
 
     n_points = torch.load(WEIGHTS, weights_only=False)["model_config"]["n_points"]
     points, normals = [], []
     reader = type("Reader", (), {"n_points": n_points})()
-    for i, (_, mesh, _) in enumerate(synthetic_meshes(args.seed, args.n, reader, stance=args.stance)):
+    if args.real:                   # only those the fine stage was trained on: the others stay held out here too
+        meshes = real_meshes(args.real, init_trained_on(WEIGHTS), args.seed, args.n, reader, args.kitbash,
+                             stance=args.stance)
+    else:
+        meshes = synthetic_meshes(args.seed, args.n, reader, stance=args.stance)
+    for i, (_, mesh, _) in enumerate(meshes):
         p, n = surface_samples(mesh, n_points, np.random.default_rng((args.seed, i)))
         points.append(p.astype(np.float32))
         normals.append(n.astype(np.float32))
@@ -157,12 +165,13 @@ def facing(args):
     def pair(label: str, character) -> None:
         for seed in seeds:
             margins.append(reader.facing_odds(*surface_samples(character, n_points, np.random.default_rng(seed))))
+            labels.append(label)
             print(f"{label} seed {seed}: {margins[-1]:+.2f}", flush=True)
 
-    margins, seeds = [], range(1) if args.synthetic else range(3)
+    margins, labels, seeds = [], [], range(1) if args.synthetic else range(3)
     if args.synthetic:                                                      # held out: data seeds 30,000 and 50,000
         reader_like = type("Reader", (), {"n_points": n_points})()
-        for data_seed in (30_000, 50_000):
+        for data_seed in (int(x) for x in args.data_seeds.split(",")):
             for name, mesh, _ in synthetic_meshes(data_seed, args.synthetic, reader_like, stance=args.stance):
                 pair(name, mesh)
     elif args.stances:                                                      # arms hung, facing +Z: odds should be > 0
@@ -177,9 +186,13 @@ def facing(args):
                 made, _ = eval_inputs(replace(mesh, rig=None), body, character_rng(path.stem, pose))
                 for kind in ("rest", "posed") if pose == 0 else ("posed",):
                     pair(f"{path.stem} {kind} pose {pose}", made[kind][0])
-    m = np.array(margins)
-    print(f"{len(m)} pairs: told apart {(m > 0).sum()}, wrong {(m < 0).sum()}; wrong by 2, 3, 4 or more "
-          f"{[int((m <= -t).sum()) for t in (2, 3, 4)]}, right by 2, 3, 4 or more {[int((m >= t).sum()) for t in (2, 3, 4)]}")
+    trained = tuple(init_trained_on(WEIGHTS))          # `data --real` trains on these: the others are held out
+    for group, keep in (("all", np.ones(len(labels), bool)),
+                        ("never trained on", np.array([not label.startswith(trained) for label in labels]))):
+        m = np.array(margins)[keep]
+        print(f"{group}: {len(m)} pairs: told apart {(m > 0).sum()}, wrong {(m < 0).sum()}; wrong by 2, 3, 4, 5 or more "
+              f"{[int((m <= -t).sum()) for t in (2, 3, 4, 5)]}, right by 2, 3, 4, 5 or more "
+              f"{[int((m >= t).sum()) for t in (2, 3, 4, 5)]}")
 
 
 def export(args):
@@ -198,6 +211,9 @@ def main():
     p.add_argument("--n", type=int, default=1500)
     p.add_argument("--stance", type=float, default=0.0,
                    help="share of the posed characters standing in a stance, A-pose to arms down (data.poses.stance_pose)")
+    p.add_argument("--real", type=Path, default=None,
+                   help="a folder of rigged characters to pose instead of anny bodies: those the fine stage was trained on")
+    p.add_argument("--kitbash", type=float, default=0.5, help="with --real: share with parts of the others grafted on")
     p = sub.add_parser("train")
     p.add_argument("out", type=Path)
     p.add_argument("data", type=Path, nargs="+")
@@ -210,6 +226,7 @@ def main():
     p.add_argument("--synthetic", type=int, default=0,
                    help="held-out synthetic characters per data seed (30,000 and 50,000; sample seed 0) instead of the dev set")
     p.add_argument("--stance", type=float, default=0.0, help="with --synthetic: the share of posed ones in a stance")
+    p.add_argument("--data-seeds", default="30000,50000", help="with --synthetic: the data seeds they are drawn from")
     p.add_argument("--stances", default="",
                    help="arm angles below horizontal (e.g. 0,45,60,75,85): the dev set facing +Z with its arms hung so")
     p = sub.add_parser("export")
