@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from animatable.predict import FACING, ORIENTERS, WEIGHTS, Predictor
+from animatable.predict import WEIGHTS, Predictor, shipped
 from animatable.rigging import RigOptions, rig_character
 from tables import DEV_SET, dev_bodies, results_name, write_results
 
@@ -49,7 +49,7 @@ def main():
     parser.add_argument("--weights", default=str(WEIGHTS))
     args = parser.parse_args()
     torch.set_num_threads(2)
-    predictor = Predictor.load(args.weights, orienter=ORIENTERS["standard"], facing=FACING)  # stood and faced as `animatable rig` does
+    predictor = shipped(weights=args.weights)                               # read as `animatable rig` reads
     d = {p.stem: offsets(mesh, body, mask, predictor) for p, mesh, body, mask in dev_bodies(args.data, predictor.skeleton)}
     names = predictor.skeleton.names
     raw = {n: mean_error(*d[n]) for n in d}

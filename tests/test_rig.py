@@ -977,6 +977,7 @@ def test_a_plain_file_facing_away_is_turned_round_by_its_toes(tmp_path, sample_r
     path, vertices = facing_away_copy(tmp_path)
     rigged = animatable.rig(path)
     assert rigged.report["facing"] == "+Z" and rigged.report["turned_around"]
+    assert report["facing_odds"] > 0 and rigged.report["facing_odds"] > 0   # the classifier agrees with both rigs
     assert_rigged_facing_minus_z(rigged, vertices, tmp_path)
     assert main(["rig", str(path), "-o", str(tmp_path / "cli.glb")]) == 0
     assert "; turned round (it faced away))" in capsys.readouterr().out      # the CLI says what it did
