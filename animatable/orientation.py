@@ -176,7 +176,8 @@ def faced(reading: Reading, predictor: Predictor) -> Reading:
     the first version, which learned poses whose arms seldom hang, read the dev set's cyberpunk character facing +Z
     with its arms hung 60-85° facing away by 5.5-9.3 log-odds, where the toes reach 0.19-0.24 forward (the facing
     readings it turns round on the dev set: -0.25 to 0.10; a development script); the second, trained on with
-    stances, still reads it so by 5.0-5.6 at 85° (`tools/turns_classifier.py facing --stances`)."""
+    stances, still reads it so by 5.0-5.6 at 85° (`tools/turns_classifier.py facing --stances`). The reading keeps the
+    odds for the facing it leaves with (``facing_odds``, the report's) and whether the cues had split (``cues_split``)."""
     if predictor.facing is None:
         return reading
     odds = predictor.facing.facing_odds(reading.samples, reading.normals)
