@@ -169,7 +169,7 @@ def facing(args):
             print(f"{label} seed {seed}: {margins[-1]:+.2f}", flush=True)
 
     margins, labels, seeds = [], [], range(1) if args.synthetic else range(3)
-    if args.synthetic:                                                      # held out: data seeds 30,000 and 50,000
+    if args.synthetic:                                                      # held out: --data-seeds
         reader_like = type("Reader", (), {"n_points": n_points})()
         for data_seed in (int(x) for x in args.data_seeds.split(",")):
             for name, mesh, _ in synthetic_meshes(data_seed, args.synthetic, reader_like, stance=args.stance):
@@ -224,7 +224,7 @@ def main():
     p = sub.add_parser("facing")
     p.add_argument("checkpoint", type=Path)
     p.add_argument("--synthetic", type=int, default=0,
-                   help="held-out synthetic characters per data seed (30,000 and 50,000; sample seed 0) instead of the dev set")
+                   help="held-out synthetic characters per data seed (--data-seeds; sample seed 0) instead of the dev set")
     p.add_argument("--stance", type=float, default=0.0, help="with --synthetic: the share of posed ones in a stance")
     p.add_argument("--data-seeds", default="30000,50000", help="with --synthetic: the data seeds they are drawn from")
     p.add_argument("--stances", default="",
