@@ -21,7 +21,7 @@ from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
 from .geometry.pedestal import pedestal, point_pedestal
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.skinning import linear_blend
-from .geometry.unposing import pose_to_rest, rest_bones, stretched_share, surface_edges, tidy_bones, unposed_points
+from .geometry.unposing import agreeing_weights, pose_to_rest, rest_bones, stretched_share, surface_edges, tidy_bones, unposed_points
 from .data.poses import arms_below, arms_off_level, lowered_arms
 from .confidence import BODY_UNSURE, REGION_UNSURE, bone_confidence, region_confidence, stance_warnings
 from .io import Mesh, Splats
@@ -36,7 +36,9 @@ from .skinning.heat import pruned
 STRETCHED = 0.10        # unposing that stretches more of the surface than this (by 1.5x) warns: on the dev set a
                         # good rig stretches <= 0.06 of it (ninth, eighth and seventh weights; fifth: <= 0.10) from
                         # rest inputs and random poses, the platformer's misplaced skeleton 0.05 at rest and 0.20
-                        # posed (seventh: 0.12, 0.22; the posed frog's 0.18) (benchmarks/results/stretch.md)
+                        # posed (seventh: 0.12, 0.22; the posed frog's 0.18); since the forty-ninth session's
+                        # network rotations <= 0.001 at rest, <= 0.04 posed, 0.101 the worst of 48 random poses (the
+                        # mech) (benchmarks/results/stretch.md, stretch_4.md)
 # A rig the stretch check doubts is read again with the samples shrunk by each of these (the weights' own frame is 1.1,
 # trained on 1.0-1.2) and the surest reading kept: on the dev set's inputs rigged as `animatable eval` rigs them
 # (rest and posed, three seeds) 4 of 72 were doubted, their body joints 8.97 -> 6.42 % of height (3 better, none
@@ -46,6 +48,11 @@ REFRAMES = (1.0, 1.2, 1.3)
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
 FACING_DOUBT = ("facing uncertain: its toes, feet and blend weights disagree on which way it faces; if the rig's left and "
                 "right look swapped, turn the input to face +Z and rig it again")
+AGREE = 0.12            # a vertex keeps only bones that unpose it within this share of the height of one another
+                        # (`agreeing_weights`): the dev set posed by 4 random poses each (benchmarks/stretch.py
+                        # --poses 4) stretched 0.024 of the surface without it, 0.018 with it (worst pose 0.057 ->
+                        # 0.037); with the earlier swung rotations 0.044 -> 0.037, at 0.2 0.039; 0.06 also changed
+                        # rest inputs' weights (the eval's weight error 0.260 -> 0.262)
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character
 
@@ -422,12 +429,15 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
         heat = _heat(character, pred, skeleton, options.influences)
         weights = heat if options.weights == "heat" else blended(weights, heat)
     clock.lap("weights")
-    # Rest rotations come from the predicted joints alone: the network's pose-to-rest head is not yet accurate
-    # enough to trust its twist (MODEL_CARD.md), so the rotation before the swing is the identity. They swing the
-    # network's own joints, which hold steadier from pose to pose than joints read off the weights (the dev set's
-    # rest recovery was 1.5x worse with those), while the bones sit at the read-off joints, closer to the truth.
-    tidy = lambda h: tidy_bones(h, np.tile(np.eye(3), (skeleton.n_bones, 1, 1)), skeleton.parents,
-                                skeleton.connected, skeleton.heads, skeleton.tails, always=t_pose_bones(skeleton))
+    # Rest rotations: the network's pose-to-rest head undoes the pose; the arms then swing onto the T-pose
+    # (`tidy_bones`). Swinging every bone onto the template instead (the rotation before the swing the identity,
+    # bones more than 10-30 degrees off swung) left heads and hands turned as posed and straightened a rest input's
+    # own stance: the dev set posed by 4 random poses each came back 7.90 % of height from its rest input's T-pose,
+    # now 6.82, stretching 0.037 of the surface, now 0.018 (benchmarks/results/stretch_4.md). The swings are measured
+    # on the network's own joints, which hold steadier from pose to pose than joints read off the weights, while the
+    # bones sit at the read-off joints, closer to the truth.
+    tidy = lambda h: tidy_bones(h, pred.to_rest, skeleton.parents, skeleton.connected, skeleton.heads,
+                                skeleton.tails, swung=t_pose_bones(skeleton))
     tails, to_rest = tidy(pred.heads)
     if pred.regressed is not None:
         to_rest = tidy(pred.regressed)[1]
@@ -491,7 +501,9 @@ def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.
     input's (it may have been stood up)."""
     rest_heads, rest_tails = rest_bones(heads, tails, R, skeleton.parents)
     points = character.points
-    rest, inv = unposed_points(points, weights, pose_to_rest(heads, rest_heads, R))
+    to_rest = pose_to_rest(heads, rest_heads, R)
+    weights = agreeing_weights(points, weights, to_rest, AGREE * np.ptp(points[:, 1]))
+    rest, inv = unposed_points(points, weights, to_rest)
     lift = np.array([0.0, np.quantile(points[:, 1], FLOOR) - np.quantile(rest[:, 1], FLOOR), 0.0])  # feet stay on the floor
     rest_heads, rest_tails, rest = rest_heads + lift, rest_tails + lift, rest + lift
     M = pose_to_rest(heads, rest_heads, R)                                  # (K, 4, 4) input pose -> rest

@@ -1,8 +1,11 @@
 """How much of the surface unposing stretches (`report["stretched"]`: the share of edge length that grows or shrinks
-by more than 1.5x from the input to the rest character), on the dev set's humanoids as rest inputs and posed by a
-seeded random pose at half the joint limits — what the warning's threshold (`rigging.STRETCHED`) was set on.
+by more than 1.5x from the input to the rest character), on the dev set's humanoids as rest inputs and posed by
+seeded random poses at half the joint limits — what the warning's threshold (`rigging.STRETCHED`) was set on — and
+how far the posed inputs' rest characters lie from the rest input's (rest recovery, mean vertex distance in % of
+height; part of it is the character's own stance, which the rest input keeps and a posed input's T-pose does not).
 
-    .venv/bin/python benchmarks/stretch.py        # writes benchmarks/results/stretch.md
+    .venv/bin/python benchmarks/stretch.py                    # writes benchmarks/results/stretch.md
+    .venv/bin/python benchmarks/stretch.py --poses 4 --out stretch_4
 """
 
 import argparse
@@ -20,24 +23,41 @@ from animatable.rigging import STRETCHED, RigOptions, rig_character
 from tables import DEV_SET, dev_bodies, write_results
 
 
-
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--data", type=Path, default=DEV_SET)
+    parser.add_argument("--poses", type=int, default=1, help="random poses per character (drawn in turn from one seed)")
+    parser.add_argument("--out", default="stretch")
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor, rng = Predictors()("standard"), np.random.default_rng(0)   # the shipped networks, as `animatable rig`
+    command = "`.venv/bin/python benchmarks/stretch.py" + (f" --poses {args.poses} --out {args.out}`" if args.poses > 1 else "`")
     lines = ["# Stretch of the surface by unposing", "",
-             f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: `.venv/bin/python benchmarks/stretch.py`. "
-             f"Share of edge length stretched or shrunk by more than 1.5x; the warning fires above {STRETCHED}.", "",
-             "| character | rest input | posed input |", "|---|---|---|"]
+             f"Machine: {platform.machine()}, 2 CPU cores, no GPU. Command: {command}. Share of edge length stretched "
+             f"or shrunk by more than 1.5x (the warning fires above {STRETCHED}); rest recovery: the posed inputs' rest "
+             f"characters' mean vertex distance from the rest input's, in % of height. Posed columns: mean and worst "
+             f"over {args.poses} pose(s) per character.", "",
+             "| character | rest input | posed input | worst posed | rest recovery % | worst recovery % |",
+             "|---|---|---|---|---|---|"]
+    totals = []
     for path, mesh, body, _ in dev_bodies(args.data, predictor.skeleton):
         bare = replace(mesh, rig=None)
-        posed, _ = posed_as(bare, body, random_pose(body.skeleton, rng, intensity=0.5))
-        stretched = [rig_character(c, predictor, RigOptions()).report["stretched"] for c in (bare, posed)]
-        lines.append(f"| {path.stem} | {stretched[0]:.3f} | {stretched[1]:.3f} |")
+        height = float(np.ptp(body.vertices[:, 1]))
+        rest = rig_character(bare, predictor, RigOptions())
+        stretched, recovery = [], []
+        for _ in range(args.poses):
+            posed, _ = posed_as(bare, body, random_pose(body.skeleton, rng, intensity=0.5))
+            rigged = rig_character(posed, predictor, RigOptions())
+            stretched.append(rigged.report["stretched"])
+            distance = np.linalg.norm(rigged.character.vertices - rest.character.vertices, axis=1)
+            recovery.append(100 * distance.mean() / height)
+        row = (rest.report["stretched"], np.mean(stretched), max(stretched), np.mean(recovery), max(recovery))
+        totals.append(row)
+        lines.append(f"| {path.stem} | {row[0]:.3f} | {row[1]:.3f} | {row[2]:.3f} | {row[3]:.2f} | {row[4]:.2f} |")
         print(lines[-1], flush=True)
-    write_results("stretch", lines)
+    mean = np.mean(totals, axis=0)
+    lines.append(f"| **mean** | {mean[0]:.3f} | {mean[1]:.3f} | {mean[2]:.3f} | {mean[3]:.2f} | {mean[4]:.2f} |")
+    write_results(args.out, lines)
 
 
 if __name__ == "__main__":

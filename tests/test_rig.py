@@ -12,10 +12,10 @@ import animatable
 from animatable.cli import main
 from animatable.geometry import transforms
 from animatable.geometry.rotations import axis_angle_to_matrix
-from animatable.geometry.unposing import rest_bones, tidy_bones, unposed_points
+from animatable.geometry.unposing import agreeing_weights, rest_bones, tidy_bones, unposed_points
 from animatable.io import read_character
 from animatable.io.gltf_export import write_glb
-from animatable.rigging import STRETCHED, _without_fingers
+from animatable.rigging import FLOOR, STRETCHED, _without_fingers
 from animatable.skeleton import load_skeleton
 from conftest import assert_valid_gltf, lying_sample, shared_file
 
@@ -71,7 +71,8 @@ def test_bind_pose_is_a_t_pose_in_the_input_frame(sample_rig):
     height = np.ptp(src.vertices[:, 1])
     assert hand[0] > fore[0] > arm[0] > 0                                      # left arm out along +X
     assert abs(hand[1] - arm[1]) < 0.02 * height                               # and level
-    assert np.abs(got.vertices.min(0)[1] - src.vertices.min(0)[1]) < 1e-6      # feet on the input's floor
+    floor = lambda v: np.quantile(v[:, 1], FLOOR)
+    assert abs(floor(got.vertices) - floor(src.vertices)) < 1e-6 * height     # feet on the input's floor
     assert np.abs(got.vertices.mean(0) - src.vertices.mean(0)).max() < 0.05 * height  # not moved or rescaled
 
 
@@ -118,7 +119,8 @@ def test_blend_weights_are_the_mean_of_the_networks_and_bone_heats():
     """`--weights blend` keeps the network's skeleton and skins with the mean of its weights and bone heat's on that
     skeleton (pruned to 4 influences, so near the mean of the two pruned rigs, not equal to it)."""
     learned, heat, blend = (animatable.rig(SAMPLE, weights=w) for w in ("learned", "heat", "blend"))
-    assert np.allclose(blend.heads, learned.heads) and np.allclose(heat.heads, learned.heads)
+    joints = learned.posed_heads()                                         # the same skeleton (its T-pose stands
+    assert np.allclose(blend.posed_heads(), joints) and np.allclose(heat.posed_heads(), joints)  # by its weights' feet)
     mean = 0.5 * (learned.weights + heat.weights)
     off = lambda W: float(np.abs(blend.weights - W).sum(1).mean())
     assert off(mean) < 0.5 * min(off(learned.weights), off(heat.weights))
@@ -191,7 +193,8 @@ def test_spine_joints_lie_on_the_line_from_the_hips_to_the_neck():
     assert np.array_equal(moved[rest], heads[rest])
     assert 0 < SPINE_LINE["Spine"] < SPINE_LINE["Spine1"] < SPINE_LINE["Spine2"] < 1
     rig = animatable.rig(SAMPLE)
-    assert np.allclose(rig.heads[spine], on_line(rig.heads), atol=1e-6)
+    read = rig.posed_heads()                                                # as read, in the input's pose
+    assert np.allclose(read[spine], on_line(read), atol=1e-6)
     assert np.allclose(rig.tails[spine], rig.heads[[ix("Spine1"), ix("Spine2"), ix("Neck")]], atol=1e-6)
 
 
@@ -326,7 +329,8 @@ def test_turn_search_takes_the_surest_quarter_turn_by_a_margin_and_only_when_nee
     assert rig_character(lying, told, RigOptions(upright=True)).report["turned_deg"] == 0 and told.calls == 0
 
 
-def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept():
+def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept(monkeypatch):
+    from animatable import rigging
     from animatable.predict import Predictor
     from animatable.rigging import REFRAME, REFRAMES, STAGES, Clock, RigOptions, character_reading, rig_reading, surest_rig
     src = replace(read_character(SAMPLE), normals=None, rig=None)
@@ -335,7 +339,10 @@ def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept():
     predictor = Predictor.load()
     reports = {f: rig_reading(lying, character_reading(lying, p, options), p, options).report
                for f, p in ((f, predictor.at_frame(f)) for f in (predictor.frame, *REFRAMES))}
-    assert reports[predictor.frame]["stretched"] > STRETCHED
+    # It tears 0.06 of the surface (0.2 or more while every bone swung onto the template): the doubt is set below.
+    assert 0.04 < reports[predictor.frame]["stretched"]
+    monkeypatch.setattr(rigging, "STRETCHED", 0.04)
+    STRETCHED = rigging.STRETCHED
     surest = max(reports, key=lambda f: reports[f]["confidence"])
     told = []
     _, result = surest_rig(lying, predictor, options, Clock(told.append))
@@ -737,7 +744,21 @@ def test_unposed_points_skin_back_exactly():
     assert np.abs(transforms.apply(back, rest[:, None])[:, 0] - points).max() < 1e-9
 
 
-def test_tidy_bones_undo_a_lowered_arm_and_keep_a_stance():
+def test_a_point_follows_the_heavier_of_bones_that_unpose_it_far_apart():
+    # bone 0 stays, bone 1 turns 90 degrees about the origin, bone 2 moves a point 3 units (a hand on the head)
+    M = transforms.compose(np.stack([np.eye(3), axis_angle_to_matrix(np.array([0, 0, np.pi / 2])), np.eye(3)]),
+                           np.array([[0, 0, 0], [0, 0, 0], [3.0, 0, 0]]))
+    points = np.array([[0.1, 0, 0], [0.1, 0, 0], [0.1, 0, 0], [2.0, 0, 0]])
+    W = np.array([[0.5, 0.5, 0], [0.6, 0, 0.4], [0.3, 0, 0.7], [0.5, 0.5, 0]], np.float32)
+    got = agreeing_weights(points, W, M, tolerance=0.5)
+    assert np.allclose(got[0], W[0])                      # 0.14 apart: a bend at a joint keeps its blend
+    assert np.allclose(got[1], [1, 0, 0]) and np.allclose(got[2], [0, 0, 1])  # 3 apart: the heavier bone alone
+    assert np.allclose(got[3], [1, 0, 0]) or np.allclose(got[3], [0, 1, 0])   # 2.8 apart at a tie: one of them
+    rest, _ = unposed_points(points, got, M)
+    assert np.allclose(rest[1], points[1]) and np.allclose(rest[2], points[2] + [3, 0, 0])
+
+
+def test_tidy_bones_undo_a_lowered_arm_and_keep_a_stance_and_the_networks_turns():
     s = load_skeleton("standard")
     arm = s.index("mixamorig:LeftArm")
     down = axis_angle_to_matrix(np.array([0, 0, -0.8]))
@@ -747,14 +768,21 @@ def test_tidy_bones_undo_a_lowered_arm_and_keep_a_stance():
     leg = s.index("mixamorig:LeftLeg")                                      # a knee a little out: 5 degrees
     heads[leg:leg + 3] = (heads[leg:leg + 3] - s.heads[leg - 1]) @ axis_angle_to_matrix(np.array([0, 0, 0.09])).T + s.heads[leg - 1]
     eye = np.tile(np.eye(3), (s.n_bones, 1, 1))
-    always = np.array([n.split(":")[1] in ("LeftArm", "LeftForeArm", "LeftHand") for n in s.names])
-    tails, R = tidy_bones(heads, eye, s.parents, s.connected, s.heads, s.tails, always)
+    swung = np.array([n.split(":")[1] in ("LeftArm", "LeftForeArm", "LeftHand") for n in s.names])
+    tails, R = tidy_bones(heads, eye, s.parents, s.connected, s.heads, s.tails, swung)
     fore, hand = arm + 1, arm + 2
     assert np.allclose(R[arm] @ (heads[fore] - heads[arm]), s.heads[fore] - s.heads[arm], atol=1e-9)  # lowering undone
     assert np.allclose(R[leg - 1], np.eye(3)) and np.allclose(R[s.index("mixamorig:Spine")], np.eye(3))  # stance kept
     rest_heads, _ = rest_bones(heads, tails, R, s.parents)
     assert np.allclose(rest_heads[[arm, fore, hand]], s.heads[[arm, fore, hand]], atol=1e-9)
     assert np.allclose(rest_heads[leg], heads[leg])
+    turns = eye.copy()                                                      # the network's: a neck turned 40 degrees
+    neck, head = s.index("mixamorig:Neck"), s.index("mixamorig:Head")      # about its own axis, an arm twisted 30
+    turns[neck] = axis_angle_to_matrix(np.array([0, 0.7, 0]))
+    turns[arm] = axis_angle_to_matrix(0.5 * (s.heads[fore] - s.heads[arm]) / np.linalg.norm(s.heads[fore] - s.heads[arm]))
+    _, R = tidy_bones(s.heads, turns, s.parents, s.connected, s.heads, s.tails, swung)
+    assert np.allclose(R[neck], turns[neck]) and np.allclose(R[head], turns[neck])  # kept; the leaf follows it
+    assert np.allclose(R[arm], turns[arm])                                  # along the T-pose already: no swing
 
 
 def ancestors(s, k):
@@ -1037,8 +1065,8 @@ def test_surface_edges_are_triangle_sides_or_nearest_neighbours_within_the_limit
 
 
 def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
-    """The sample rigs cleanly; with its predicted joints scattered (a misplaced skeleton, whatever the weights),
-    the T-pose tears the surface and the report says so."""
+    """The sample rigs cleanly; with its predicted joints and turns scattered (a misread skeleton, whatever the
+    weights), the T-pose tears the surface and the report says so."""
     from animatable.predict import Predictor, Predictors
     from animatable.rigging import rig_character
 
@@ -1047,11 +1075,12 @@ def test_a_rig_whose_t_pose_tears_the_surface_is_warned(sample_rig):
     shipped = Predictors()("standard")
     rng = np.random.default_rng(0)
 
-    class Scattered(Predictor):                                             # every joint off by ~10 % of the height
+    class Scattered(Predictor):                     # every joint off by ~10 % of the height, every turn by ~35 degrees
         def __call__(self, points, *args, **kwargs):
             pred = super().__call__(points, *args, **kwargs)
             shift = rng.normal(0, 0.1 * np.ptp(points[:, 1]), pred.heads.shape)
-            return replace(pred, heads=pred.heads + shift,
+            turn = axis_angle_to_matrix(rng.normal(0, 0.35, pred.heads.shape))
+            return replace(pred, heads=pred.heads + shift, to_rest=turn @ pred.to_rest,
                            regressed=None if pred.regressed is None else pred.regressed + shift)
 
     result = rig_character(replace(read_character(SAMPLE), rig=None), Scattered(shipped.model, shipped.orienter))

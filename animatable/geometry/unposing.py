@@ -1,7 +1,7 @@
 """From a posed skeleton to its rest pose, and posed vertices to rest vertices that skin back exactly.
 
-Each bone's pose-to-rest transform is rigid: a rotation (predicted, then swung so the bone lies exactly along its
-rest direction) about the bone's head, with heads placed down the tree so the rest skeleton stays connected.
+Each bone's pose-to-rest transform is rigid: a rotation (predicted; an arm's then swung so it lies exactly along its
+T-pose direction) about the bone's head, with heads placed down the tree so the rest skeleton stays connected.
 Rest vertices invert each vertex's blended (rest -> pose) matrix, so skinning them with the same weights gives back
 the input vertices to float precision — what lets a rigged file open looking exactly like its input.
 """
@@ -12,7 +12,7 @@ import numpy as np
 
 from . import transforms
 from .skinning import blended_affine
-from .rotations import axis_angle_to_matrix, matrix_to_axis_angle, rotation_between
+from .rotations import rotation_between
 
 
 def axis_targets(heads: np.ndarray, parents: np.ndarray, connected: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -31,22 +31,18 @@ def axis_targets(heads: np.ndarray, parents: np.ndarray, connected: np.ndarray) 
 
 
 def tidy_bones(heads: np.ndarray, to_rest: np.ndarray, parents: np.ndarray, connected: np.ndarray,
-               rest_heads: np.ndarray, rest_tails: np.ndarray, always: np.ndarray,
-               tolerance: tuple[float, float] = (10.0, 30.0)) -> tuple[np.ndarray, np.ndarray]:
+               rest_heads: np.ndarray, rest_tails: np.ndarray, swung: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Posed tails (K, 3) and pose-to-rest rotations (K, 3, 3) made consistent with the posed heads (K, 3) and the
-    rest template (rest_heads, rest_tails (K, 3)): each bone points at its children and, after ``to_rest``, swings
-    onto the template's direction — fully for bones marked ``always`` (K,) (the arms of a T-pose), otherwise by a
-    share that rises smoothly from 0 to 1 between the ``tolerance`` angles (degrees), so a character's own stance
-    (legs a little apart, a curved spine) is kept and only real pose is undone. A leaf turns with its parent and
-    keeps the template's proportion."""
+    rest template (rest_heads, rest_tails (K, 3)): each bone points at its children; bones marked ``swung`` (K,)
+    (the arms of a T-pose) swing, after ``to_rest``, onto the template's direction, the others keep ``to_rest``, so
+    a character's own stance (legs a little apart, a curved spine, a tilted head) stays as ``to_rest`` leaves it. A
+    leaf (head, finger tips, toes: no child to point at) turns with its parent and keeps the template's proportion
+    (its own turn tore the T-pose a little more: docs/rigging.md, step 7)."""
     tails, leaf = axis_targets(heads, parents, connected)
     rest_target, _ = axis_targets(rest_heads, parents, connected)
     d = np.einsum("kij,kj->ki", to_rest, tails - heads)                    # (K, 3) directions after to_rest
-    aa = matrix_to_axis_angle(swung_rotations(d, rest_target - rest_heads))  # (K, 3) the full swings
-    angle = np.degrees(np.linalg.norm(aa, axis=1))
-    t = np.clip((angle - tolerance[0]) / (tolerance[1] - tolerance[0]), 0, 1)
-    share = np.where(always, 1.0, t * t * (3 - 2 * t))                      # smoothstep
-    R = axis_angle_to_matrix(aa * share[:, None]) @ to_rest
+    swing = np.where(swung[:, None, None], swung_rotations(d, rest_target - rest_heads), np.eye(3))
+    R = swing @ to_rest
     for k in np.flatnonzero(leaf & (parents >= 0)):                         # leaves follow their parent (K loop)
         p = parents[k]
         scale = np.linalg.norm(tails[p] - heads[p]) / max(np.linalg.norm(rest_target[p] - rest_heads[p]), 1e-12)
@@ -75,6 +71,28 @@ def rest_bones(heads: np.ndarray, tails: np.ndarray, rotations: np.ndarray, pare
 def pose_to_rest(heads: np.ndarray, rest_heads: np.ndarray, rotations: np.ndarray) -> np.ndarray:
     """(K, 4, 4) rigid transforms x -> R_k (x - head_k) + rest_head_k."""
     return transforms.compose(rotations, rest_heads - np.einsum("kij,kj->ki", rotations, heads))
+
+
+def agreeing_weights(points: np.ndarray, weights: np.ndarray, to_rest: np.ndarray, tolerance: float) -> np.ndarray:
+    """Weights (V, K) keeping, for each point (V, 3), only the bones whose pose-to-rest transforms (K, 4, 4) take it
+    to within ``tolerance`` of one another — of such groups the one with the most weight — renormalised. A point
+    weighted to two bones that touch in the input's pose but lie apart at rest (a hand on the head, a prop held
+    against a foot) would unpose to somewhere between them and tear the T-pose; it follows the stronger group
+    instead. Where a point's bones agree (a bend at a joint moves it a little) its weights are unchanged."""
+    used = int((weights > 0).sum(1).max(initial=0))
+    if used < 2:
+        return weights
+    top = np.argpartition(-weights, used - 1, axis=1)[:, :used]             # (V, m) each point's heaviest bones
+    w = np.take_along_axis(weights, top, 1)                                 # (V, m)
+    M = to_rest[top]                                                        # (V, m, 4, 4)
+    at_rest = np.einsum("vmij,vj->vmi", M[..., :3, :3], points) + M[..., :3, 3]  # (V, m, 3) where each bone puts it
+    near = np.linalg.norm(at_rest[:, :, None] - at_rest[:, None], axis=-1) <= tolerance  # (V, m, m)
+    near &= (w[:, None, :] > 0)
+    best = np.einsum("vab,vb->va", near.astype(w.dtype), w).argmax(1)       # (V,) the heaviest group's anchor
+    keep = np.take_along_axis(near, best[:, None, None], 1)[:, 0] * w       # (V, m)
+    out = np.zeros_like(weights)
+    np.put_along_axis(out, top, keep / np.maximum(keep.sum(1, keepdims=True), 1e-12), 1)
+    return out
 
 
 def unposed_points(points: np.ndarray, weights: np.ndarray, to_rest: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
