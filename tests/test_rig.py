@@ -339,7 +339,7 @@ def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept(monkeyp
     predictor = Predictor.load()
     reports = {f: rig_reading(lying, character_reading(lying, p, options), p, options).report
                for f, p in ((f, predictor.at_frame(f)) for f in (predictor.frame, *REFRAMES))}
-    # It tears 0.06 of the surface (0.2 or more while every bone swung onto the template): the doubt is set below.
+    # It tears 0.06 of the surface (more than 0.1 while every bone swung onto the template): the doubt is set below.
     assert 0.04 < reports[predictor.frame]["stretched"]
     monkeypatch.setattr(rigging, "STRETCHED", 0.04)
     STRETCHED = rigging.STRETCHED
