@@ -5,7 +5,8 @@ how far the posed inputs' rest characters lie from the rest input's (rest recove
 height; part of it is the character's own stance, which the rest input keeps and a posed input's T-pose does not).
 
     .venv/bin/python benchmarks/stretch.py                    # writes benchmarks/results/stretch.md
-    .venv/bin/python benchmarks/stretch.py --poses 4 --out stretch_4
+    .venv/bin/python benchmarks/stretch.py --poses 4 --out stretch_4 \
+        --picture docs/images/posed_to_t_pose.png --picture-of m2m_human_zombie,quaternius_astronaut_frog,quaternius_platformer_character
 """
 
 import argparse
@@ -16,11 +17,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from animatable.eval.preview import preview_png
+
 from animatable.data.poses import random_pose
 from animatable.eval.evaluate import posed_as
 from animatable.predict import Predictors
 from animatable.rigging import STRETCHED, RigOptions, rig_character
-from tables import DEV_SET, dev_bodies, write_results
+from tables import DEV_SET, RESULTS, dev_bodies, write_results
 
 
 def main():
@@ -28,6 +31,8 @@ def main():
     parser.add_argument("--data", type=Path, default=DEV_SET)
     parser.add_argument("--poses", type=int, default=1, help="random poses per character (drawn in turn from one seed)")
     parser.add_argument("--out", default="stretch")
+    parser.add_argument("--picture", type=Path, help="PNG of these characters' first pose and the T-poses rigged")
+    parser.add_argument("--picture-of", default="", help="comma-separated character names for --picture")
     args = parser.parse_args()
     torch.set_num_threads(2)
     predictor, rng = Predictors()("standard"), np.random.default_rng(0)   # the shipped networks, as `animatable rig`
@@ -39,7 +44,7 @@ def main():
              f"over {args.poses} pose(s) per character.", "",
              "| character | rest input | posed input | worst posed | rest recovery % | worst recovery % |",
              "|---|---|---|---|---|---|"]
-    totals = []
+    totals, pictures = [], []
     for path, mesh, body, _ in dev_bodies(args.data, predictor.skeleton):
         bare = replace(mesh, rig=None)
         height = float(np.ptp(body.vertices[:, 1]))
@@ -49,6 +54,11 @@ def main():
             posed, _ = posed_as(bare, body, random_pose(body.skeleton, rng, intensity=0.5))
             rigged = rig_character(posed, predictor, RigOptions())
             stretched.append(rigged.report["stretched"])
+            if args.picture and path.stem in args.picture_of.split(",") and len(stretched) == 1:
+                pictures.append(preview_png(RESULTS / f".{path.stem}_picture.png", [
+                    (posed.vertices, rigged.posed_heads()), (rigged.character.vertices, rigged.rig.heads),
+                    (rest.character.vertices, rest.rig.heads)], bare.faces, predictor.skeleton.parents,
+                    [f"{path.stem}: posed input", "its T-pose, rigged", "the rest input's T-pose"], size=2.4))
             distance = np.linalg.norm(rigged.character.vertices - rest.character.vertices, axis=1)
             recovery.append(100 * distance.mean() / height)
         row = (rest.report["stretched"], np.mean(stretched), max(stretched), np.mean(recovery), max(recovery))
@@ -58,6 +68,18 @@ def main():
     mean = np.mean(totals, axis=0)
     lines.append(f"| **mean** | {mean[0]:.3f} | {mean[1]:.3f} | {mean[2]:.3f} | {mean[3]:.2f} | {mean[4]:.2f} |")
     write_results(args.out, lines)
+    if pictures:
+        stacked(pictures, args.picture)
+
+
+def stacked(parts: list[Path], out: Path) -> None:
+    """One PNG of the parts (same width) one under another; the parts are removed."""
+    import matplotlib.image as image
+
+    images = [image.imread(p) for p in parts]
+    image.imsave(out, np.concatenate(images, axis=0))
+    for p in parts:
+        p.unlink()
 
 
 if __name__ == "__main__":
