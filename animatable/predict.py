@@ -50,6 +50,11 @@ ARMS_DOWN = {"standard": Path(__file__).parent / "weights" / "arms_down_cpu.pt"}
 # MODEL_CARD.md). It reads the shape alone, so every skeleton's rig reads it; where it is unsure either way the
 # rigging network's own cues settle the facing.
 FACING = Path(__file__).parent / "weights" / "facing_cpu.pt"
+# Skeletons whose shipped network's pose head is not trusted to undo a pose: the ears-tail weights (fine-tuned from
+# the fourth version) read the dev set's platformer's rest input 20-130 degrees off the identity down its arms and legs,
+# where the standard weights read it within 3 (a development script); their rigs swing bones onto the template
+# instead (`rigging.rig_reading`).
+SWINGS_ONLY = {"ears-tail"}
 MIRROR = np.diag([-1.0, 1.0, 1.0])
 # Joints the network places better than the weight boundary does (held-out synthetic characters): a Mixamo spine
 # and clavicle lie toward the back and top of the torso, not at the centre of the ring where weights hand over; the
@@ -100,8 +105,9 @@ class Predictor:
     """A trained Rigger, loaded once, applied to one character at a time."""
 
     def __init__(self, model: Rigger, orienter: "Predictor | None" = None, shrink: float | None = None,
-                 arms_down: "Predictor | None" = None, facing: "TurnReader | None" = None):
+                 arms_down: "Predictor | None" = None, facing: "TurnReader | None" = None, undoes_pose: bool = True):
         self.model, self.skeleton = model, model.skeleton
+        self.undoes_pose = undoes_pose                                              # its pose head's turns are used
         self.shrink = shrink                                                        # None: the weights' own frame
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
         self.read_off = read_off_shares(self.skeleton)                            # (K,) in [0, 1]
@@ -326,8 +332,10 @@ def shipped(skeleton: str | Path = "standard", weights: str | Path | None = None
     """The networks `animatable rig` reads for a skeleton (SHIPPED, ORIENTERS, ARMS_DOWN, FACING), with ``weights``
     in place of its fine stage where given: what the eval scores is the rig as it ships."""
     key = str(skeleton)
-    return Predictor.load(weights or SHIPPED.get(key, WEIGHTS), load_skeleton(skeleton), ORIENTERS.get(key),
-                          ARMS_DOWN.get(key), FACING)
+    predictor = Predictor.load(weights or SHIPPED.get(key, WEIGHTS), load_skeleton(skeleton), ORIENTERS.get(key),
+                               ARMS_DOWN.get(key), FACING)
+    predictor.undoes_pose = key not in SWINGS_ONLY
+    return predictor
 
 
 def framed(points: np.ndarray, frame: float, n_latents: int) -> tuple:

@@ -53,6 +53,7 @@ AGREE = 0.12            # a vertex keeps only bones that unpose it within this s
                         # --poses 4) stretched 0.024 of the surface without it, 0.018 with it (worst pose 0.057 ->
                         # 0.037); with the earlier swung rotations 0.044 -> 0.037, at 0.2 0.039; 0.06 also changed
                         # rest inputs' weights (the eval's weight error 0.260 -> 0.262)
+SWING_TOLERANCE = (10.0, 30.0)  # degrees off the template a bone starts and ends swinging onto it (SWINGS_ONLY)
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character
 
@@ -436,8 +437,12 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
     # now 6.82, stretching 0.037 of the surface, now 0.018 (benchmarks/results/stretch_4.md). The swings are measured
     # on the network's own joints, which hold steadier from pose to pose than joints read off the weights, while the
     # bones sit at the read-off joints, closer to the truth.
-    tidy = lambda h: tidy_bones(h, pred.to_rest, skeleton.parents, skeleton.connected, skeleton.heads,
-                                skeleton.tails, swung=t_pose_bones(skeleton))
+    # Where the network's pose head is not trusted (`predict.SWINGS_ONLY`) the rotation before the swing is the
+    # identity and every bone swings, by a share rising from 0 at 10 degrees off the template to 1 at 30.
+    turns, tolerance = ((pred.to_rest, None) if predictor.undoes_pose else
+                        (np.tile(np.eye(3), (skeleton.n_bones, 1, 1)), SWING_TOLERANCE))
+    tidy = lambda h: tidy_bones(h, turns, skeleton.parents, skeleton.connected, skeleton.heads, skeleton.tails,
+                                swung=t_pose_bones(skeleton), tolerance=tolerance)
     tails, to_rest = tidy(pred.heads)
     if pred.regressed is not None:
         to_rest = tidy(pred.regressed)[1]

@@ -224,6 +224,10 @@ def test_ears_and_tail_skeleton_rigs_with_its_own_weights(tmp_path):
     head, hips = heads_of(rig, "Head", "Hips")
     ear, tail = (rig.heads[rig.names.index(n)] for n in ("LeftEar1", "Tail1"))
     assert ear[1] > hips[1] and ear[0] > 0 and abs(tail[1] - hips[1]) < abs(head[1] - hips[1])  # ears up top, tail low
+    src, rest = read_character(SAMPLE).vertices, read_character(out).vertices  # the T-posed sample's legs stay put:
+    height = np.ptp(src[:, 1])                                              # its weights' pose head is not used
+    legs = src[:, 1] < src[:, 1].min() + 0.3 * height                       # (5.5 % of the height off with it)
+    assert np.linalg.norm(rest[legs] - src[legs], axis=1).mean() < 0.005 * height
 
 
 def test_python_api_takes_arrays():
@@ -783,6 +787,16 @@ def test_tidy_bones_undo_a_lowered_arm_and_keep_a_stance_and_the_networks_turns(
     _, R = tidy_bones(s.heads, turns, s.parents, s.connected, s.heads, s.tails, swung)
     assert np.allclose(R[neck], turns[neck]) and np.allclose(R[head], turns[neck])  # kept; the leaf follows it
     assert np.allclose(R[arm], turns[arm])                                  # along the T-pose already: no swing
+    raised = s.heads.copy()                                                 # a thigh raised 45 degrees off the
+    up = s.index("mixamorig:RightUpLeg")                                    # template, a knee out 5
+    below = [k for k in range(s.n_bones) if up in (k, *ancestors(s, k))]
+    raised[below] = (raised[below] - s.heads[up]) @ axis_angle_to_matrix(np.array([0.8, 0, 0])).T + s.heads[up]
+    raised[leg:leg + 3] = heads[leg:leg + 3]
+    kept = tidy_bones(raised, eye, s.parents, s.connected, s.heads, s.tails, swung)[1]
+    _, R = tidy_bones(raised, eye, s.parents, s.connected, s.heads, s.tails, swung, tolerance=(10.0, 30.0))
+    assert np.allclose(kept[up], np.eye(3)) and not np.allclose(R[up], np.eye(3))  # only a tolerance swings it
+    assert np.allclose(R[up] @ (raised[up + 1] - raised[up]), s.heads[up + 1] - s.heads[up], atol=1e-9)
+    assert np.allclose(R[leg - 1], np.eye(3))                               # 5 degrees: kept either way
 
 
 def ancestors(s, k):

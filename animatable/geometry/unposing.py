@@ -12,7 +12,7 @@ import numpy as np
 
 from . import transforms
 from .skinning import blended_affine
-from .rotations import rotation_between
+from .rotations import axis_angle_to_matrix, matrix_to_axis_angle, rotation_between
 
 
 def axis_targets(heads: np.ndarray, parents: np.ndarray, connected: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -31,18 +31,25 @@ def axis_targets(heads: np.ndarray, parents: np.ndarray, connected: np.ndarray) 
 
 
 def tidy_bones(heads: np.ndarray, to_rest: np.ndarray, parents: np.ndarray, connected: np.ndarray,
-               rest_heads: np.ndarray, rest_tails: np.ndarray, swung: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+               rest_heads: np.ndarray, rest_tails: np.ndarray, swung: np.ndarray,
+               tolerance: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Posed tails (K, 3) and pose-to-rest rotations (K, 3, 3) made consistent with the posed heads (K, 3) and the
     rest template (rest_heads, rest_tails (K, 3)): each bone points at its children; bones marked ``swung`` (K,)
-    (the arms of a T-pose) swing, after ``to_rest``, onto the template's direction, the others keep ``to_rest``, so
-    a character's own stance (legs a little apart, a curved spine, a tilted head) stays as ``to_rest`` leaves it. A
-    leaf (head, finger tips, toes: no child to point at) turns with its parent and keeps the template's proportion
-    (its own turn tore the T-pose a little more: docs/rigging.md, step 7)."""
+    (the arms of a T-pose) swing, after ``to_rest``, onto the template's direction; the others keep ``to_rest``, so
+    a character's own stance (legs a little apart, a curved spine, a tilted head) stays as ``to_rest`` leaves it —
+    or, given ``tolerance`` (degrees; for a ``to_rest`` that cannot be trusted to undo a pose), swing too by a share
+    rising smoothly from 0 to 1 between its two angles off the template. A leaf (head, finger tips, toes: no child
+    to point at) turns with its parent and keeps the template's proportion (its own turn tore the T-pose a little
+    more: docs/rigging.md, step 7)."""
     tails, leaf = axis_targets(heads, parents, connected)
     rest_target, _ = axis_targets(rest_heads, parents, connected)
     d = np.einsum("kij,kj->ki", to_rest, tails - heads)                    # (K, 3) directions after to_rest
-    swing = np.where(swung[:, None, None], swung_rotations(d, rest_target - rest_heads), np.eye(3))
-    R = swing @ to_rest
+    aa = matrix_to_axis_angle(swung_rotations(d, rest_target - rest_heads))  # (K, 3) the full swings
+    share = swung.astype(float)
+    if tolerance is not None:
+        t = np.clip((np.degrees(np.linalg.norm(aa, axis=1)) - tolerance[0]) / (tolerance[1] - tolerance[0]), 0, 1)
+        share = np.where(swung, 1.0, t * t * (3 - 2 * t))                  # smoothstep
+    R = axis_angle_to_matrix(aa * share[:, None]) @ to_rest
     for k in np.flatnonzero(leaf & (parents >= 0)):                         # leaves follow their parent (K loop)
         p = parents[k]
         scale = np.linalg.norm(tails[p] - heads[p]) / max(np.linalg.norm(rest_target[p] - rest_heads[p]), 1e-12)
