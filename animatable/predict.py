@@ -105,9 +105,10 @@ class Predictor:
     """A trained Rigger, loaded once, applied to one character at a time."""
 
     def __init__(self, model: Rigger, orienter: "Predictor | None" = None, shrink: float | None = None,
-                 arms_down: "Predictor | None" = None, facing: "TurnReader | None" = None, undoes_pose: bool = True):
+                 arms_down: "Predictor | None" = None, facing: "TurnReader | None" = None):
         self.model, self.skeleton = model, model.skeleton
-        self.undoes_pose = undoes_pose                                              # its pose head's turns are used
+        self.undoes_pose = True                                                     # its pose head's turns are used
+                                                                                    # (`shipped`: SWINGS_ONLY)
         self.shrink = shrink                                                        # None: the weights' own frame
         self.mirror = self.skeleton.mirror_index()                                 # (K,)
         self.read_off = read_off_shares(self.skeleton)                            # (K,) in [0, 1]

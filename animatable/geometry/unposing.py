@@ -9,6 +9,7 @@ the input vertices to float precision — what lets a rigged file open looking e
 from __future__ import annotations
 
 import numpy as np
+import torch
 
 from . import transforms
 from .skinning import blended_affine
@@ -89,13 +90,13 @@ def agreeing_weights(points: np.ndarray, weights: np.ndarray, to_rest: np.ndarra
     used = int((weights > 0).sum(1).max(initial=0))
     if used < 2:
         return weights
-    top = np.argpartition(-weights, used - 1, axis=1)[:, :used]             # (V, m) each point's heaviest bones
+    top = torch.topk(torch.as_tensor(np.ascontiguousarray(weights)), used, dim=1).indices.numpy()  # (V, m) heaviest
     w = np.take_along_axis(weights, top, 1)                                 # (V, m)
-    M = to_rest[top]                                                        # (V, m, 4, 4)
-    at_rest = np.einsum("vmij,vj->vmi", M[..., :3, :3], points) + M[..., :3, 3]  # (V, m, 3) where each bone puts it
-    near = np.linalg.norm(at_rest[:, :, None] - at_rest[:, None], axis=-1) <= tolerance  # (V, m, m)
-    near &= (w[:, None, :] > 0)
-    best = np.einsum("vab,vb->va", near.astype(w.dtype), w).argmax(1)       # (V,) the heaviest group's anchor
+    R, t, p = to_rest[:, :3, :3].astype(np.float32), to_rest[:, :3, 3].astype(np.float32), points.astype(np.float32)
+    at_rest = np.stack([np.einsum("vij,vj->vi", R[b], p) + t[b] for b in top.T], 1)  # (V, m, 3) each bone's
+    gap = at_rest[:, :, None] - at_rest[:, None]                            # (V, m, m, 3)
+    near = (np.einsum("vabi,vabi->vab", gap, gap) <= tolerance ** 2) & (w[:, None, :] > 0)  # (V, m, m)
+    best = (near.astype(w.dtype) @ w[:, :, None])[:, :, 0].argmax(1)        # (V,) the heaviest group's anchor
     keep = np.take_along_axis(near, best[:, None, None], 1)[:, 0] * w       # (V, m)
     out = np.zeros_like(weights)
     np.put_along_axis(out, top, keep / np.maximum(keep.sum(1, keepdims=True), 1e-12), 1)
