@@ -43,7 +43,8 @@ STRETCHED = 0.10        # unposing that stretches more of the surface than this 
 # trained on 1.0-1.2) and the surest reading kept: on the dev set's inputs rigged as `animatable eval` rigs them
 # (rest and posed, three seeds) 4 of 72 were doubted, their body joints 8.97 -> 6.42 % of height (3 better, none
 # worse); of 300 held-out synthetic ones 28 were, 11.59 -> 11.32 % (13 better, 10 worse); keeping the least stretched
-# instead: 7.18 and 11.64 (benchmarks/results/reframe.md)
+# instead: 7.18 and 11.64; since the network's own rotations unpose (forty-ninth session) 2 of 72 and 3 of 300 are
+# doubted, the dev set's mean 3.932 -> 3.962 % as kept (docs/rigging.md step 8, benchmarks/results/reframe.md)
 REFRAMES = (1.0, 1.2, 1.3)
 MAX_EDGES = 300_000     # the stretch is measured on at most this many edges
 FACING_DOUBT = ("facing uncertain: its toes, feet and blend weights disagree on which way it faces; if the rig's left and "
