@@ -21,6 +21,7 @@ COMMITTED = Path(__file__).resolve().parent.parent / "docs" / "evaluation.json"
 COLUMNS = {"ours_joint_err_pct": "body joint err %", "ours_finger_err_pct": "finger joint err %", "ours_f1": "F1",
            "ours_cd_j2j": "CD-J2J %", "ours_weight_err": "weight err", "ours_deform_pct": "deformation %",
            "rest_recovery_pct": "rest recovery %"}
+FINE = {"ours_f1", "ours_weight_err"}   # shown to three decimals, the percentages to two
 
 
 def main():
@@ -41,8 +42,8 @@ def main():
     for kind in ("rest", "posed", "turned", "A-pose"):
         sel = [r for r in rows if r["input"] == kind and r["character"] in args.group]
         cells = [np.nanmean([r.get(k, np.nan) for r in sel]) if any(k in r for r in sel) else np.nan for k in COLUMNS]
-        lines.append(f"| {kind} | " + " | ".join("" if np.isnan(c) else f"{c:.3f}" if c < 1.5 else f"{c:.2f}"
-                                                   for c in cells) + " |")
+        lines.append(f"| {kind} | " + " | ".join("" if np.isnan(c) else f"{c:.{3 if k in FINE else 2}f}"
+                                                   for k, c in zip(COLUMNS, cells)) + " |")
     if args.eval_json.resolve() == COMMITTED:
         write_results("eval_groups", lines)
     else:
