@@ -20,7 +20,7 @@ from animatable import rigging
 from animatable.eval.evaluate import character_rng, eval_inputs
 from animatable.geometry.sampling import sample_surface
 from animatable.io import Mesh, Splats, read_character
-from animatable.predict import ORIENTERS, WEIGHTS, Predictor
+from animatable.predict import WEIGHTS, Predictor, shipped
 from tables import DEV_SET, dev_bodies, synthetic_meshes, write_results
 
 SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "mannequin.glb"
@@ -152,7 +152,7 @@ def main():
                                           "the bundled sample subdivided past a million faces, the second of two runs:",
                                           "", *timings()])
         return
-    predictor = Predictor.load(WEIGHTS, orienter=ORIENTERS["standard"])
+    predictor = shipped()                                               # the networks `animatable rig` reads
     found = rigging.base_of
     rows = {}
     for path, mesh, body, mask in dev_bodies(DEV_SET, predictor.skeleton):
