@@ -346,7 +346,6 @@ def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept(monkeyp
     # It tears 0.06 of the surface (more than 0.1 while every bone swung onto the template): the doubt is set below.
     assert 0.04 < reports[predictor.frame]["stretched"]
     monkeypatch.setattr(rigging, "STRETCHED", 0.04)
-    STRETCHED = rigging.STRETCHED
     surest = max(reports, key=lambda f: reports[f]["confidence"])
     told = []
     _, result = surest_rig(lying, predictor, options, Clock(told.append))
@@ -358,7 +357,7 @@ def test_a_doubted_rig_is_read_again_at_other_frames_and_the_surest_kept(monkeyp
     told.clear()
     _, standing = surest_rig(src, predictor, options, Clock(told.append))     # not doubted: read once
     assert told == list(STAGES)
-    assert standing.report["stretched"] <= STRETCHED and standing.report["reframed"] is None
+    assert standing.report["stretched"] <= rigging.STRETCHED and standing.report["reframed"] is None
     assert REFRAME not in standing.report["timings"]
 
 
