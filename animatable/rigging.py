@@ -454,7 +454,7 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
     if options.keep_pose:
         rig, rest_character = rig_from_bones(skeleton, transforms.apply(back, heads), transforms.apply(back, tails), weights), given
     else:
-        rig, rest_character = _rest_rig(character, skeleton, heads, tails, to_rest, weights, back)
+        rig, rest_character = _rest_rig(character, skeleton, heads, tails, to_rest, weights, back, options.influences)
     clock.lap("unpose")
     report = build_report(character, skeleton, heads, tails, spread, samples, back)
     if not options.keep_pose:
@@ -501,14 +501,15 @@ def _without_fingers(skeleton: Skeleton, weights, *per_bone):
     return skeleton.without_fingers(), merged, tuple(a[keep] for a in per_bone)
 
 
-def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.ndarray) -> tuple[Rig, Mesh | Splats]:
+def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.ndarray,
+              influences: int) -> tuple[Rig, Mesh | Splats]:
     """T-pose rig and rest geometry from the posed bones and their pose-to-rest rotations R (K, 3, 3); the rig's
     default pose is the input's pose, moved by ``back`` (4, 4) from the frame the character was rigged in to the
-    input's (it may have been stood up)."""
+    input's (it may have been stood up); ``weights`` (V, K) have at most ``influences`` bones per vertex."""
     rest_heads, rest_tails = rest_bones(heads, tails, R, skeleton.parents)
     points = character.points
     to_rest = pose_to_rest(heads, rest_heads, R)
-    weights = agreeing_weights(points, weights, to_rest, AGREE * np.ptp(points[:, 1]))
+    weights = agreeing_weights(points, weights, to_rest, AGREE * np.ptp(points[:, 1]), influences)
     rest, inv = unposed_points(points, weights, to_rest)
     lift = np.array([0.0, np.quantile(points[:, 1], FLOOR) - np.quantile(rest[:, 1], FLOOR), 0.0])  # feet stay on the floor
     rest_heads, rest_tails, rest = rest_heads + lift, rest_tails + lift, rest + lift

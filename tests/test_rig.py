@@ -753,7 +753,7 @@ def test_a_point_follows_the_heavier_of_bones_that_unpose_it_far_apart():
                            np.array([[0, 0, 0], [0, 0, 0], [3.0, 0, 0]]))
     points = np.array([[0.1, 0, 0], [0.1, 0, 0], [0.1, 0, 0], [2.0, 0, 0]])
     W = np.array([[0.5, 0.5, 0], [0.6, 0, 0.4], [0.3, 0, 0.7], [0.5, 0.5, 0]], np.float32)
-    got = agreeing_weights(points, W, M, tolerance=0.5)
+    got = agreeing_weights(points, W, M, tolerance=0.5, influences=2)
     assert np.allclose(got[0], W[0])                      # 0.14 apart: a bend at a joint keeps its blend
     assert np.allclose(got[1], [1, 0, 0]) and np.allclose(got[2], [0, 0, 1])  # 3 apart: the heavier bone alone
     assert np.allclose(got[3], [1, 0, 0]) or np.allclose(got[3], [0, 1, 0])   # 2.8 apart at a tie: one of them
@@ -970,7 +970,7 @@ def test_one_stray_vertex_does_not_lift_the_rest_character():
     R = np.tile(np.eye(3), (s.n_bones, 1, 1))
     R[arm] = np.diag([1.0, -1.0, -1.0])                                      # a wild half turn flings it 3.2 m down
     mesh = Mesh.one_part(points, np.zeros((0, 3), np.int64), Frame("x", "glb"), "pts")
-    _, rest = _rest_rig(mesh, s, s.heads, s.tails, R, weights, np.eye(4))
+    _, rest = _rest_rig(mesh, s, s.heads, s.tails, R, weights, np.eye(4), influences=4)
     assert rest.vertices[-1, 1] < body[:, 1].min() - 0.1                     # the stray fell below the floor
     assert abs(rest.vertices[:-1, 1].min() - body[:, 1].min()) < 0.005       # the body stays on its floor (was 0.2 m off)
 

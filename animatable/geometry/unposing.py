@@ -81,13 +81,15 @@ def pose_to_rest(heads: np.ndarray, rest_heads: np.ndarray, rotations: np.ndarra
     return transforms.compose(rotations, rest_heads - np.einsum("kij,kj->ki", rotations, heads))
 
 
-def agreeing_weights(points: np.ndarray, weights: np.ndarray, to_rest: np.ndarray, tolerance: float) -> np.ndarray:
-    """Weights (V, K) keeping, for each point (V, 3), only the bones whose pose-to-rest transforms (K, 4, 4) take it
+def agreeing_weights(points: np.ndarray, weights: np.ndarray, to_rest: np.ndarray, tolerance: float,
+                     influences: int) -> np.ndarray:
+    """Weights (V, K), at most ``influences`` bones per point, keeping for each point (V, 3) only the bones whose
+    pose-to-rest transforms (K, 4, 4) take it
     to within ``tolerance`` of one another — of such groups the one with the most weight — renormalised. A point
     weighted to two bones that touch in the input's pose but lie apart at rest (a hand on the head, a prop held
     against a foot) would unpose to somewhere between them and tear the T-pose; it follows the stronger group
     instead. Where a point's bones agree (a bend at a joint moves it a little) its weights are unchanged."""
-    used = int((weights > 0).sum(1).max(initial=0))
+    used = min(influences, weights.shape[1])
     if used < 2:
         return weights
     top = torch.topk(torch.as_tensor(np.ascontiguousarray(weights)), used, dim=1).indices.numpy()  # (V, m) heaviest
