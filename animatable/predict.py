@@ -184,13 +184,22 @@ class Predictor:
         return Prediction(heads=heads, tails=tails, to_rest=mean_rotation(R, R_back), regressed=regressed,
                           weights=weights, spread=spread * scale)
 
-    @torch.no_grad()
     def quick_heads(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
         """(K, 3) bone heads, input frame, of one plain pass over the samples (N, 3) with normals (N, 3): no hand
         samples, no weights, no read-off (about half the cost of a reading: a look for a gate)."""
-        centre, scale, unit, idx = self._framed(points)
-        bones = self._bones(self._latents(self._context(unit, normals), idx))[0]
+        centre, scale, bones = self._plain(points, normals)[:3]
         return bones[:, 0] * scale + centre
+
+    def quick_turns(self, points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+        """(K, 3, 3) pose-to-rest rotations of one plain pass over the samples (N, 3) with normals (N, 3), as
+        `quick_heads` reads."""
+        return mean_rotation(*self._plain(points, normals)[3:5])
+
+    @torch.no_grad()
+    def _plain(self, points: np.ndarray, normals: np.ndarray) -> tuple:
+        """The unit frame's centre and scale and `_bones` of one pass over the samples, no hand samples."""
+        centre, scale, unit, idx = self._framed(points)
+        return (centre, scale) + self._bones(self._latents(self._context(unit, normals), idx))
 
     def _framed(self, points: np.ndarray) -> tuple:
         return framed(points, self.frame, self.model.cfg.n_latents)

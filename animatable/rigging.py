@@ -17,7 +17,7 @@ from threadpoolctl import threadpool_limits
 
 from .geometry import kinematics, transforms
 from .geometry.clusters import kept_faces
-from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply
+from .geometry.rotations import matrix_to_quat, nearest_rotation, quat_multiply, rotation_angle
 from .geometry.pedestal import pedestal, point_pedestal
 from .geometry.sampling import face_normals, sample_surface
 from .geometry.skinning import linear_blend
@@ -54,6 +54,15 @@ AGREE = 0.12            # a vertex keeps only bones that unpose it within this s
                         # --poses 4) stretched 0.024 of the surface without it, 0.018 with it (worst pose 0.057 ->
                         # 0.037); with the earlier swung rotations 0.044 -> 0.037, at 0.2 0.039; 0.06 also changed
                         # rest inputs' weights (the eval's weight error 0.260 -> 0.262)
+UNDO_ROUNDS = 2         # the T-pose is read again this many times and the turn of the trunk and head the network
+UNDONE_BONES = {"Hips", "Spine", "Spine1", "Spine2", "Neck", "Head"}   # still sees there undone, where under
+UNDO_LIMIT = 15.0       # this many degrees (`_undone`). The dev set's posed inputs (the eval's, and 4 random poses
+                        # each, benchmarks/stretch.py --poses 4) came back 5.87 -> 5.68 % and 6.82 -> 6.71 % of
+                        # height from the rest input's T-pose; undoing every bone's, or the legs' too, 7.03 and 7.00
+                        # (the feet, fingers and segmented robots read 20-70 degrees off at times), one round 6.75
+UNDO_FROM = 4.0         # degrees: a trunk or head bone turned this far marks a posed input; the dev set's rest and
+                        # A-pose inputs (the eval's) read at most 2.8, its posed ones at least 4.7, the bundled
+                        # sample 4.3 (its neck)
 SWING_TOLERANCE = (10.0, 30.0)  # degrees off the template a bone starts and ends swinging onto it (SWINGS_ONLY)
 FLOOR = 0.002           # the floor is this low quantile of the heights, not the lowest point: one stray vertex
                         # (a badly bound prop) must not lift or sink the whole rest character
@@ -141,18 +150,35 @@ class RiggedCharacter:
 def surface_samples(character: Mesh | Splats, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """(n, 3) points and normals the network sees: area-uniform on a mesh with face normals; a random subset of
     splats or points with zero normals (the network is trained to do without; PCA normals have no reliable sign),
-    drawn from the opaque splats and without floaters."""
+    drawn from the opaque splats and without floaters (`surface_anchors`)."""
+    return anchored_samples(character.points, *surface_anchors(character, n, rng))
+
+
+def surface_anchors(character: Mesh | Splats, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Where ``n`` surface samples lie on the character: (n, c) point indices and (n, c) barycentric weights — the
+    corners of area-uniformly drawn triangles on a mesh (c = 3), else (c = 1) splats or points drawn from the opaque
+    ones, without floaters. The same anchors sample the character moved (`anchored_samples`)."""
     if isinstance(character, Mesh) and len(character.faces):
-        normals, areas = face_normals(character.vertices, character.faces)
-        points, face, _ = sample_surface(character.vertices, character.faces, n, rng, areas=areas)
-        return points, normals[face]
-    points = character.points
+        _, face, bary = sample_surface(character.vertices, character.faces, n, rng)
+        return character.faces[face], bary
+    points, kept = character.points, np.arange(len(character.points))
     opacities = getattr(character, "opacities", None)
     if opacities is not None and (opacities >= MIN_OPACITY).sum() >= n // 4:
-        points = points[opacities >= MIN_OPACITY]
-    pool = points[rng.choice(len(points), min(len(points), 2 * n), replace=False)]
-    pool = pool[~floaters(pool)]
-    return pool[rng.choice(len(pool), n, replace=len(pool) < n)], np.zeros((n, 3))
+        kept = np.flatnonzero(opacities >= MIN_OPACITY)
+    pool = kept[rng.choice(len(kept), min(len(kept), 2 * n), replace=False)]
+    pool = pool[~floaters(points[pool])]
+    return pool[rng.choice(len(pool), n, replace=len(pool) < n)][:, None], np.ones((n, 1))
+
+
+def anchored_samples(points: np.ndarray, corners: np.ndarray, bary: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(n, 3) samples at anchors (`surface_anchors`: corner indices into ``points`` (V, 3) and barycentric weights,
+    each (n, c)) and their normals: the triangle's where c = 3, else zeros."""
+    corner = points[corners]                                                # (n, c, 3)
+    samples = np.einsum("nc,ncd->nd", bary, corner)
+    if corners.shape[1] < 3:
+        return samples, np.zeros_like(samples)
+    normals, _ = face_normals(corner.reshape(-1, 3), np.arange(3 * len(corner)).reshape(-1, 3))
+    return samples, normals
 
 
 def reading_samples(character: Mesh | Splats, predictor: Predictor, rng: np.random.Generator):
@@ -437,16 +463,16 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
     # own stance: the dev set posed by 4 random poses each came back 7.90 % of height from its rest input's T-pose,
     # now 6.82, stretching 0.037 of the surface, now 0.018 (benchmarks/results/stretch_4.md). The swings are measured
     # on the network's own joints, which hold steadier from pose to pose than joints read off the weights, while the
-    # bones sit at the read-off joints, closer to the truth.
+    # bones sit at the read-off joints, closer to the truth. A posed input's T-pose is then read again for the turn
+    # of the trunk and head the network still sees in it (`_undone`): 6.82 -> 6.70 % there.
     # Where the network's pose head is not trusted (`predict.SWINGS_ONLY`) the rotation before the swing is the
     # identity and every bone swings, by a share rising from 0 at 10 degrees off the template to 1 at 30.
     turns, tolerance = ((pred.to_rest, None) if predictor.undoes_pose else
                         (np.tile(np.eye(3), (skeleton.n_bones, 1, 1)), SWING_TOLERANCE))
-    tidy = lambda h: tidy_bones(h, turns, skeleton.parents, skeleton.connected, skeleton.heads, skeleton.tails,
-                                swung=t_pose_bones(skeleton), tolerance=tolerance)
-    tails, to_rest = tidy(pred.heads)
-    if pred.regressed is not None:
-        to_rest = tidy(pred.regressed)[1]
+    tails, to_rest = _tidied(pred, turns, skeleton, tolerance)
+    if predictor.undoes_pose and not options.keep_pose and UNDO_ROUNDS:
+        tails, to_rest = _undone(character, pred, tails, to_rest, weights, predictor, options.influences,
+                                 np.random.default_rng([options.seed, 2]))
     heads, spread = pred.heads, pred.spread
     if not options.fingers:
         skeleton, weights, (heads, tails, to_rest, spread) = _without_fingers(skeleton, weights, heads, tails, to_rest, spread)
@@ -472,6 +498,38 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
                   facing_odds=None if reading.facing_odds is None else round(float(reading.facing_odds), 2),
                   facing_cues_split=reading.cues_split)
     return RiggedCharacter(rest_character, rig, report, options.influences)
+
+
+def _tidied(pred: Prediction, turns: np.ndarray, skeleton: Skeleton, tolerance) -> tuple[np.ndarray, np.ndarray]:
+    """Posed tails (K, 3) and pose-to-rest rotations (K, 3, 3) from the network's ``turns`` (K, 3, 3) (`tidy_bones`):
+    the swings measured on the network's own joints where the heads were read off the weights."""
+    tidy = lambda h: tidy_bones(h, turns, skeleton.parents, skeleton.connected, skeleton.heads, skeleton.tails,
+                                swung=t_pose_bones(skeleton), tolerance=tolerance)
+    tails, R = tidy(pred.heads)
+    return tails, (R if pred.regressed is None else tidy(pred.regressed)[1])
+
+
+def _undone(character, pred: Prediction, tails, R, weights, predictor: Predictor, influences: int,
+            rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Tails and pose-to-rest rotations R (K, 3, 3) made to undo the pose more fully: the surface samples of the
+    character unposed by R are read again (`Predictor.quick_turns`), and the turn of the trunk and head the network
+    still sees there (UNDONE_BONES, where under UNDO_LIMIT) is undone too, UNDO_ROUNDS times — where the input is
+    posed: R turns one of those bones by UNDO_FROM or more. Only the samples' corners are unposed; ``weights``
+    (V, K) are pruned to ``influences`` there."""
+    skeleton = predictor.skeleton
+    undone = np.array([n in UNDONE_BONES for n in skeleton.bare_names])
+    if not undone.any() or rotation_angle(R[undone]).max() < UNDO_FROM:
+        return tails, R
+    corners, bary = surface_anchors(character, predictor.n_points, rng)
+    used, at = np.unique(corners, return_inverse=True)                      # (U,) the points the samples need
+    points, height = character.points[used], np.ptp(character.points[:, 1])
+    weights = pruned(weights[used], influences)
+    for _ in range(UNDO_ROUNDS):
+        rest = _unposed(points, skeleton, pred.heads, tails, R, weights, influences, height)[3]
+        residual = predictor.quick_turns(*anchored_samples(rest, at.reshape(corners.shape), bary))  # (K, 3, 3)
+        keep = undone & (rotation_angle(residual) <= UNDO_LIMIT)
+        tails, R = _tidied(pred, np.where(keep[:, None, None], residual, np.eye(3)) @ R, skeleton, None)
+    return tails, R
 
 
 def t_pose_bones(skeleton: Skeleton) -> np.ndarray:
@@ -506,11 +564,9 @@ def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.
     """T-pose rig and rest geometry from the posed bones and their pose-to-rest rotations R (K, 3, 3); the rig's
     default pose is the input's pose, moved by ``back`` (4, 4) from the frame the character was rigged in to the
     input's (it may have been stood up); ``weights`` (V, K) have at most ``influences`` bones per vertex."""
-    rest_heads, rest_tails = rest_bones(heads, tails, R, skeleton.parents)
     points = character.points
-    to_rest = pose_to_rest(heads, rest_heads, R)
-    weights = agreeing_weights(points, weights, to_rest, AGREE * np.ptp(points[:, 1]), influences)
-    rest, inv = unposed_points(points, weights, to_rest)
+    rest_heads, rest_tails, weights, rest, inv = _unposed(points, skeleton, heads, tails, R, weights, influences,
+                                                          np.ptp(points[:, 1]))
     lift = np.array([0.0, np.quantile(points[:, 1], FLOOR) - np.quantile(rest[:, 1], FLOOR), 0.0])  # feet stay on the floor
     rest_heads, rest_tails, rest = rest_heads + lift, rest_tails + lift, rest + lift
     M = pose_to_rest(heads, rest_heads, R)                                  # (K, 4, 4) input pose -> rest
@@ -528,6 +584,16 @@ def _rest_rig(character, skeleton: Skeleton, heads, tails, R, weights, back: np.
     return rig, replace(character, vertices=rest, normals=normals, rig=None)
 
 
+
+
+def _unposed(points, skeleton: Skeleton, heads, tails, R, weights, influences: int, height: float):
+    """Rest heads and tails (K, 3), the weights that agree (`agreeing_weights`, within AGREE of ``height``), the
+    points (V, 3) unposed with them, and each point's inverse blend (V, 3, 3), from the posed bones and their
+    pose-to-rest rotations R."""
+    rest_heads, rest_tails = rest_bones(heads, tails, R, skeleton.parents)
+    to_rest = pose_to_rest(heads, rest_heads, R)
+    weights = agreeing_weights(points, weights, to_rest, AGREE * height, influences)
+    return (rest_heads, rest_tails, weights) + unposed_points(points, weights, to_rest)
 
 
 def build_report(character, skeleton: Skeleton, heads, tails, spread, samples, back: np.ndarray = np.eye(4)) -> dict:

@@ -11,7 +11,7 @@ import pytest
 import animatable
 from animatable.cli import main
 from animatable.geometry import transforms
-from animatable.geometry.rotations import axis_angle_to_matrix
+from animatable.geometry.rotations import axis_angle_to_matrix, rotation_angle
 from animatable.geometry.unposing import agreeing_weights, rest_bones, tidy_bones, unposed_points
 from animatable.io import read_character
 from animatable.io.gltf_export import write_glb
@@ -796,6 +796,48 @@ def test_tidy_bones_undo_a_lowered_arm_and_keep_a_stance_and_the_networks_turns(
     assert np.allclose(kept[up], np.eye(3)) and not np.allclose(R[up], np.eye(3))  # only a tolerance swings it
     assert np.allclose(R[up] @ (raised[up + 1] - raised[up]), s.heads[up + 1] - s.heads[up], atol=1e-9)
     assert np.allclose(R[leg - 1], np.eye(3))                               # 5 degrees: kept either way
+
+
+def test_the_turn_of_trunk_and_head_the_network_still_sees_in_the_t_pose_is_undone_too(monkeypatch):
+    from animatable import rigging
+    from animatable.predict import Predictor
+    from animatable.rigging import RigOptions, character_reading, rig_reading
+    src = replace(read_character(SAMPLE), normals=None, rig=None)
+    predictor = Predictor.load()
+    reading = character_reading(src, predictor, RigOptions(upright=True))
+    s, seen, degrees = predictor.skeleton, [], [10.0]
+
+    def quick_turns(points, normals):                                       # it sees every bone turned about Y
+        seen.append(points)
+        return np.tile(axis_angle_to_matrix(np.array([0.0, np.radians(degrees[0]), 0.0])), (s.n_bones, 1, 1))
+
+    monkeypatch.setattr(predictor, "quick_turns", quick_turns)
+    trunk = [k for k, n in enumerate(s.bare_names) if n in rigging.UNDONE_BONES]
+    assert rotation_angle(reading.pred.to_rest[trunk]).max() < 10           # the sample stands nearly at rest
+    monkeypatch.setattr(rigging, "UNDO_FROM", 10.0)                         # where that is not posed enough
+    once = rig_reading(src, reading, predictor)
+    assert seen == [] and rigging.UNDO_ROUNDS == 2                          # it is not read again
+    monkeypatch.setattr(rigging, "UNDO_FROM", 0.0)                          # where it is
+    twice = rig_reading(src, reading, predictor)
+    assert len(seen) == 2 and seen[0].shape == (predictor.n_points, 3)
+    assert not np.allclose(seen[0], seen[1])                                # the T-pose, turned in between
+    w = twice.weights
+    only = w[:, trunk].sum(1) > 0.999                                       # vertices the trunk and head alone move
+    hips, height = once.heads[0], np.ptp(src.vertices[:, 1])
+    turn = axis_angle_to_matrix(np.array([0.0, np.radians(20.0), 0.0]))    # both rounds' turns undone
+    expected = (once.character.vertices[only] - hips) @ turn.T + hips
+    assert only.sum() > 1000 and np.abs(twice.character.vertices[only] - expected).max() < 1e-3 * height
+    leg = [k for k, n in enumerate(s.bare_names) if n.startswith("Left") and ("Leg" in n or "Toe" in n or "Foot" in n)]
+    legs = w[:, leg].sum(1) > 0.999                                         # the legs keep their own turns: moved
+    moved = twice.character.vertices[legs] - once.character.vertices[legs]  # with the hips, not turned
+    assert legs.sum() > 1000 and np.abs(moved - moved.mean(0)).max() < 1e-3 * height < np.abs(moved.mean(0)).max()
+    degrees[0] = 20.0                                                       # a turn beyond UNDO_LIMIT: not undone
+    assert np.allclose(rig_reading(src, reading, predictor).character.vertices, once.character.vertices)
+    seen.clear()
+    rig_reading(src, reading, predictor, RigOptions(keep_pose=True))        # bound as it stands: nothing undone
+    monkeypatch.setattr(predictor, "undoes_pose", False)                    # a pose head not trusted: not asked
+    rig_reading(src, reading, predictor)
+    assert seen == []
 
 
 def ancestors(s, k):
