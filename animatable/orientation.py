@@ -117,6 +117,8 @@ class Reading:
     facing_odds: float | None = None    # the turn classifier's log-odds that it faces +Z as read (`faced`; None: not asked)
     cues_split: bool = False            # the facing cues had split when the classifier was asked (`faced`)
     pool: tuple[np.ndarray, np.ndarray] | None = None  # more surface samples and normals the hand samples come from
+    anchors: tuple[np.ndarray, np.ndarray] | None = None  # where the samples lie on the character: corner indices and
+                                        # barycentric weights, each (N, c) (`rigging.surface_anchors`)
     arms_down: bool = False             # read by the arms-down network (`rigging.arms_down_reading`)
     raised: bool = False                # read again with its arms raised (`rigging.raised_reading`)
     quick: tuple[float, float] | None = None  # the orientation network's quick look at these samples, once taken

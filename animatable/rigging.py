@@ -60,6 +60,8 @@ UNDO_LIMIT = 15.0       # this many degrees (`_undone`). The dev set's posed inp
                         # each, benchmarks/stretch.py --poses 4) came back 5.87 -> 5.68 % and 6.82 -> 6.71 % of
                         # height from the rest input's T-pose; undoing every bone's, or the legs' too, 7.03 and 7.00
                         # (the feet, fingers and segmented robots read 20-70 degrees off at times), one round 6.75
+UNDO_DONE = 1.0         # degrees: a T-pose whose trunk and head read closer than this to rest is left as it is (the
+                        # bundled sample's read 0.2 off: one pass, not two)
 UNDO_FROM = 4.0         # degrees: a trunk or head bone turned this far marks a posed input; the dev set's rest and
                         # A-pose inputs (the eval's) read at most 2.8, its posed ones at least 4.7, the bundled
                         # sample 4.3 (its neck)
@@ -183,11 +185,11 @@ def anchored_samples(points: np.ndarray, corners: np.ndarray, bary: np.ndarray) 
 
 def reading_samples(character: Mesh | Splats, predictor: Predictor, rng: np.random.Generator):
     """The surface samples (N, 3), normals (N, 3) and hand samples' pool (`Predictor.n_pool`; None without) that
-    ``predictor`` reads of the character (`surface_samples`). The pool comes from a generator of its own, so the
-    samples are the same with it or without."""
-    samples, normals = surface_samples(character, predictor.n_points, rng)
+    ``predictor`` reads of the character (`surface_samples`), and where the samples lie on it (`surface_anchors`).
+    The pool comes from a generator of its own, so the samples are the same with it or without."""
+    anchors = surface_anchors(character, predictor.n_points, rng)
     pool = surface_samples(character, predictor.n_pool, rng.spawn(1)[0]) if predictor.n_pool else None
-    return samples, normals, pool
+    return *anchored_samples(character.points, *anchors), pool, anchors
 
 
 MIN_OPACITY = 0.1       # splats fainter than this are not shown to the network (they still get weights)
@@ -350,10 +352,10 @@ def character_reading(character: Mesh | Splats, predictor: Predictor, options: R
     turn = facing_turn(character)
     if not np.array_equal(turn, np.eye(4)):
         character = turned(character, turn)
-    samples, normals, pool = reading_samples(character, predictor, rng)
+    samples, normals, pool, anchors = reading_samples(character, predictor, rng)
     clock.lap("sample")
     reading = Reading(character, samples, normals, predictor(samples, normals, character.points, pool=pool), turn=turn,
-                      pool=pool)
+                      pool=pool, anchors=anchors)
     clock.lap("network")
     reading = settled(reading, predictor, search=not (options.upright or options.up))
     reading = with_joints_inside(arms_down_reading(levelled(reading, predictor) or reading, predictor), predictor)
@@ -407,7 +409,7 @@ def raised_reading(reading: Reading, predictor: Predictor, seed: int = 0) -> Rea
     M = raised_arms(skeleton, pred.heads)                                   # (K, 4, 4) as read -> raised
     character = reading.character
     raised = with_points(character, linear_blend(character.points, pred.weights.astype(np.float64), M))
-    samples, normals, pool = reading_samples(raised, predictor, np.random.default_rng(seed))
+    samples, normals, pool, _ = reading_samples(raised, predictor, np.random.default_rng(seed))
     again = with_joints_inside(Reading(raised, samples, normals, predictor(samples, normals, raised.points, pool=pool),
                                        pool=pool), predictor)
     if arms_off_level(skeleton, again.pred.heads) > RAISED_LEVEL:
@@ -471,8 +473,8 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
                         (np.tile(np.eye(3), (skeleton.n_bones, 1, 1)), SWING_TOLERANCE))
     tails, to_rest = _tidied(pred, turns, skeleton, tolerance)
     if predictor.undoes_pose and not options.keep_pose and UNDO_ROUNDS:
-        tails, to_rest = _undone(character, pred, tails, to_rest, weights, predictor, options.influences,
-                                 np.random.default_rng([options.seed, 2]))
+        anchors = reading.anchors or surface_anchors(character, predictor.n_points, np.random.default_rng(options.seed))
+        tails, to_rest = _undone(character, anchors, pred, tails, to_rest, weights, predictor, options.influences)
     heads, spread = pred.heads, pred.spread
     if not options.fingers:
         skeleton, weights, (heads, tails, to_rest, spread) = _without_fingers(skeleton, weights, heads, tails, to_rest, spread)
@@ -509,25 +511,28 @@ def _tidied(pred: Prediction, turns: np.ndarray, skeleton: Skeleton, tolerance) 
     return tails, (R if pred.regressed is None else tidy(pred.regressed)[1])
 
 
-def _undone(character, pred: Prediction, tails, R, weights, predictor: Predictor, influences: int,
-            rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Tails and pose-to-rest rotations R (K, 3, 3) made to undo the pose more fully: the surface samples of the
-    character unposed by R are read again (`Predictor.quick_turns`), and the turn of the trunk and head the network
-    still sees there (UNDONE_BONES, where under UNDO_LIMIT) is undone too, UNDO_ROUNDS times — where the input is
-    posed: R turns one of those bones by UNDO_FROM or more. Only the samples' corners are unposed; ``weights``
-    (V, K) are pruned to ``influences`` there."""
+def _undone(character, anchors: tuple[np.ndarray, np.ndarray], pred: Prediction, tails, R, weights,
+            predictor: Predictor, influences: int) -> tuple[np.ndarray, np.ndarray]:
+    """Tails and pose-to-rest rotations R (K, 3, 3) made to undo the pose more fully: the surface samples at
+    ``anchors`` (`surface_anchors`) unposed by R are read again (`Predictor.quick_turns`), and the turn of the trunk
+    and head the network still sees there (UNDONE_BONES, where under UNDO_LIMIT) is undone too, UNDO_ROUNDS times or
+    until none of them reads UNDO_DONE off — where the input is posed: R turns one of those bones by UNDO_FROM or
+    more. Only the samples' corners are unposed; ``weights`` (V, K) are pruned to ``influences`` there."""
     skeleton = predictor.skeleton
     undone = np.array([n in UNDONE_BONES for n in skeleton.bare_names])
     if not undone.any() or rotation_angle(R[undone]).max() < UNDO_FROM:
         return tails, R
-    corners, bary = surface_anchors(character, predictor.n_points, rng)
+    corners, bary = anchors
     used, at = np.unique(corners, return_inverse=True)                      # (U,) the points the samples need
     points, height = character.points[used], np.ptp(character.points[:, 1])
     weights = pruned(weights[used], influences)
     for _ in range(UNDO_ROUNDS):
         rest = _unposed(points, skeleton, pred.heads, tails, R, weights, influences, height)[3]
         residual = predictor.quick_turns(*anchored_samples(rest, at.reshape(corners.shape), bary))  # (K, 3, 3)
-        keep = undone & (rotation_angle(residual) <= UNDO_LIMIT)
+        angle = rotation_angle(residual)                                    # (K,) degrees
+        keep = undone & (angle <= UNDO_LIMIT)
+        if not (angle[keep] >= UNDO_DONE).any():                            # nothing left worth undoing
+            break
         tails, R = _tidied(pred, np.where(keep[:, None, None], residual, np.eye(3)) @ R, skeleton, None)
     return tails, R
 

@@ -831,8 +831,10 @@ def test_the_turn_of_trunk_and_head_the_network_still_sees_in_the_t_pose_is_undo
     legs = w[:, leg].sum(1) > 0.999                                         # the legs keep their own turns: moved
     moved = twice.character.vertices[legs] - once.character.vertices[legs]  # with the hips, not turned
     assert legs.sum() > 1000 and np.abs(moved - moved.mean(0)).max() < 1e-3 * height < np.abs(moved.mean(0)).max()
-    degrees[0] = 20.0                                                       # a turn beyond UNDO_LIMIT: not undone
-    assert np.allclose(rig_reading(src, reading, predictor).character.vertices, once.character.vertices)
+    for degrees[0] in (20.0, 0.5):                                          # beyond UNDO_LIMIT, or under UNDO_DONE:
+        seen.clear()                                                        # not undone, and not read a second time
+        assert np.allclose(rig_reading(src, reading, predictor).character.vertices, once.character.vertices)
+        assert len(seen) == 1
     seen.clear()
     rig_reading(src, reading, predictor, RigOptions(keep_pose=True))        # bound as it stands: nothing undone
     monkeypatch.setattr(predictor, "undoes_pose", False)                    # a pose head not trusted: not asked
