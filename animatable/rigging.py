@@ -57,9 +57,10 @@ AGREE = 0.12            # a vertex keeps only bones that unpose it within this s
 UNDO_ROUNDS = 2         # the T-pose is read again this many times and the turn of the trunk and head the network
 UNDONE_BONES = {"Hips", "Spine", "Spine1", "Spine2", "Neck", "Head"}   # still sees there undone, where under
 UNDO_LIMIT = 15.0       # this many degrees (`_undone`). The dev set's posed inputs (the eval's, and 4 random poses
-                        # each, benchmarks/stretch.py --poses 4) came back 5.87 -> 5.68 % and 6.82 -> 6.71 % of
+                        # each, benchmarks/stretch.py --poses 4) came back 5.87 -> 5.68 % and 6.82 -> 6.72 % of
                         # height from the rest input's T-pose; undoing every bone's, or the legs' too, 7.03 and 7.00
                         # (the feet, fingers and segmented robots read 20-70 degrees off at times), one round 6.75
+                        # (development runs, docs/rigging.md step 7)
 UNDO_DONE = 1.0         # degrees: a T-pose whose trunk and head read closer than this to rest is left as it is (the
                         # bundled sample's read 0.2 off: one pass, not two)
 UNDO_FROM = 4.0         # degrees: a trunk or head bone turned this far marks a posed input; the dev set's rest and
@@ -466,7 +467,7 @@ def rig_reading(given: Mesh | Splats, reading: Reading, predictor: Predictor, op
     # now 6.82, stretching 0.037 of the surface, now 0.018 (benchmarks/results/stretch_4.md). The swings are measured
     # on the network's own joints, which hold steadier from pose to pose than joints read off the weights, while the
     # bones sit at the read-off joints, closer to the truth. A posed input's T-pose is then read again for the turn
-    # of the trunk and head the network still sees in it (`_undone`): 6.82 -> 6.70 % there.
+    # of the trunk and head the network still sees in it (`_undone`): 6.82 -> 6.72 % there.
     # Where the network's pose head is not trusted (`predict.SWINGS_ONLY`) the rotation before the swing is the
     # identity and every bone swings, by a share rising from 0 at 10 degrees off the template to 1 at 30.
     turns, tolerance = ((pred.to_rest, None) if predictor.undoes_pose else
