@@ -778,6 +778,10 @@ def test_tidy_bones_undo_a_lowered_arm_and_keep_a_stance_and_the_networks_turns(
     assert np.allclose(R[leg - 1], np.eye(3)) and np.allclose(R[s.index("mixamorig:Spine")], np.eye(3))  # stance kept
     rest_heads, _ = rest_bones(heads, tails, R, s.parents)
     assert np.allclose(rest_heads[[arm, fore, hand]], s.heads[[arm, fore, hand]], atol=1e-9)
+    fingers = [k for k in below if k not in (arm, fore, hand)]              # they turn with the hand's swing
+    assert len(fingers) == 15 and np.allclose(R[fingers], R[hand])
+    assert np.abs(rest_heads[fingers] - s.heads[fingers]).max() < 0.003   # back up to the T-pose with the hand (they
+                                                                            # stayed bent down 0.8 rad: 0.02 off)
     assert np.allclose(rest_heads[leg], heads[leg])
     turns = eye.copy()                                                      # the network's: a neck turned 40 degrees
     neck, head = s.index("mixamorig:Neck"), s.index("mixamorig:Head")      # about its own axis, an arm twisted 30

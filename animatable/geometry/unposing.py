@@ -39,9 +39,10 @@ def tidy_bones(heads: np.ndarray, to_rest: np.ndarray, parents: np.ndarray, conn
     (the arms of a T-pose) swing, after ``to_rest``, onto the template's direction; the others keep ``to_rest``, so
     a character's own stance (legs a little apart, a curved spine, a tilted head) stays as ``to_rest`` leaves it —
     or, given ``tolerance`` (degrees; for a ``to_rest`` that cannot be trusted to undo a pose), swing too by a share
-    rising smoothly from 0 to 1 between its two angles off the template. A leaf (head, finger tips, toes: no child
-    to point at) turns with its parent and keeps the template's proportion (its own turn tore the T-pose a little
-    more: docs/rigging.md, step 7)."""
+    rising smoothly from 0 to 1 between its two angles off the template. A bone that does not swing turns with the
+    swing of the nearest bone above it that does (the fingers with the hand's, so the hand swings as one piece). A
+    leaf (head, finger tips, toes: no child to point at) turns with its parent and keeps the template's proportion
+    (its own turn tore the T-pose a little more: docs/rigging.md, step 7)."""
     tails, leaf = axis_targets(heads, parents, connected)
     rest_target, _ = axis_targets(rest_heads, parents, connected)
     d = np.einsum("kij,kj->ki", to_rest, tails - heads)                    # (K, 3) directions after to_rest
@@ -50,7 +51,10 @@ def tidy_bones(heads: np.ndarray, to_rest: np.ndarray, parents: np.ndarray, conn
     if tolerance is not None:
         t = np.clip((np.degrees(np.linalg.norm(aa, axis=1)) - tolerance[0]) / (tolerance[1] - tolerance[0]), 0, 1)
         share = np.where(swung, 1.0, t * t * (3 - 2 * t))                  # smoothstep
-    R = axis_angle_to_matrix(aa * share[:, None]) @ to_rest
+    swing = axis_angle_to_matrix(aa * share[:, None])                       # (K, 3, 3) each bone's own swing
+    for k in np.flatnonzero((share == 0) & (parents >= 0)):                 # parents first (K loop): a bone that does
+        swing[k] = swing[parents[k]]                                        # not swing turns with the nearest one
+    R = swing @ to_rest                                                     # above it that does (fingers: the hand)
     for k in np.flatnonzero(leaf & (parents >= 0)):                         # leaves follow their parent (K loop)
         p = parents[k]
         scale = np.linalg.norm(tails[p] - heads[p]) / max(np.linalg.norm(rest_target[p] - rest_heads[p]), 1e-12)
