@@ -58,9 +58,10 @@ UNDO_ROUNDS = 2         # the T-pose is read again this many times and the turn 
 UNDONE_BONES = {"Hips", "Spine", "Spine1", "Spine2", "Neck", "Head"}   # still sees there undone, where under
 UNDO_LIMIT = 15.0       # this many degrees (`_undone`). The dev set's posed inputs (the eval's, and 4 random poses
                         # each, benchmarks/stretch.py --poses 4) came back 5.87 -> 5.68 % and 6.82 -> 6.72 % of
-                        # height from the rest input's T-pose; undoing every bone's, or the legs' too, 7.03 and 7.00
+                        # height from the rest input's T-pose (before the fingers turned with the hand's swing,
+                        # `tidy_bones`: now 5.73 and 6.71); undoing every bone's, or the legs' too, 7.03 and 7.00
                         # (the feet, fingers and segmented robots read 20-70 degrees off at times), one round 6.75
-                        # (development runs, docs/rigging.md step 7)
+                        # (development runs, docs/rigging.md step 7; 2 CPU cores, no GPU)
 UNDO_DONE = 1.0         # degrees: a T-pose whose trunk and head read closer than this to rest is left as it is (the
                         # bundled sample's read 0.2 off: one pass, not two)
 UNDO_FROM = 4.0         # degrees: a trunk or head bone turned this far marks a posed input; the dev set's rest and
